@@ -1,0 +1,142 @@
+//! The framebuffer: the colour image and its depth and normal AOVs.
+
+use glam::Vec3;
+
+use crate::RenderError;
+
+/// A rendered image with its arbitrary-output variables (AOVs).
+///
+/// All three buffers are row-major with `width * height` entries, row 0 at the TOP of the
+/// image: pixel `(x, y)` is at index `y * width + x`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Framebuffer {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Linear colour, each channel in [0, 1].
+    pub color: Vec<Vec3>,
+    /// Distance from the eye to the primary hit; 0 where the eye ray missed.
+    pub depth: Vec<f32>,
+    /// World-space shading normal at the primary hit; zero where the eye ray missed.
+    pub normal: Vec<Vec3>,
+}
+
+impl Framebuffer {
+    /// A black framebuffer of `width` x `height` pixels (depth and normal zero).
+    ///
+    /// Allocation uses `try_reserve_exact`, so an image too large for memory is an error
+    /// ([`RenderError::TooLarge`]) rather than an abort. A zero side is
+    /// [`RenderError::EmptyImage`].
+    pub fn new(width: u32, height: u32) -> Result<Self, RenderError> {
+        if width == 0 || height == 0 {
+            return Err(RenderError::EmptyImage { width, height });
+        }
+        let per_pixel = (2 * std::mem::size_of::<Vec3>() + std::mem::size_of::<f32>()) as u64;
+        let pixels = u64::from(width) * u64::from(height);
+        let too_large = || RenderError::TooLarge {
+            width,
+            height,
+            bytes: pixels.saturating_mul(per_pixel),
+        };
+        let n = usize::try_from(pixels).map_err(|_| too_large())?;
+        let mut color = Vec::new();
+        let mut depth = Vec::new();
+        let mut normal = Vec::new();
+        color.try_reserve_exact(n).map_err(|_| too_large())?;
+        depth.try_reserve_exact(n).map_err(|_| too_large())?;
+        normal.try_reserve_exact(n).map_err(|_| too_large())?;
+        color.resize(n, Vec3::ZERO);
+        depth.resize(n, 0.0);
+        normal.resize(n, Vec3::ZERO);
+        Ok(Framebuffer {
+            width,
+            height,
+            color,
+            depth,
+            normal,
+        })
+    }
+
+    /// Number of pixels, `width * height`.
+    pub fn len(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+
+    /// True if the framebuffer has no pixels (never the case for one made by [`Framebuffer::new`]).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Index of pixel `(x, y)` (row 0 at the top) in the buffers.
+    ///
+    /// # Panics
+    /// If `x >= width` or `y >= height`.
+    #[inline]
+    pub fn index(&self, x: u32, y: u32) -> usize {
+        assert!(
+            x < self.width && y < self.height,
+            "pixel ({x}, {y}) outside a {}x{} framebuffer",
+            self.width,
+            self.height
+        );
+        y as usize * self.width as usize + x as usize
+    }
+
+    /// The colour of pixel `(x, y)`, row 0 at the top.
+    ///
+    /// # Panics
+    /// If `x >= width` or `y >= height`.
+    #[inline]
+    pub fn pixel(&self, x: u32, y: u32) -> Vec3 {
+        self.color[self.index(x, y)]
+    }
+
+    /// True if all three buffers hold exactly `width * height` entries.
+    pub fn is_consistent(&self) -> bool {
+        let n = self.len();
+        self.color.len() == n && self.depth.len() == n && self.normal.len() == n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn new_is_zeroed_and_sized() {
+        let fb = Framebuffer::new(3, 2).unwrap();
+        assert_eq!((fb.color.len(), fb.depth.len(), fb.normal.len()), (6, 6, 6));
+        assert!(fb.color.iter().all(|c| *c == Vec3::ZERO));
+        assert!(fb.is_consistent());
+    }
+
+    #[test]
+    fn pixel_is_row_major_top_row_first() {
+        let mut fb = Framebuffer::new(3, 2).unwrap();
+        fb.color[4] = Vec3::new(1.0, 2.0, 3.0); // index 4 = row 1, column 1
+        assert_eq!(fb.pixel(1, 1), Vec3::new(1.0, 2.0, 3.0));
+        assert_eq!(fb.pixel(1, 0), Vec3::ZERO);
+    }
+
+    #[test]
+    #[should_panic]
+    fn pixel_out_of_range_panics() {
+        Framebuffer::new(2, 2).unwrap().pixel(2, 0);
+    }
+
+    #[test]
+    fn zero_size_is_an_error() {
+        assert!(matches!(Framebuffer::new(0, 5), Err(RenderError::EmptyImage { .. })));
+    }
+
+    #[test]
+    fn huge_size_is_an_error_not_an_abort() {
+        match Framebuffer::new(u32::MAX, u32::MAX) {
+            Err(RenderError::TooLarge { bytes, .. }) => {
+                assert_eq!(bytes, u64::MAX); // (2^32-1)^2 * 28 overflows u64
+            }
+            other => panic!("expected TooLarge, got {other:?}"),
+        }
+    }
+}

@@ -1,0 +1,520 @@
+//! Image files: writing the framebuffer's colour and AOVs, and reading images back.
+//!
+//! | format | extension | colour                          | AOVs | written by      |
+//! |--------|-----------|---------------------------------|------|-----------------|
+//! | PNG    | `.png`    | 8-bit RGB, linear or sRGB       | no   | `image` crate   |
+//! | PPM    | `.ppm`    | 8-bit RGB (binary `P6`)         | no   | by hand         |
+//! | PFM    | `.pfm`    | 32-bit float RGB (`PF`), linear | yes  | by hand         |
+//! | EXR    | `.exr`    | 32-bit float RGB, linear        | yes  | `image` crate   |
+//!
+//! **8-bit encoding.** Each channel is clamped to [0, 1]; with [`Encoding::Srgb`] the sRGB
+//! OETF of IEC 61966-2-1 is applied (`12.92 v` up to 0.0031308, `1.055 v^(1/2.4) - 0.055`
+//! above); the result is `round(v * 255)`, halves rounding up. The arithmetic is done in
+//! `f64`. NaN is written as 0 (defence in depth: a debug build asserts every value is finite).
+//!
+//! **Float formats** are always linear: the encoding only concerns 8-bit files. Non-finite
+//! values are written as 0 (again with a debug assertion).
+//!
+//! **PFM** is written by hand since the `image` crate has no PFM encoder: the header
+//! `PF\n<width> <height>\n-1.0\n` (`Pf` for the one-channel depth AOV), then little-endian
+//! `f32` samples with rows from the BOTTOM of the image to the top, as the format defines.
+//!
+//! **AOVs.** Depth is the eye-to-hit distance, 0 on a miss: in PFM it is one channel (`Pf`);
+//! in EXR it is grey RGB (the same value in R, G and B). The normal is written raw (signed
+//! x, y, z in R, G, B, zero on a miss), not remapped to [0, 1]. AOVs need a float format:
+//! asking for one in PNG or PPM is [`OutputError::AovFormat`].
+//!
+//! **Atomicity.** Every image is written to a temporary file (`.whitted-*.tmp`) in the target's
+//! directory, flushed and synced, then renamed over the target. A failed write therefore never
+//! leaves a truncated image, never alters an existing file and leaves no temporary file behind.
+//! Format checks happen before any file is created. On Unix the new file gets mode 0644.
+
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::Path;
+use std::str::FromStr;
+
+use glam::Vec3;
+use image::{ImageEncoder, ImageReader};
+use whitted_scene::Encoding;
+
+use crate::{Framebuffer, OutputError};
+
+/// The supported extensions, for error messages.
+pub const SUPPORTED: &str = ".png, .ppm, .pfm, .exr";
+
+/// An image file format, chosen by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ImageFormat {
+    /// PNG, 8-bit RGB.
+    Png,
+    /// Binary PPM (`P6`), 8-bit RGB.
+    Ppm,
+    /// Portable float map, 32-bit float.
+    Pfm,
+    /// OpenEXR, 32-bit float.
+    Exr,
+}
+
+impl ImageFormat {
+    /// The format named by `path`'s extension, case-insensitively (`.png`, `.ppm`, `.pfm`,
+    /// `.exr`). Anything else is an error naming the extension and the supported list.
+    pub fn from_path(path: &Path) -> Result<Self, OutputError> {
+        let Some(ext) = path.extension() else {
+            return Err(OutputError::NoExtension {
+                path: path.to_path_buf(),
+            });
+        };
+        let ext = ext.to_string_lossy();
+        match ext.to_ascii_lowercase().as_str() {
+            "png" => Ok(ImageFormat::Png),
+            "ppm" => Ok(ImageFormat::Ppm),
+            "pfm" => Ok(ImageFormat::Pfm),
+            "exr" => Ok(ImageFormat::Exr),
+            _ => Err(OutputError::UnknownFormat {
+                path: path.to_path_buf(),
+                extension: ext.into_owned(),
+            }),
+        }
+    }
+
+    /// The canonical lower-case extension, without the dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            ImageFormat::Png => "png",
+            ImageFormat::Ppm => "ppm",
+            ImageFormat::Pfm => "pfm",
+            ImageFormat::Exr => "exr",
+        }
+    }
+
+    /// True for the floating-point formats (PFM, EXR), the only ones that take AOVs.
+    pub fn is_float(self) -> bool {
+        matches!(self, ImageFormat::Pfm | ImageFormat::Exr)
+    }
+}
+
+/// An arbitrary-output variable of the framebuffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Aov {
+    /// Eye-to-primary-hit distance ([`Framebuffer::depth`]).
+    Depth,
+    /// World-space shading normal ([`Framebuffer::normal`]).
+    Normal,
+}
+
+impl Aov {
+    /// The AOV's name as parsed by [`FromStr`]: `"depth"` or `"normal"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Aov::Depth => "depth",
+            Aov::Normal => "normal",
+        }
+    }
+}
+
+impl std::fmt::Display for Aov {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The error of parsing an [`Aov`] from a string.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown AOV '{0}'; expected 'depth' or 'normal'")]
+pub struct ParseAovError(pub String);
+
+impl FromStr for Aov {
+    type Err = ParseAovError;
+
+    /// `"depth"` or `"normal"`, case-insensitively.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "depth" => Ok(Aov::Depth),
+            "normal" => Ok(Aov::Normal),
+            _ => Err(ParseAovError(s.to_string())),
+        }
+    }
+}
+
+/// The sRGB OETF (IEC 61966-2-1), linear [0, 1] to encoded [0, 1].
+pub fn srgb_oetf(v: f64) -> f64 {
+    if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// One channel to 8 bits: clamp to [0, 1], apply `encoding`, `round(v * 255)`. NaN gives 0.
+pub fn quantize(v: f32, encoding: Encoding) -> u8 {
+    if v.is_nan() {
+        return 0;
+    }
+    let v = f64::from(v.clamp(0.0, 1.0));
+    let e = match encoding {
+        Encoding::Linear => v,
+        Encoding::Srgb => srgb_oetf(v),
+    };
+    (e * 255.0).round().clamp(0.0, 255.0) as u8
+}
+
+/// Writes the colour buffer to `path`, in the format of its extension (see the module docs).
+/// `encoding` applies to PNG and PPM only; PFM and EXR hold linear values.
+pub fn write_color(path: &Path, fb: &Framebuffer, encoding: Encoding) -> Result<(), OutputError> {
+    let format = ImageFormat::from_path(path)?;
+    check_framebuffer(path, fb)?;
+    let (w, h) = (fb.width, fb.height);
+    match format {
+        ImageFormat::Png | ImageFormat::Ppm => {
+            let bytes = encode_8bit(&fb.color, encoding);
+            write_atomic(path, |out| {
+                if format == ImageFormat::Png {
+                    image::codecs::png::PngEncoder::new(out).write_image(
+                        &bytes,
+                        w,
+                        h,
+                        image::ExtendedColorType::Rgb8,
+                    )?;
+                } else {
+                    write!(out, "P6\n{w} {h}\n255\n")?;
+                    out.write_all(&bytes)?;
+                }
+                Ok(())
+            })
+        }
+        ImageFormat::Pfm => write_atomic(path, |out| {
+            write_pfm(out, w, h, 3, |i, dst| {
+                let c = fb.color[i];
+                dst[..3].copy_from_slice(&[c.x, c.y, c.z]);
+            })
+        }),
+        ImageFormat::Exr => write_atomic(path, |out| write_exr(out, w, h, |i| fb.color[i])),
+    }
+}
+
+/// Writes one AOV to `path`, which must be `.pfm` or `.exr` (see the module docs for layout).
+pub fn write_aov(path: &Path, fb: &Framebuffer, aov: Aov) -> Result<(), OutputError> {
+    let format = ImageFormat::from_path(path)?;
+    if !format.is_float() {
+        return Err(OutputError::AovFormat {
+            path: path.to_path_buf(),
+            aov: aov.name(),
+            format: format.extension(),
+        });
+    }
+    check_framebuffer(path, fb)?;
+    let (w, h) = (fb.width, fb.height);
+    match (format, aov) {
+        (ImageFormat::Pfm, Aov::Depth) => {
+            write_atomic(path, |out| write_pfm(out, w, h, 1, |i, dst| dst[0] = fb.depth[i]))
+        }
+        (ImageFormat::Pfm, Aov::Normal) => write_atomic(path, |out| {
+            write_pfm(out, w, h, 3, |i, dst| {
+                let n = fb.normal[i];
+                dst[..3].copy_from_slice(&[n.x, n.y, n.z]);
+            })
+        }),
+        (_, Aov::Depth) => write_atomic(path, |out| {
+            write_exr(out, w, h, |i| Vec3::splat(fb.depth[i]))
+        }),
+        (_, Aov::Normal) => write_atomic(path, |out| write_exr(out, w, h, |i| fb.normal[i])),
+    }
+}
+
+/// Reads an image back as linear-as-stored floats: `(width, height, pixels)`, row-major with
+/// row 0 at the TOP. PNG and PPM come back as `byte / 255` (16-bit files as `v / 65535`),
+/// without undoing any sRGB curve; PFM (parsed by hand, either endianness, `Pf` expanded to
+/// grey) and EXR (via the `image` crate) come back as stored.
+pub fn read_image(path: &Path) -> Result<(u32, u32, Vec<Vec3>), OutputError> {
+    let format = ImageFormat::from_path(path)?;
+    if format == ImageFormat::Pfm {
+        let bytes = std::fs::read(path).map_err(|source| OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        return parse_pfm(&bytes).map_err(|reason| OutputError::Malformed {
+            path: path.to_path_buf(),
+            reason,
+        });
+    }
+    let image_err = |source| OutputError::Image {
+        path: path.to_path_buf(),
+        source,
+    };
+    let img = ImageReader::open(path)
+        .map_err(|source| OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?
+        .decode()
+        .map_err(image_err)?;
+    let (w, h) = (img.width(), img.height());
+    let pixels = match format {
+        ImageFormat::Exr => img
+            .to_rgb32f()
+            .pixels()
+            .map(|p| Vec3::from_array(p.0))
+            .collect(),
+        _ if img.color().bytes_per_pixel() / img.color().channel_count() > 1 => img
+            .to_rgb16()
+            .pixels()
+            .map(|p| Vec3::from_array(p.0.map(|c| f32::from(c) / 65535.0)))
+            .collect(),
+        _ => img
+            .to_rgb8()
+            .pixels()
+            .map(|p| Vec3::from_array(p.0.map(|c| f32::from(c) / 255.0)))
+            .collect(),
+    };
+    Ok((w, h, pixels))
+}
+
+// ---------------------------------------------------------------------------------------------
+
+/// A failure inside the body of an atomic write, before the path is attached.
+enum Fail {
+    Io(io::Error),
+    Image(image::ImageError),
+}
+
+impl From<io::Error> for Fail {
+    fn from(e: io::Error) -> Self {
+        Fail::Io(e)
+    }
+}
+
+impl From<image::ImageError> for Fail {
+    fn from(e: image::ImageError) -> Self {
+        Fail::Image(e)
+    }
+}
+
+type Out<'a> = BufWriter<&'a mut File>;
+
+fn check_framebuffer(path: &Path, fb: &Framebuffer) -> Result<(), OutputError> {
+    if fb.width == 0 || fb.height == 0 || !fb.is_consistent() {
+        return Err(OutputError::BadFramebuffer {
+            path: path.to_path_buf(),
+            width: fb.width,
+            height: fb.height,
+        });
+    }
+    Ok(())
+}
+
+/// Runs `body` on a temporary file next to `path`, then renames it over `path`.
+fn write_atomic<F>(path: &Path, body: F) -> Result<(), OutputError>
+where
+    F: FnOnce(&mut Out<'_>) -> Result<(), Fail>,
+{
+    let io_err = |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    // Dropping `tmp` on any early return deletes the temporary file.
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".whitted-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(io_err)?;
+    {
+        let mut out = BufWriter::new(tmp.as_file_mut());
+        body(&mut out).map_err(|fail| match fail {
+            Fail::Io(source) => io_err(source),
+            Fail::Image(source) => OutputError::Image {
+                path: path.to_path_buf(),
+                source,
+            },
+        })?;
+        out.flush().map_err(io_err)?;
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        tmp.as_file()
+            .set_permissions(std::fs::Permissions::from_mode(0o644))
+            .map_err(io_err)?;
+    }
+    tmp.as_file().sync_all().map_err(io_err)?;
+    tmp.persist(path).map_err(|e| io_err(e.error))?;
+    Ok(())
+}
+
+/// 8-bit RGB bytes of `color`, top row first.
+fn encode_8bit(color: &[Vec3], encoding: Encoding) -> Vec<u8> {
+    let mut bytes = Vec::with_capacity(color.len() * 3);
+    for c in color {
+        for v in c.to_array() {
+            debug_assert!(v.is_finite(), "non-finite colour {v} written to an image");
+            bytes.push(quantize(v, encoding));
+        }
+    }
+    bytes
+}
+
+/// A value for a float file: non-finite becomes 0.
+fn finite(v: f32) -> f32 {
+    debug_assert!(v.is_finite(), "non-finite value {v} written to an image");
+    if v.is_finite() {
+        v
+    } else {
+        0.0
+    }
+}
+
+/// Writes a PFM with `channels` (1 or 3) per pixel; `fill(index, dst)` fills one pixel.
+fn write_pfm(
+    out: &mut Out<'_>,
+    w: u32,
+    h: u32,
+    channels: usize,
+    fill: impl Fn(usize, &mut [f32; 3]),
+) -> Result<(), Fail> {
+    let magic = if channels == 1 { "Pf" } else { "PF" };
+    write!(out, "{magic}\n{w} {h}\n-1.0\n")?;
+    let (w, h) = (w as usize, h as usize);
+    let mut px = [0.0f32; 3];
+    for y in (0..h).rev() {
+        for x in 0..w {
+            fill(y * w + x, &mut px);
+            for v in &px[..channels] {
+                out.write_all(&finite(*v).to_le_bytes())?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Writes a 32-bit float RGB OpenEXR through the `image` crate.
+fn write_exr(out: &mut Out<'_>, w: u32, h: u32, get: impl Fn(usize) -> Vec3) -> Result<(), Fail> {
+    let n = w as usize * h as usize;
+    let mut data = Vec::with_capacity(n * 3);
+    for i in 0..n {
+        data.extend(get(i).to_array().map(finite));
+    }
+    let buf = image::Rgb32FImage::from_raw(w, h, data).expect("buffer sized to the image");
+    image::DynamicImage::ImageRgb32F(buf).write_to(out, image::ImageFormat::OpenExr)?;
+    Ok(())
+}
+
+/// Parses a PFM (`PF` or `Pf`, either endianness) into top-row-first RGB.
+fn parse_pfm(bytes: &[u8]) -> Result<(u32, u32, Vec<Vec3>), String> {
+    let mut pos = 0;
+    let mut token = || -> Result<&str, String> {
+        while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        let start = pos;
+        while pos < bytes.len() && !bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        if start == pos {
+            return Err("truncated header".into());
+        }
+        std::str::from_utf8(&bytes[start..pos]).map_err(|_| "header is not ASCII".to_string())
+    };
+    let channels = match token()? {
+        "PF" => 3,
+        "Pf" => 1,
+        m => return Err(format!("bad magic '{m}', expected PF or Pf")),
+    };
+    let w: u32 = token()?.parse().map_err(|e| format!("bad width: {e}"))?;
+    let h: u32 = token()?.parse().map_err(|e| format!("bad height: {e}"))?;
+    let scale: f32 = token()?.parse().map_err(|e| format!("bad scale: {e}"))?;
+    if scale == 0.0 || !scale.is_finite() {
+        return Err(format!("bad scale {scale}"));
+    }
+    // Exactly one whitespace byte separates the header from the data.
+    if pos >= bytes.len() || !bytes[pos].is_ascii_whitespace() {
+        return Err("no whitespace after the header".into());
+    }
+    let data = &bytes[pos + 1..];
+    let n = w as usize * h as usize;
+    let need = n * channels * 4;
+    if data.len() != need {
+        return Err(format!(
+            "{w}x{h} with {channels} channel(s) needs {need} data bytes, found {}",
+            data.len()
+        ));
+    }
+    let little = scale < 0.0;
+    let mut floats = data.chunks_exact(4).map(|b| {
+        let b = [b[0], b[1], b[2], b[3]];
+        if little {
+            f32::from_le_bytes(b)
+        } else {
+            f32::from_be_bytes(b)
+        }
+    });
+    let (wu, hu) = (w as usize, h as usize);
+    let mut pixels = vec![Vec3::ZERO; n];
+    for y in (0..hu).rev() {
+        for x in 0..wu {
+            let p = &mut pixels[y * wu + x];
+            *p = if channels == 1 {
+                Vec3::splat(floats.next().unwrap_or(0.0))
+            } else {
+                let r = floats.next().unwrap_or(0.0);
+                let g = floats.next().unwrap_or(0.0);
+                let b = floats.next().unwrap_or(0.0);
+                Vec3::new(r, g, b)
+            };
+        }
+    }
+    Ok((w, h, pixels))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantize_known_values() {
+        use Encoding::*;
+        assert_eq!(quantize(0.0, Linear), 0);
+        assert_eq!(quantize(1.0, Linear), 255);
+        assert_eq!(quantize(0.5, Linear), 128); // 127.5 rounds up
+        assert_eq!(quantize(1.0 / 255.0, Linear), 1);
+        assert_eq!(quantize(0.499 / 255.0, Linear), 0);
+        assert_eq!(quantize(-3.0, Linear), 0);
+        assert_eq!(quantize(7.0, Linear), 255);
+        assert_eq!(quantize(f32::NAN, Linear), 0);
+        assert_eq!(quantize(f32::NAN, Srgb), 0);
+        // sRGB: 1.055 * 0.5^(1/2.4) - 0.055 = 0.735357 -> 187.52 -> 188.
+        assert_eq!(quantize(0.5, Srgb), 188);
+        assert_eq!(quantize(1.0, Srgb), 255);
+        // Linear segment: 12.92 * 0.002 * 255 = 6.59 -> 7.
+        assert_eq!(quantize(0.002, Srgb), 7);
+    }
+
+    #[test]
+    fn formats_by_extension() {
+        assert_eq!(ImageFormat::from_path(Path::new("a/b.PNG")).unwrap(), ImageFormat::Png);
+        assert_eq!(ImageFormat::from_path(Path::new("x.Exr")).unwrap(), ImageFormat::Exr);
+        let e = ImageFormat::from_path(Path::new("x.jpg")).unwrap_err().to_string();
+        assert!(e.contains("'.jpg'") && e.contains(".pfm") && e.contains("x.jpg"), "{e}");
+        assert!(ImageFormat::from_path(Path::new("noext")).is_err());
+    }
+
+    #[test]
+    fn aov_from_str() {
+        assert_eq!("depth".parse::<Aov>().unwrap(), Aov::Depth);
+        assert_eq!("Normal".parse::<Aov>().unwrap(), Aov::Normal);
+        assert!("albedo".parse::<Aov>().is_err());
+    }
+
+    #[test]
+    fn pfm_parser_rejects_truncation() {
+        assert!(parse_pfm(b"PF\n2 2\n-1.0\n\0\0\0\0").is_err());
+        assert!(parse_pfm(b"P6\n1 1\n255\n").is_err());
+        // Big-endian, one channel.
+        let mut b = b"Pf\n1 1\n1.0\n".to_vec();
+        b.extend(2.5f32.to_be_bytes());
+        assert_eq!(parse_pfm(&b).unwrap().2, vec![Vec3::splat(2.5)]);
+    }
+}

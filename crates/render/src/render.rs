@@ -1,0 +1,121 @@
+//! The parallel pixel loop.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use glam::Vec3;
+use rayon::prelude::*;
+use whitted_shade::{RayStats, Tracer};
+
+use crate::sampling::pixel_offsets;
+use crate::{CameraRays, Framebuffer, RenderError};
+
+/// How to run a render.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RenderOptions {
+    /// Samples per pixel, at least 1 (0 is [`RenderError::NoSamples`]); the pattern is
+    /// [`pixel_offsets`].
+    pub samples: u32,
+    /// Worker threads: `None` uses rayon's global pool (all cores); `Some(n)` builds a local
+    /// pool of `n` threads for this render (`Some(0)` lets rayon choose, as for `None`).
+    pub threads: Option<usize>,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            samples: 1,
+            threads: None,
+        }
+    }
+}
+
+/// Renders a `width` x `height` image: each pixel traces its [`RenderOptions::samples`] eye
+/// rays through `camera` with `tracer`.
+///
+/// * **Colour** is the mean of the samples' colours (summed in sample order, divided by N).
+/// * **Depth and normal** AOVs come from the FIRST sample of the pattern: the pixel centre for
+///   N = 1 and for every non-square N; the top-left grid cell for square N > 1. (Averaging
+///   depths or normals across a silhouette would invent values no surface has.)
+/// * **Parallelism**: rows are traced in parallel with rayon. Every pixel depends only on its
+///   own samples and the ray counts are integer sums, so the framebuffer and the stats are
+///   bit-identical whatever the thread count.
+/// * **Progress**: `progress(rows_done, total_rows)` is called once per finished row, from
+///   the worker threads; calls from different threads may arrive slightly out of order.
+/// * **Cancellation**: `cancel` is polled before every row; once it is true no new row starts
+///   and the result is [`RenderError::Cancelled`].
+///
+/// Allocation happens once per render (framebuffer, sample pattern), never per pixel.
+pub fn render<F: Fn(u64, u64) + Sync>(
+    tracer: &Tracer,
+    camera: &CameraRays,
+    width: u32,
+    height: u32,
+    options: &RenderOptions,
+    cancel: &AtomicBool,
+    progress: F,
+) -> Result<(Framebuffer, RayStats), RenderError> {
+    if options.samples == 0 {
+        return Err(RenderError::NoSamples);
+    }
+    let mut fb = Framebuffer::new(width, height)?;
+    let run = |fb: &mut Framebuffer| {
+        render_rows(tracer, camera, fb, options.samples, cancel, &progress)
+    };
+    let stats = match options.threads {
+        None => run(&mut fb)?,
+        Some(threads) => rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|source| RenderError::ThreadPool { threads, source })?
+            .install(|| run(&mut fb))?,
+    };
+    Ok((fb, stats))
+}
+
+fn render_rows<F: Fn(u64, u64) + Sync>(
+    tracer: &Tracer,
+    camera: &CameraRays,
+    fb: &mut Framebuffer,
+    samples: u32,
+    cancel: &AtomicBool,
+    progress: &F,
+) -> Result<RayStats, RenderError> {
+    let offsets = pixel_offsets(samples);
+    let n = samples as f32;
+    let width = fb.width as usize;
+    let total = u64::from(fb.height);
+    let done = AtomicU64::new(0);
+    let rows = fb
+        .color
+        .par_chunks_mut(width)
+        .zip(fb.depth.par_chunks_mut(width))
+        .zip(fb.normal.par_chunks_mut(width))
+        .enumerate();
+    rows.map(|(y, ((color, depth), normal))| {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(RenderError::Cancelled);
+        }
+        let mut stats = RayStats::default();
+        let yf = y as f32;
+        for x in 0..width {
+            let xf = x as f32;
+            let mut sum = Vec3::ZERO;
+            for (k, o) in offsets.iter().enumerate() {
+                let ray = camera.ray(xf + o.x, yf + o.y);
+                let s = tracer.trace_primary(&ray, &mut stats);
+                sum += s.color;
+                if k == 0 {
+                    depth[x] = s.depth;
+                    normal[x] = s.normal;
+                }
+            }
+            color[x] = if samples == 1 { sum } else { sum / n };
+        }
+        progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+        Ok(stats)
+    })
+    .try_reduce(RayStats::default, |mut a, b| {
+        a.add(&b);
+        Ok(a)
+    })
+}
