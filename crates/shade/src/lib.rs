@@ -1,0 +1,42 @@
+//! The shading half of whitted: the OpenGL fixed-function reflection model, the flat, Gouraud
+//! and Phong shading modes, and shadow rays.
+//!
+//! [`Tracer`] owns the scene's BVH (from `whitted-accel`) and answers one question: what colour
+//! does this eye ray see? [`reflection::evaluate`] is the model itself, pure arithmetic, usable
+//! on its own.
+//!
+//! ```
+//! use whitted_shade::{RayStats, Tracer};
+//! use whitted_accel::{BuildOptions, Ray};
+//!
+//! let scene = whitted_scene::default_scene();
+//! let tracer = Tracer::new(&scene, &BuildOptions::default()).unwrap();
+//! let mut stats = RayStats::default();
+//! let eye = scene.camera.eye;
+//! let sample = tracer.trace_primary(&Ray::new(eye, -eye.normalize(), 0.0, f32::INFINITY), &mut stats);
+//! assert!(sample.depth > 0.0 && sample.color.max_element() <= 1.0);
+//! assert_eq!(stats.eye_hits, 1);
+//! ```
+
+pub mod light;
+pub mod offset;
+pub mod reflection;
+mod stats;
+mod tracer;
+
+pub use stats::RayStats;
+pub use tracer::{Sample, Tracer};
+
+/// Why a scene cannot be traced.
+#[derive(Debug, thiserror::Error)]
+pub enum ShadeError {
+    /// An object's geometry was rejected by the BVH builder.
+    #[error("object {object}: {source}")]
+    Geometry {
+        /// Index of the object in the scene.
+        object: usize,
+        /// What was wrong.
+        #[source]
+        source: whitted_accel::AccelError,
+    },
+}

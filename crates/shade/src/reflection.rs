@@ -1,0 +1,89 @@
+//! The local reflection model of the lecture, in OpenGL's form (OpenGL 2.1 spec, section 2.14.1):
+//!
+//! ```text
+//! I = e + ka*Ia_global
+//!     + sum over lights  f(d) * spot * ( ka*Ia_light + kd*Id*max(N.L, 0) + ks*Is*spec )
+//! spec = max(N.H, 0)^n  (Blinn, OpenGL)   or   max(R.V, 0)^n  (Phong),   0 where N.L <= 0
+//! ```
+//!
+//! This module is pure arithmetic: visibility is asked of a callback, so the same code serves
+//! the ray tracer (shadow rays), the Gouraud vertex cache and the tests.
+
+use crate::light::{LightSample, PreparedLight};
+use glam::Vec3;
+use whitted_scene::{Material, SpecularModel};
+
+/// The lighting-model switches the reflection model reads.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelParams {
+    /// Global ambient light.
+    pub global_ambient: Vec3,
+    /// Blinn or Phong specular.
+    pub specular: SpecularModel,
+}
+
+/// Evaluates the reflection model at one point, unclamped.
+///
+/// `normal` and `to_viewer` must be unit vectors. `visible(i, sample)` is asked only for lights
+/// with N.L > 0 that can add diffuse or specular light; returning false leaves that light's
+/// ambient term alone, as a blocked light contributes in whitted.
+#[inline]
+pub fn evaluate(
+    point: Vec3,
+    normal: Vec3,
+    to_viewer: Vec3,
+    material: &Material,
+    lights: &[PreparedLight],
+    params: &ModelParams,
+    mut visible: impl FnMut(usize, &LightSample) -> bool,
+) -> Vec3 {
+    let mut color = material.emission + material.ambient * params.global_ambient;
+    let has_specular = material.specular != Vec3::ZERO;
+    for (index, light) in lights.iter().enumerate() {
+        let Some(sample) = light.sample(point) else {
+            continue;
+        };
+        let mut term = material.ambient * light.ambient;
+        let n_dot_l = normal.dot(sample.to_light);
+        if n_dot_l > 0.0 && !light.is_ambient_only() && visible(index, &sample) {
+            term += material.diffuse * light.diffuse * n_dot_l;
+            if has_specular && light.specular != Vec3::ZERO {
+                let cosine = match params.specular {
+                    SpecularModel::Blinn => {
+                        let half = (sample.to_light + to_viewer).normalize_or_zero();
+                        normal.dot(half)
+                    }
+                    SpecularModel::Phong => {
+                        let reflected = 2.0 * n_dot_l * normal - sample.to_light;
+                        reflected.dot(to_viewer)
+                    }
+                };
+                let power = specular_power(cosine, material.shininess);
+                term += material.specular * light.specular * power;
+            }
+        }
+        color += sample.factor * term;
+    }
+    color
+}
+
+/// `max(cosine, 0)^shininess` with OpenGL's convention 0^0 = 1.
+#[inline]
+pub fn specular_power(cosine: f32, shininess: f32) -> f32 {
+    if shininess == 0.0 {
+        1.0
+    } else {
+        cosine.max(0.0).powf(shininess)
+    }
+}
+
+/// Clamps a colour to [0, 1] and maps NaN to 0, so nothing non-finite leaves the shader.
+#[inline]
+pub fn clamp_color(color: Vec3) -> Vec3 {
+    // f32::clamp propagates NaN; max/min with the NaN on the left return the other operand.
+    Vec3::new(
+        color.x.max(0.0).min(1.0),
+        color.y.max(0.0).min(1.0),
+        color.z.max(0.0).min(1.0),
+    )
+}

@@ -1,0 +1,34 @@
+//! Ray counters, kept per worker and summed exactly.
+
+/// How many rays of each kind were cast, in the SPD's sense: every ray cast counts, whether it hit
+/// or not.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RayStats {
+    /// Eye (primary) rays cast.
+    pub eye: u64,
+    /// Eye rays that hit something.
+    pub eye_hits: u64,
+    /// Shadow rays cast.
+    pub shadow: u64,
+    /// Reflection rays cast.
+    pub reflection: u64,
+    /// Refraction rays cast.
+    pub refraction: u64,
+}
+
+impl RayStats {
+    /// Adds `other`'s counts to these.
+    #[inline]
+    pub fn add(&mut self, other: &RayStats) {
+        self.eye += other.eye;
+        self.eye_hits += other.eye_hits;
+        self.shadow += other.shadow;
+        self.reflection += other.reflection;
+        self.refraction += other.refraction;
+    }
+
+    /// All rays cast, of every kind.
+    pub fn total(&self) -> u64 {
+        self.eye + self.shadow + self.reflection + self.refraction
+    }
+}
