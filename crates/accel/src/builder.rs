@@ -1,0 +1,246 @@
+//! Collecting geometry and building an [`Accel`].
+
+use std::str::FromStr;
+
+use glam::Vec3;
+use obvhs::{aabb::Aabb, BvhBuildParams};
+
+use crate::{
+    accel::{Accel, TriangleInfo},
+    bvh,
+    error::AccelError,
+    sphere::Sphere,
+    triangle::Triangle,
+    GeomId,
+};
+
+/// How much effort the BVH build spends; maps to the obvhs `BvhBuildParams` preset of the
+/// same name. obvhs's spatial pre-splits (part of its slow presets) are not used: this crate
+/// builds over primitive boxes of mixed triangles and spheres.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum BuildPreset {
+    /// `BvhBuildParams::fastest_build` (one primitive per leaf, no reinsertion).
+    FastestBuild,
+    /// `BvhBuildParams::very_fast_build`.
+    VeryFastBuild,
+    /// `BvhBuildParams::fast_build`.
+    FastBuild,
+    /// `BvhBuildParams::medium_build`, the default.
+    #[default]
+    MediumBuild,
+    /// `BvhBuildParams::slow_build` (without pre-splits).
+    SlowBuild,
+    /// `BvhBuildParams::very_slow_build` (without pre-splits).
+    VerySlowBuild,
+}
+
+impl BuildPreset {
+    /// Every preset, fastest build first.
+    pub const ALL: [BuildPreset; 6] = [
+        BuildPreset::FastestBuild,
+        BuildPreset::VeryFastBuild,
+        BuildPreset::FastBuild,
+        BuildPreset::MediumBuild,
+        BuildPreset::SlowBuild,
+        BuildPreset::VerySlowBuild,
+    ];
+
+    /// The name [`FromStr`] accepts: `fastest`, `very_fast`, `fast`, `medium`, `slow`, `very_slow`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            BuildPreset::FastestBuild => "fastest",
+            BuildPreset::VeryFastBuild => "very_fast",
+            BuildPreset::FastBuild => "fast",
+            BuildPreset::MediumBuild => "medium",
+            BuildPreset::SlowBuild => "slow",
+            BuildPreset::VerySlowBuild => "very_slow",
+        }
+    }
+
+    pub(crate) fn params(self) -> BvhBuildParams {
+        let mut p = match self {
+            BuildPreset::FastestBuild => BvhBuildParams::fastest_build(),
+            BuildPreset::VeryFastBuild => BvhBuildParams::very_fast_build(),
+            BuildPreset::FastBuild => BvhBuildParams::fast_build(),
+            BuildPreset::MediumBuild => BvhBuildParams::medium_build(),
+            BuildPreset::SlowBuild => BvhBuildParams::slow_build(),
+            BuildPreset::VerySlowBuild => BvhBuildParams::very_slow_build(),
+        };
+        p.pre_split = false;
+        p
+    }
+}
+
+impl std::fmt::Display for BuildPreset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for BuildPreset {
+    type Err = AccelError;
+
+    /// Parses `fastest`, `very_fast`, `fast`, `medium`, `slow` or `very_slow`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        BuildPreset::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| AccelError::UnknownPreset { name: s.to_owned() })
+    }
+}
+
+/// Options of [`AccelBuilder::build`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BuildOptions {
+    /// The BVH build preset.
+    pub preset: BuildPreset,
+}
+
+/// Collects triangle meshes and spheres, then builds an [`Accel`].
+///
+/// Each `add_*` call returns the next [`GeomId`] (0, 1, 2, ... in call order).
+#[derive(Clone, Debug, Default)]
+pub struct AccelBuilder {
+    triangles: Vec<Triangle>,
+    triangle_info: Vec<TriangleInfo>,
+    spheres: Vec<Sphere>,
+    sphere_geom: Vec<GeomId>,
+    geom_count: u32,
+    force_fallback: bool,
+}
+
+/// Primitive counts must fit the 31-bit leaf counts and 32-bit indices of the BVH.
+const MAX_PRIMITIVES: usize = (u32::MAX >> 1) as usize;
+
+impl AccelBuilder {
+    /// An empty builder.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn next_geom(&mut self) -> Result<GeomId, AccelError> {
+        if self.geom_count == u32::MAX {
+            return Err(AccelError::TooManyPrimitives {
+                max: u32::MAX as usize,
+            });
+        }
+        let id = GeomId(self.geom_count);
+        self.geom_count += 1;
+        Ok(id)
+    }
+
+    fn check_room(&self, more: usize) -> Result<(), AccelError> {
+        if self.triangles.len() + self.spheres.len() + more > MAX_PRIMITIVES {
+            return Err(AccelError::TooManyPrimitives {
+                max: MAX_PRIMITIVES,
+            });
+        }
+        Ok(())
+    }
+
+    /// Adds a triangle mesh. `indices[i]` is triangle `i` (reported as [`Hit::prim`](crate::Hit)).
+    ///
+    /// Errors (nothing is added): a vertex index out of range, a non-finite position.
+    /// Degenerate (zero-area) triangles are skipped silently and are never hit.
+    pub fn add_triangles(
+        &mut self,
+        positions: &[Vec3],
+        indices: &[[u32; 3]],
+    ) -> Result<GeomId, AccelError> {
+        if let Some((vertex, &position)) =
+            positions.iter().enumerate().find(|(_, p)| !p.is_finite())
+        {
+            return Err(AccelError::NonFiniteVertex { vertex, position });
+        }
+        for (triangle, tri) in indices.iter().enumerate() {
+            if let Some(&index) = tri.iter().find(|&&i| i as usize >= positions.len()) {
+                return Err(AccelError::IndexOutOfRange {
+                    triangle,
+                    index,
+                    vertex_count: positions.len(),
+                });
+            }
+        }
+        if indices.len() > u32::MAX as usize {
+            return Err(AccelError::TooManyPrimitives {
+                max: u32::MAX as usize,
+            });
+        }
+        self.check_room(indices.len())?;
+        let geom = self.next_geom()?;
+        for (prim, tri) in indices.iter().enumerate() {
+            let t = Triangle {
+                v: tri.map(|i| positions[i as usize]),
+            };
+            if let Some(ng) = t.unit_normal() {
+                self.triangles.push(t);
+                self.triangle_info.push(TriangleInfo {
+                    geom,
+                    prim: prim as u32,
+                    ng,
+                });
+            }
+        }
+        Ok(geom)
+    }
+
+    /// Adds a sphere. Errors: a radius that is not positive and finite, a non-finite centre.
+    pub fn add_sphere(&mut self, center: Vec3, radius: f32) -> Result<GeomId, AccelError> {
+        if !(radius > 0.0 && radius.is_finite()) {
+            return Err(AccelError::InvalidRadius { radius });
+        }
+        if !center.is_finite() {
+            return Err(AccelError::NonFiniteCenter { center });
+        }
+        self.check_room(1)?;
+        let geom = self.next_geom()?;
+        self.spheres.push(Sphere { center, radius });
+        self.sphere_geom.push(geom);
+        Ok(geom)
+    }
+
+    /// Test hook: always use the median-split fallback builder.
+    #[cfg(test)]
+    pub(crate) fn force_fallback(mut self) -> Self {
+        self.force_fallback = true;
+        self
+    }
+
+    /// Builds the BVH. Zero primitives are fine: every ray misses.
+    pub fn build(self, options: &BuildOptions) -> Accel {
+        let to_aabb = |(min, max): (Vec3, Vec3)| Aabb::new(min.into(), max.into());
+        let aabbs: Vec<Aabb> = self
+            .triangles
+            .iter()
+            .map(|t| to_aabb(t.bounds()))
+            .chain(self.spheres.iter().map(|s| to_aabb(s.bounds())))
+            .collect();
+        let built = bvh::build(
+            &aabbs,
+            self.triangles.len(),
+            options.preset.params(),
+            self.force_fallback,
+        );
+        let triangles = built
+            .triangle_order
+            .iter()
+            .map(|&i| self.triangles[i as usize])
+            .collect();
+        let triangle_info = built
+            .triangle_order
+            .iter()
+            .map(|&i| self.triangle_info[i as usize])
+            .collect();
+        let spheres = built
+            .sphere_order
+            .iter()
+            .map(|&i| self.spheres[i as usize])
+            .collect();
+        let sphere_geom = built
+            .sphere_order
+            .iter()
+            .map(|&i| self.sphere_geom[i as usize])
+            .collect();
+        Accel::new(built.bvh, triangles, triangle_info, spheres, sphere_geom)
+    }
+}

@@ -1,0 +1,370 @@
+//! The BVH: built by obvhs (PLOC + reinsertion + leaf collapse into a binary `Bvh2`),
+//! converted to our own compact node array, and traversed by our own robust stack loop.
+//!
+//! Node layout (32 bytes, one half cache line): bounds plus two words. Inner node: `meta == 0`
+//! and its children are `nodes[index]` and `nodes[index + 1]`. Leaf: `meta` holds the
+//! primitive count (bit 31 set for a sphere leaf) and `index` the first primitive in the
+//! triangle or sphere array, which are stored in leaf order (no index indirection). obvhs
+//! leaves holding both kinds become an inner node over one triangle leaf and one sphere leaf.
+//!
+//! Children always come after their parent in the array, which makes the depth and the
+//! bounds refit simple forward/backward passes.
+
+use std::time::Duration;
+
+use obvhs::{
+    aabb::Aabb,
+    bvh2::{builder::build_bvh2, node::Bvh2Node, Bvh2},
+    BvhBuildParams,
+};
+
+use crate::ray::PreparedRay;
+
+/// Entries of the fixed traversal stack. A tree of depth `D` (root = 1) needs at most
+/// `D - 1` entries with near-first ordering; the build guarantees `D <= MAX_DEPTH`.
+pub(crate) const STACK_SIZE: usize = 64;
+/// Deepest tree the traversal accepts; deeper obvhs trees are replaced by a median split.
+pub(crate) const MAX_DEPTH: usize = STACK_SIZE;
+/// Largest leaf of the median-split fallback.
+const FALLBACK_LEAF_SIZE: usize = 4;
+const SPHERE_LEAF: u32 = 1 << 31;
+
+/// pbrt's `gamma(n) = n eps / (1 - n eps)` with `eps = 2^-24`.
+const fn gamma(n: f32) -> f32 {
+    let eps = f32::EPSILON * 0.5;
+    n * eps / (1.0 - n * eps)
+}
+/// Exit distances of a slab are widened by this factor (pbrt-v4, `Bounds3::IntersectP`),
+/// which bounds the rounding of `(plane - origin) * inv_dir`.
+const SLAB_WIDEN: f32 = 1.0 + 2.0 * gamma(3.0);
+
+/// A BVH node, see the module doc.
+#[repr(C, align(32))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Node {
+    pub min: [f32; 3],
+    pub meta: u32,
+    pub max: [f32; 3],
+    pub index: u32,
+}
+
+impl Node {
+    #[inline(always)]
+    pub fn is_leaf(&self) -> bool {
+        self.meta != 0
+    }
+    #[inline(always)]
+    pub fn is_sphere_leaf(&self) -> bool {
+        self.meta & SPHERE_LEAF != 0
+    }
+    #[inline(always)]
+    pub fn prim_count(&self) -> usize {
+        (self.meta & !SPHERE_LEAF) as usize
+    }
+    fn half_area(&self) -> f32 {
+        let e = [
+            self.max[0] - self.min[0],
+            self.max[1] - self.min[1],
+            self.max[2] - self.min[2],
+        ];
+        e[0] * e[1] + e[1] * e[2] + e[2] * e[0]
+    }
+
+    /// Conservative slab test. Returns the entry distance if the ray's `[tmin, tmax]`
+    /// overlaps the box. Zero direction components have `inv_dir = +inf`; `0 * inf = NaN`
+    /// arises only when the origin lies on a slab plane, and the NaN-ignoring folds below
+    /// then treat that slab as unbounded, so an axis-parallel ray on a box face is kept.
+    #[inline(always)]
+    fn intersect(&self, ray: &PreparedRay, tmax: f32) -> Option<f32> {
+        let o = ray.origin.to_array();
+        let mut t_near = ray.tmin;
+        let mut t_far = f32::INFINITY;
+        for k in 0..3 {
+            let (near, far) = if ray.dir_neg[k] {
+                (self.max[k], self.min[k])
+            } else {
+                (self.min[k], self.max[k])
+            };
+            let tn = (near - o[k]) * ray.inv_dir[k];
+            let tf = (far - o[k]) * ray.inv_dir[k];
+            // `x > acc` / `x < acc` are false for NaN: the accumulator is kept.
+            t_near = if tn > t_near { tn } else { t_near };
+            t_far = if tf < t_far { tf } else { t_far };
+        }
+        let t_far = t_far * SLAB_WIDEN;
+        let t_far = if tmax < t_far { tmax } else { t_far };
+        (t_near <= t_far).then_some(t_near)
+    }
+}
+
+/// The converted tree plus the leaf order of the primitives.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Bvh {
+    pub nodes: Vec<Node>,
+    pub depth: usize,
+    pub sah_cost: f32,
+    /// Whether the median-split fallback replaced a too-deep obvhs tree.
+    pub used_fallback: bool,
+}
+
+/// Result of [`build`]: the tree and, for each kind, the original primitive index of each
+/// slot in leaf order.
+pub(crate) struct Built {
+    pub bvh: Bvh,
+    pub triangle_order: Vec<u32>,
+    pub sphere_order: Vec<u32>,
+}
+
+/// Builds over `aabbs`, whose first `triangle_count` entries are triangles and the rest spheres.
+pub(crate) fn build(
+    aabbs: &[Aabb],
+    triangle_count: usize,
+    params: BvhBuildParams,
+    force_fallback: bool,
+) -> Built {
+    if aabbs.is_empty() {
+        return Built {
+            bvh: Bvh::default(),
+            triangle_order: Vec::new(),
+            sphere_order: Vec::new(),
+        };
+    }
+    if !force_fallback {
+        let bvh2 = build_bvh2(aabbs, params, &mut Duration::default());
+        let built = convert(&bvh2, aabbs, triangle_count);
+        if built.bvh.depth <= MAX_DEPTH {
+            return built;
+        }
+    }
+    let bvh2 = median_split_bvh2(aabbs);
+    let mut built = convert(&bvh2, aabbs, triangle_count);
+    built.bvh.used_fallback = true;
+    assert!(built.bvh.depth <= MAX_DEPTH, "median split BVH too deep");
+    built
+}
+
+fn bounds_node(aabb: &Aabb, meta: u32, index: u32) -> Node {
+    Node {
+        min: aabb.min.to_array(),
+        meta,
+        max: aabb.max.to_array(),
+        index,
+    }
+}
+
+fn union_of(aabbs: &[Aabb], prims: impl Iterator<Item = u32>) -> Aabb {
+    let mut b = Aabb::empty();
+    for p in prims {
+        b = b.union(&aabbs[p as usize]);
+    }
+    b
+}
+
+/// Converts an obvhs `Bvh2` into our node array, splitting mixed leaves and refitting every
+/// box from the primitive bounds (so containment never depends on the builder).
+fn convert(bvh2: &Bvh2, aabbs: &[Aabb], triangle_count: usize) -> Built {
+    let mut nodes = vec![Node::default()];
+    let mut triangle_order = Vec::new();
+    let mut sphere_order = Vec::new();
+    let mut work = vec![(0usize, 0usize)];
+    let leaf = |prims: &[u32], sphere: bool, tri_order: &mut Vec<u32>, sph_order: &mut Vec<u32>| {
+        let order = if sphere { sph_order } else { tri_order };
+        let first = order.len() as u32;
+        order.extend(
+            prims
+                .iter()
+                .map(|&p| if sphere { p - triangle_count as u32 } else { p }),
+        );
+        let meta = prims.len() as u32 | if sphere { SPHERE_LEAF } else { 0 };
+        bounds_node(&union_of(aabbs, prims.iter().copied()), meta, first)
+    };
+    while let Some((src, dst)) = work.pop() {
+        let n: &Bvh2Node = &bvh2.nodes[src];
+        if n.is_leaf() {
+            let range = n.first_index as usize..(n.first_index + n.prim_count) as usize;
+            let prims = &bvh2.primitive_indices[range];
+            let (tris, sphs): (Vec<u32>, Vec<u32>) =
+                prims.iter().partition(|&&p| (p as usize) < triangle_count);
+            if !tris.is_empty() && !sphs.is_empty() {
+                let c = nodes.len();
+                let a = leaf(&tris, false, &mut triangle_order, &mut sphere_order);
+                let b = leaf(&sphs, true, &mut triangle_order, &mut sphere_order);
+                nodes.push(a);
+                nodes.push(b);
+                nodes[dst] = bounds_node(&Aabb::empty(), 0, c as u32);
+            } else {
+                nodes[dst] = leaf(
+                    prims,
+                    !sphs.is_empty(),
+                    &mut triangle_order,
+                    &mut sphere_order,
+                );
+            }
+        } else {
+            let c = nodes.len();
+            nodes.push(Node::default());
+            nodes.push(Node::default());
+            nodes[dst] = bounds_node(&Aabb::empty(), 0, c as u32);
+            // Pop the left child first, so siblings' subtrees stay roughly contiguous.
+            work.push((n.first_index as usize + 1, c + 1));
+            work.push((n.first_index as usize, c));
+        }
+    }
+    // Refit inner boxes bottom-up (children come after parents).
+    for i in (0..nodes.len()).rev() {
+        if !nodes[i].is_leaf() {
+            let (l, r) = (nodes[i].index as usize, nodes[i].index as usize + 1);
+            for k in 0..3 {
+                nodes[i].min[k] = nodes[l].min[k].min(nodes[r].min[k]);
+                nodes[i].max[k] = nodes[l].max[k].max(nodes[r].max[k]);
+            }
+        }
+    }
+    let depth = tree_depth(&nodes);
+    let sah_cost = sah_cost(&nodes);
+    Built {
+        bvh: Bvh {
+            nodes,
+            depth,
+            sah_cost,
+            used_fallback: false,
+        },
+        triangle_order,
+        sphere_order,
+    }
+}
+
+/// Maximum depth (root = 1).
+fn tree_depth(nodes: &[Node]) -> usize {
+    let mut depth = vec![0usize; nodes.len()];
+    depth[0] = 1;
+    let mut max = 1;
+    for i in 0..nodes.len() {
+        max = max.max(depth[i]);
+        if !nodes[i].is_leaf() {
+            let c = nodes[i].index as usize;
+            depth[c] = depth[i] + 1;
+            depth[c + 1] = depth[i] + 1;
+        }
+    }
+    max
+}
+
+/// SAH cost with traversal and intersection costs 1:
+/// `sum_inner A(n)/A(root) + sum_leaf A(n)/A(root) * prims(n)` (half areas).
+fn sah_cost(nodes: &[Node]) -> f32 {
+    let root = nodes[0].half_area();
+    let inv = if root > 0.0 { 1.0 / root } else { 0.0 };
+    let mut cost = 0.0f64;
+    for n in nodes {
+        let w = if n.is_leaf() {
+            n.prim_count() as f64
+        } else {
+            1.0
+        };
+        let a = if root > 0.0 {
+            (n.half_area() * inv) as f64
+        } else {
+            1.0
+        };
+        cost += w * a;
+    }
+    cost as f32
+}
+
+/// Object-median split on the largest centroid axis: depth <= ceil(log2(n)) + 1, whatever
+/// the input. Used only when obvhs produced a tree deeper than [`MAX_DEPTH`].
+fn median_split_bvh2(aabbs: &[Aabb]) -> Bvh2 {
+    let mut indices: Vec<u32> = (0..aabbs.len() as u32).collect();
+    let mut nodes = vec![Bvh2Node::default()];
+    let mut work = vec![(0usize, 0usize, aabbs.len())];
+    let centroid = |i: u32| aabbs[i as usize].center();
+    while let Some((slot, start, end)) = work.pop() {
+        let aabb = union_of(aabbs, indices[start..end].iter().copied());
+        if end - start <= FALLBACK_LEAF_SIZE {
+            nodes[slot] = Bvh2Node::new(aabb, (end - start) as u32, start as u32);
+            continue;
+        }
+        let mut cb = Aabb::empty();
+        for &i in &indices[start..end] {
+            cb.extend(centroid(i));
+        }
+        let axis = cb.largest_axis();
+        let mid = (start + end) / 2;
+        indices[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
+            centroid(a)[axis].total_cmp(&centroid(b)[axis])
+        });
+        let c = nodes.len();
+        nodes.push(Bvh2Node::default());
+        nodes.push(Bvh2Node::default());
+        nodes[slot] = Bvh2Node::new(aabb, 0, c as u32);
+        work.push((c, start, mid));
+        work.push((c + 1, mid, end));
+    }
+    Bvh2 {
+        nodes,
+        primitive_indices: indices,
+        ..Default::default()
+    }
+}
+
+impl Bvh {
+    /// Near-child-first stack traversal. `leaf(node, &mut tmax)` tests the primitives of a
+    /// leaf, may lower `tmax`, and returns `true` to stop (any-hit queries).
+    #[inline(always)]
+    pub fn traverse<F: FnMut(&Node, &mut f32) -> bool>(&self, ray: &PreparedRay, mut leaf: F) {
+        let nodes = &self.nodes[..];
+        let Some(root) = nodes.first() else {
+            return;
+        };
+        let mut tmax = ray.tmax;
+        if root.intersect(ray, tmax).is_none() {
+            return;
+        }
+        let mut stack = [(0u32, 0.0f32); STACK_SIZE];
+        let mut sp = 0usize;
+        let mut current = 0usize;
+        loop {
+            let node = &nodes[current];
+            if node.is_leaf() {
+                if leaf(node, &mut tmax) {
+                    return;
+                }
+            } else {
+                let l = node.index as usize;
+                let tl = nodes[l].intersect(ray, tmax);
+                let tr = nodes[l + 1].intersect(ray, tmax);
+                match (tl, tr) {
+                    (Some(a), Some(b)) => {
+                        let (near, far, t_far) = if a <= b { (l, l + 1, b) } else { (l + 1, l, a) };
+                        stack[sp] = (far as u32, t_far);
+                        sp += 1;
+                        current = near;
+                        continue;
+                    }
+                    (Some(_), None) => {
+                        current = l;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        current = l + 1;
+                        continue;
+                    }
+                    (None, None) => {}
+                }
+            }
+            // Pop the next subtree still in reach.
+            loop {
+                if sp == 0 {
+                    return;
+                }
+                sp -= 1;
+                let (i, t) = stack[sp];
+                if t <= tmax {
+                    current = i as usize;
+                    break;
+                }
+            }
+        }
+    }
+}

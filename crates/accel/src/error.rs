@@ -1,0 +1,57 @@
+//! The errors reported while building an acceleration structure.
+
+use glam::Vec3;
+
+/// An error found while adding geometry to an [`AccelBuilder`](crate::AccelBuilder) or
+/// while parsing a [`BuildPreset`](crate::BuildPreset) name.
+///
+/// A failed `add_*` call adds nothing: the builder stays as it was.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum AccelError {
+    /// A triangle refers to a vertex that the position buffer does not have.
+    #[error(
+        "triangle {triangle} has vertex index {index} but the mesh has {vertex_count} vertices"
+    )]
+    IndexOutOfRange {
+        /// Index of the offending triangle in the mesh's index buffer.
+        triangle: usize,
+        /// The out-of-range vertex index.
+        index: u32,
+        /// Number of vertices in the position buffer.
+        vertex_count: usize,
+    },
+    /// A vertex position has a NaN or infinite coordinate.
+    #[error("vertex {vertex} is not finite: {position:?}")]
+    NonFiniteVertex {
+        /// Index of the vertex in the position buffer.
+        vertex: usize,
+        /// Its position.
+        position: Vec3,
+    },
+    /// A sphere radius that is not a positive finite number.
+    #[error("sphere radius must be positive and finite, got {radius}")]
+    InvalidRadius {
+        /// The rejected radius.
+        radius: f32,
+    },
+    /// A sphere centre with a NaN or infinite coordinate.
+    #[error("sphere centre is not finite: {center:?}")]
+    NonFiniteCenter {
+        /// The rejected centre.
+        center: Vec3,
+    },
+    /// More primitives (or geometries) than the 32-bit indices of the BVH can address.
+    #[error("too many primitives or geometries: at most {max} are supported")]
+    TooManyPrimitives {
+        /// The supported maximum.
+        max: usize,
+    },
+    /// An unknown [`BuildPreset`](crate::BuildPreset) name.
+    #[error(
+        "unknown BVH build preset {name:?}; valid presets are: fastest, very_fast, fast, medium, slow, very_slow"
+    )]
+    UnknownPreset {
+        /// The name that was not recognised.
+        name: String,
+    },
+}

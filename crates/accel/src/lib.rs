@@ -1,0 +1,97 @@
+//! Geometry, the BVH and the two ray queries of the whitted ray tracer.
+//!
+//! Triangle meshes and spheres go into an [`AccelBuilder`]; [`AccelBuilder::build`] makes an
+//! [`Accel`] (a BVH built with [obvhs]) that answers [`Accel::closest_hit`] and
+//! [`Accel::occluded`]. The crate knows nothing of materials or lights.
+//!
+//! ```
+//! use glam::Vec3;
+//! use whitted_accel::{AccelBuilder, BuildOptions, GeomId, Ray};
+//!
+//! let mut builder = AccelBuilder::new();
+//! let tri = builder
+//!     .add_triangles(
+//!         &[Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.0)],
+//!         &[[0, 1, 2]],
+//!     )
+//!     .unwrap();
+//! let ball = builder.add_sphere(Vec3::new(0.0, 0.0, -5.0), 1.0).unwrap();
+//! let accel = builder.build(&BuildOptions::default());
+//!
+//! let ray = Ray::new(Vec3::new(0.0, 0.0, 3.0), Vec3::new(0.0, 0.0, -1.0), 0.0, f32::INFINITY);
+//! let hit = accel.closest_hit(&ray).unwrap();
+//! assert_eq!((hit.geom, hit.t), (tri, 3.0));
+//! assert_eq!(hit.ng, Vec3::Z); // geometric normal, not flipped toward the ray
+//!
+//! // Behind the triangle: only the sphere.
+//! let ray = Ray::new(Vec3::new(0.0, 0.0, -1.0), Vec3::new(0.0, 0.0, -1.0), 0.0, f32::INFINITY);
+//! let hit = accel.closest_hit(&ray).unwrap();
+//! assert_eq!((hit.geom, hit.t, hit.ng), (ball, 3.0, Vec3::Z));
+//! assert!(!accel.occluded(&Ray::new(ray.origin, ray.dir, 0.0, 2.5)));
+//! # let _ = GeomId(0);
+//! ```
+//!
+//! # Robustness
+//!
+//! - Triangles: the watertight test of Woop, Benthin and Wald (JCGT 2(1), 2013), two-sided,
+//!   with the f64 fallback for edge functions that are exactly 0.
+//! - Spheres: the discriminant and roots of pbrt-v4 / Ray Tracing Gems ch. 7.
+//! - Traversal (our own, over obvhs's `Bvh2` converted to 32-byte nodes): conservative slab
+//!   test (exit distances widened by `1 + 2 gamma(3)`, as pbrt-v4), `tmin` honoured, no
+//!   scale-dependent epsilon, zero direction components (`inv = +inf`, the `0 * inf = NaN`
+//!   of a ray in a slab plane treated as "inside"), `-0.0` normalised to `+0.0`.
+//! - The traversal stack is a fixed array of 64 entries. The build measures the tree depth;
+//!   if obvhs produces a tree deeper than 64 (possible on degenerate inputs), it is replaced
+//!   by an object-median split whose depth is at most `ceil(log2 n) + 2`.
+//!
+//! # Measurements
+//!
+//! (to be filled in)
+
+mod accel;
+mod builder;
+mod bvh;
+mod error;
+mod ray;
+mod sphere;
+mod triangle;
+
+pub use accel::{Accel, BvhStats};
+pub use builder::{AccelBuilder, BuildOptions, BuildPreset};
+pub use error::AccelError;
+pub use ray::Ray;
+
+use glam::Vec3;
+
+/// Identifies one `add_*` call: the index in the order of the calls (0, 1, ...).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct GeomId(pub u32);
+
+/// A ray hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Distance along the ray, in units of `ray.dir`.
+    pub t: f32,
+    /// The geometry hit.
+    pub geom: GeomId,
+    /// Triangle index within its mesh's index buffer; 0 for a sphere.
+    pub prim: u32,
+    /// Barycentric weight of `v1`: `p = v0*(1-u-v) + v1*u + v2*v`. 0 for spheres.
+    pub u: f32,
+    /// Barycentric weight of `v2`. 0 for spheres.
+    pub v: f32,
+    /// Unit geometric normal. Triangles: `normalize((v1-v0) x (v2-v0))`, not flipped toward
+    /// the ray (the caller decides facing). Spheres: outward `(p - c) / r`.
+    pub ng: Vec3,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn accel_is_send_sync() {
+        fn check<T: Send + Sync>() {}
+        check::<Accel>();
+    }
+}

@@ -1,0 +1,146 @@
+//! Rays, and the per-ray constants the traversal and the primitive tests share.
+
+use glam::Vec3;
+
+/// A ray `origin + t * dir` restricted to `t` in `[tmin, tmax]`.
+///
+/// `dir` need not be unit length; `t` is measured in units of `dir`. Build rays with
+/// [`Ray::new`], which turns `-0.0` direction components into `+0.0`. (The queries normalise
+/// the sign of zero again themselves, so a ray built as a struct literal is also safe.)
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    /// Where the ray starts (at `t = 0`).
+    pub origin: Vec3,
+    /// The direction; any non-zero finite vector.
+    pub dir: Vec3,
+    /// Smallest accepted hit distance.
+    pub tmin: f32,
+    /// Largest accepted hit distance (may be `f32::INFINITY`).
+    pub tmax: f32,
+}
+
+impl Ray {
+    /// Creates a ray, normalising the sign of zero direction components (`-0.0 -> +0.0`).
+    #[inline]
+    pub fn new(origin: Vec3, dir: Vec3, tmin: f32, tmax: f32) -> Ray {
+        Ray {
+            origin,
+            dir: positive_zero(dir),
+            tmin,
+            tmax,
+        }
+    }
+
+    /// The point at distance `t` along the ray: `origin + t * dir`.
+    #[inline]
+    pub fn at(&self, t: f32) -> Vec3 {
+        self.origin + t * self.dir
+    }
+}
+
+/// `-0.0 + 0.0 == +0.0` in round-to-nearest, and every other value is unchanged.
+/// (The compiler may not fold `x + 0.0` away, precisely because of `-0.0`.)
+#[inline(always)]
+pub(crate) fn positive_zero(v: Vec3) -> Vec3 {
+    v + Vec3::ZERO
+}
+
+/// The constants of one query: inverse direction for the slab test and the axis
+/// permutation and shear of the watertight triangle test.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PreparedRay {
+    pub origin: Vec3,
+    pub dir: Vec3,
+    /// `1 / dir` per axis; `+inf` for zero components (their sign is normalised to `+0`).
+    pub inv_dir: [f32; 3],
+    /// Per axis: is the direction negative, so the slab is entered through its max plane?
+    pub dir_neg: [bool; 3],
+    /// Axis permutation of Woop et al.: `kz` is the dominant direction axis.
+    pub kx: usize,
+    pub ky: usize,
+    pub kz: usize,
+    /// Shear constants of Woop et al.
+    pub sx: f32,
+    pub sy: f32,
+    pub sz: f32,
+    pub tmin: f32,
+    /// `min(ray.tmax, f32::MAX)`: a finite bound makes slabs "hit at +inf" miss.
+    pub tmax: f32,
+}
+
+impl PreparedRay {
+    /// `None` for rays that cannot hit anything: zero, NaN or infinite direction or origin,
+    /// NaN bounds or an empty interval.
+    #[inline(always)]
+    pub fn new(ray: &Ray) -> Option<PreparedRay> {
+        let dir = positive_zero(ray.dir);
+        let origin = ray.origin;
+        let tmax = ray.tmax.min(f32::MAX);
+        // NaN tmin/tmax fail these comparisons.
+        let valid = dir.is_finite()
+            && dir != Vec3::ZERO
+            && origin.is_finite()
+            && ray.tmin <= tmax
+            && ray.tmin == ray.tmin
+            && tmax == tmax;
+        if !valid {
+            return None;
+        }
+        let d = dir.to_array();
+        let inv_dir = [1.0 / d[0], 1.0 / d[1], 1.0 / d[2]];
+        let dir_neg = [d[0] < 0.0, d[1] < 0.0, d[2] < 0.0];
+        let abs = dir.abs();
+        let kz = if abs.x >= abs.y && abs.x >= abs.z {
+            0
+        } else if abs.y >= abs.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = (kz + 1) % 3;
+        let mut ky = (kx + 1) % 3;
+        // Keep the winding (sign of det) independent of the direction's sign.
+        if d[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        Some(PreparedRay {
+            origin,
+            dir,
+            inv_dir,
+            dir_neg,
+            kx,
+            ky,
+            kz,
+            sx: d[kx] / d[kz],
+            sy: d[ky] / d[kz],
+            sz: 1.0 / d[kz],
+            tmin: ray.tmin,
+            tmax,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn new_turns_negative_zero_positive() {
+        let r = Ray::new(Vec3::ZERO, Vec3::new(-0.0, 0.0, -1.0), 0.0, 1.0);
+        assert!(r.dir.x.is_sign_positive());
+        assert!(r.dir.y.is_sign_positive());
+        assert_eq!(r.dir.z, -1.0);
+    }
+
+    #[test]
+    fn prepared_rejects_bad_rays() {
+        let o = Vec3::ZERO;
+        assert!(PreparedRay::new(&Ray::new(o, Vec3::ZERO, 0.0, 1.0)).is_none());
+        assert!(PreparedRay::new(&Ray::new(o, Vec3::X, 2.0, 1.0)).is_none());
+        assert!(PreparedRay::new(&Ray::new(o, Vec3::X, f32::NAN, 1.0)).is_none());
+        assert!(PreparedRay::new(&Ray::new(o, Vec3::splat(f32::NAN), 0.0, 1.0)).is_none());
+        let p = PreparedRay::new(&Ray::new(o, Vec3::new(-0.0, 0.0, -1.0), 0.0, 1.0)).unwrap();
+        assert_eq!(p.inv_dir[0], f32::INFINITY);
+        assert_eq!(p.kz, 2);
+    }
+}

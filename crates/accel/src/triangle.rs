@@ -1,0 +1,167 @@
+//! The watertight ray/triangle test of Woop, Benthin and Wald.
+//!
+//! Sven Woop, Carsten Benthin, Ingo Wald, "Watertight Ray/Triangle Intersection",
+//! Journal of Computer Graphics Techniques (JCGT) 2(1), 65-82, 2013.
+//!
+//! The vertices are translated to the ray origin, the axes permuted so that the dominant
+//! direction axis becomes z, and the triangle sheared so that the ray becomes the +z axis.
+//! Inside/outside is then decided by three 2-D edge functions. The operands of an edge
+//! function depend only on the edge's two vertices, so two triangles sharing an edge compute
+//! bitwise the same value with opposite sign: a ray cannot slip between them. An edge function
+//! that is exactly 0 in f32 is recomputed in f64 (the products of two f32 values are exact in
+//! f64). The test is two-sided (both signs of the determinant are accepted). No fused
+//! multiply-add is used: contraction would break the sign symmetry.
+
+use glam::{DVec3, Vec3};
+
+use crate::ray::PreparedRay;
+
+/// A triangle as the hot loop sees it: only its vertices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Triangle {
+    pub v: [Vec3; 3],
+}
+
+/// Distance and barycentrics of a triangle hit: `p = v0*(1-u-v) + v1*u + v2*v`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct TriangleHit {
+    pub t: f32,
+    pub u: f32,
+    pub v: f32,
+}
+
+impl Triangle {
+    /// The unit geometric normal `normalize((v1-v0) x (v2-v0))`, computed in f64; `None`
+    /// for a degenerate (zero-area) triangle.
+    pub fn unit_normal(&self) -> Option<Vec3> {
+        let [a, b, c] = self.v.map(|p| p.as_dvec3());
+        let n: DVec3 = (b - a).cross(c - a);
+        if n == DVec3::ZERO || !n.is_finite() {
+            return None;
+        }
+        let n = (n / n.length()).as_vec3();
+        n.is_finite().then_some(n)
+    }
+
+    /// The triangle's axis-aligned bounds (exact: min/max of the vertices).
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        let [a, b, c] = self.v;
+        (a.min(b).min(c), a.max(b).max(c))
+    }
+
+    /// Intersects the ray with the triangle, accepting `t` in `[ray.tmin, tmax]`.
+    #[inline(always)]
+    pub fn intersect(&self, ray: &PreparedRay, tmax: f32) -> Option<TriangleHit> {
+        let (kx, ky, kz) = (ray.kx, ray.ky, ray.kz);
+        // Translate to the ray origin.
+        let a = (self.v[0] - ray.origin).to_array();
+        let b = (self.v[1] - ray.origin).to_array();
+        let c = (self.v[2] - ray.origin).to_array();
+        // Permute and shear (the z part is only needed for a hit).
+        let ax = a[kx] - ray.sx * a[kz];
+        let ay = a[ky] - ray.sy * a[kz];
+        let bx = b[kx] - ray.sx * b[kz];
+        let by = b[ky] - ray.sy * b[kz];
+        let cx = c[kx] - ray.sx * c[kz];
+        let cy = c[ky] - ray.sy * c[kz];
+        // Scaled barycentrics: 2-D edge functions.
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let w = bx * ay - by * ax;
+        let (az, bz, cz) = (ray.sz * a[kz], ray.sz * b[kz], ray.sz * c[kz]);
+        if u == 0.0 || v == 0.0 || w == 0.0 {
+            return edge_case_f64([ax, ay, bx, by, cx, cy], [az, bz, cz], ray.tmin, tmax);
+        }
+        if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+            return None;
+        }
+        let det = u + v + w;
+        if det == 0.0 {
+            return None;
+        }
+        let t_scaled = u * az + v * bz + w * cz;
+        let inv_det = 1.0 / det;
+        let t = t_scaled * inv_det;
+        // Written so that NaN fails.
+        if !(t >= ray.tmin && t <= tmax) {
+            return None;
+        }
+        Some(TriangleHit {
+            t,
+            u: v * inv_det,
+            v: w * inv_det,
+        })
+    }
+}
+
+/// The rest of the test in f64, for rays that hit an edge function of exactly 0 in f32
+/// (the ray passes through, or within rounding of, an edge or a vertex).
+#[cold]
+#[inline(never)]
+fn edge_case_f64(xy: [f32; 6], z: [f32; 3], tmin: f32, tmax: f32) -> Option<TriangleHit> {
+    let [ax, ay, bx, by, cx, cy] = xy.map(f64::from);
+    let [az, bz, cz] = z.map(f64::from);
+    let u = cx * by - cy * bx;
+    let v = ax * cy - ay * cx;
+    let w = bx * ay - by * ax;
+    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + v + w;
+    if det == 0.0 {
+        return None;
+    }
+    let t = ((u * az + v * bz + w * cz) / det) as f32;
+    if !(t >= tmin && t <= tmax) {
+        return None;
+    }
+    Some(TriangleHit {
+        t,
+        u: (v / det) as f32,
+        v: (w / det) as f32,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ray::Ray;
+
+    fn prep(o: Vec3, d: Vec3) -> PreparedRay {
+        PreparedRay::new(&Ray::new(o, d, 0.0, f32::INFINITY)).unwrap()
+    }
+
+    #[test]
+    fn hits_centre_with_barycentrics() {
+        let tri = Triangle {
+            v: [Vec3::ZERO, Vec3::X, Vec3::Y],
+        };
+        let r = prep(Vec3::new(0.25, 0.5, 2.0), -Vec3::Z);
+        let h = tri.intersect(&r, f32::INFINITY).unwrap();
+        assert_eq!(h.t, 2.0);
+        assert!((h.u - 0.25).abs() < 1e-6 && (h.v - 0.5).abs() < 1e-6);
+        // Two-sided.
+        let r = prep(Vec3::new(0.25, 0.5, -2.0), Vec3::Z);
+        assert_eq!(tri.intersect(&r, f32::INFINITY).unwrap().t, 2.0);
+        // Vertex and edge hits (edge functions exactly 0).
+        let r = prep(Vec3::new(0.0, 0.0, 1.0), -Vec3::Z);
+        assert!(tri.intersect(&r, f32::INFINITY).is_some());
+        let r = prep(Vec3::new(0.5, 0.0, 1.0), -Vec3::Z);
+        assert!(tri.intersect(&r, f32::INFINITY).is_some());
+        // Outside.
+        let r = prep(Vec3::new(0.6, 0.6, 1.0), -Vec3::Z);
+        assert!(tri.intersect(&r, f32::INFINITY).is_none());
+    }
+
+    #[test]
+    fn degenerate_has_no_normal() {
+        let tri = Triangle {
+            v: [Vec3::ZERO, Vec3::X, Vec3::X * 2.0],
+        };
+        assert!(tri.unit_normal().is_none());
+        let tri = Triangle {
+            v: [Vec3::ZERO, Vec3::X, Vec3::Y],
+        };
+        assert_eq!(tri.unit_normal(), Some(Vec3::Z));
+    }
+}
