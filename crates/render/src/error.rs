@@ -17,7 +17,9 @@ pub enum RenderError {
         height: u32,
     },
     /// The framebuffer's size overflows or its memory could not be allocated.
-    #[error("image {width}x{height} is too large: cannot allocate {bytes} bytes for its framebuffer")]
+    #[error(
+        "image {width}x{height} is too large: cannot allocate {bytes} bytes for its framebuffer"
+    )]
     TooLarge {
         /// Requested width.
         width: u32,

@@ -127,7 +127,10 @@ mod tests {
 
     #[test]
     fn zero_size_is_an_error() {
-        assert!(matches!(Framebuffer::new(0, 5), Err(RenderError::EmptyImage { .. })));
+        assert!(matches!(
+            Framebuffer::new(0, 5),
+            Err(RenderError::EmptyImage { .. })
+        ));
     }
 
     #[test]

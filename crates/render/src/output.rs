@@ -206,9 +206,9 @@ pub fn write_aov(path: &Path, fb: &Framebuffer, aov: Aov) -> Result<(), OutputEr
     check_framebuffer(path, fb)?;
     let (w, h) = (fb.width, fb.height);
     match (format, aov) {
-        (ImageFormat::Pfm, Aov::Depth) => {
-            write_atomic(path, |out| write_pfm(out, w, h, 1, |i, dst| dst[0] = fb.depth[i]))
-        }
+        (ImageFormat::Pfm, Aov::Depth) => write_atomic(path, |out| {
+            write_pfm(out, w, h, 1, |i, dst| dst[0] = fb.depth[i])
+        }),
         (ImageFormat::Pfm, Aov::Normal) => write_atomic(path, |out| {
             write_pfm(out, w, h, 3, |i, dst| {
                 let n = fb.normal[i];
@@ -494,10 +494,21 @@ mod tests {
 
     #[test]
     fn formats_by_extension() {
-        assert_eq!(ImageFormat::from_path(Path::new("a/b.PNG")).unwrap(), ImageFormat::Png);
-        assert_eq!(ImageFormat::from_path(Path::new("x.Exr")).unwrap(), ImageFormat::Exr);
-        let e = ImageFormat::from_path(Path::new("x.jpg")).unwrap_err().to_string();
-        assert!(e.contains("'.jpg'") && e.contains(".pfm") && e.contains("x.jpg"), "{e}");
+        assert_eq!(
+            ImageFormat::from_path(Path::new("a/b.PNG")).unwrap(),
+            ImageFormat::Png
+        );
+        assert_eq!(
+            ImageFormat::from_path(Path::new("x.Exr")).unwrap(),
+            ImageFormat::Exr
+        );
+        let e = ImageFormat::from_path(Path::new("x.jpg"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("'.jpg'") && e.contains(".pfm") && e.contains("x.jpg"),
+            "{e}"
+        );
         assert!(ImageFormat::from_path(Path::new("noext")).is_err());
     }
 

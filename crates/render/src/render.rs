@@ -58,9 +58,8 @@ pub fn render<F: Fn(u64, u64) + Sync>(
         return Err(RenderError::NoSamples);
     }
     let mut fb = Framebuffer::new(width, height)?;
-    let run = |fb: &mut Framebuffer| {
-        render_rows(tracer, camera, fb, options.samples, cancel, &progress)
-    };
+    let run =
+        |fb: &mut Framebuffer| render_rows(tracer, camera, fb, options.samples, cancel, &progress);
     let stats = match options.threads {
         None => run(&mut fb)?,
         Some(threads) => rayon::ThreadPoolBuilder::new()

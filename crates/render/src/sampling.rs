@@ -85,7 +85,10 @@ mod tests {
             assert_eq!(p.len(), n as usize);
             assert_eq!(p[0], Vec2::new(0.5, 0.5));
             for q in &p {
-                assert!((0.0..1.0).contains(&q.x) && (0.0..1.0).contains(&q.y), "{q}");
+                assert!(
+                    (0.0..1.0).contains(&q.x) && (0.0..1.0).contains(&q.y),
+                    "{q}"
+                );
             }
             for i in 0..p.len() {
                 for j in 0..i {
@@ -108,7 +111,10 @@ mod tests {
         for n in [997u32, 1024, 5000] {
             let p = pixel_offsets(n);
             let mean = p.iter().copied().sum::<Vec2>() / n as f32;
-            assert!((mean - Vec2::splat(0.5)).abs().max_element() < 2e-3, "{n}: {mean}");
+            assert!(
+                (mean - Vec2::splat(0.5)).abs().max_element() < 2e-3,
+                "{n}: {mean}"
+            );
         }
     }
 }
