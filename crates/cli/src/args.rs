@@ -1,0 +1,98 @@
+//! Command-line syntax (clap derive).
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// whitted: a Whitted-style CPU ray tracer with OpenGL-exact fixed-function shading.
+#[derive(Debug, Parser)]
+#[command(name = "whitted", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene (TOML or OBJ; the embedded Red Book lit sphere when none is given).
+    Render(RenderArgs),
+}
+
+/// `whitted render`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// Scene file: .toml or .obj. Without it, the embedded default scene is rendered.
+    pub scene: Option<PathBuf>,
+    /// Output image: .png, .ppm (8-bit), .pfm or .exr (32-bit float, linear).
+    #[arg(short, long, default_value = "whitted.png")]
+    pub output: PathBuf,
+    /// Image size, WIDTHxHEIGHT.
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Camera position.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub eye: Option<[f32; 3]>,
+    /// The point the camera looks at.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub look_at: Option<[f32; 3]>,
+    /// The camera's up vector.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub up: Option<[f32; 3]>,
+    /// Vertical field of view in degrees.
+    #[arg(long, value_name = "DEG")]
+    pub fov: Option<f32>,
+    /// Shading mode: flat, gouraud or phong.
+    #[arg(long, value_name = "MODE", value_parser = ["flat", "gouraud", "phong"])]
+    pub shading: Option<String>,
+    /// Samples per pixel.
+    #[arg(long, value_name = "N")]
+    pub spp: Option<u32>,
+    /// Turn shadow rays off.
+    #[arg(long)]
+    pub no_shadows: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Extra output: depth=FILE or normal=FILE (.pfm or .exr). Repeatable.
+    #[arg(long, value_name = "NAME=FILE")]
+    pub aov: Vec<String>,
+    /// Write ray counts and timings as JSON.
+    #[arg(long, value_name = "FILE")]
+    pub stats_json: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {text:?}"))?;
+    let dim = |s: &str| {
+        s.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{s:?} is not a whole number"))
+            .and_then(|v| if v == 0 { Err("sizes must be at least 1".to_string()) } else { Ok(v) })
+    };
+    Ok((dim(w)?, dim(h)?))
+}
+
+fn parse_vec3(text: &str) -> Result<[f32; 3], String> {
+    let parts: Vec<&str> = text.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("expected three numbers X,Y,Z, got {text:?}"));
+    }
+    let mut out = [0.0; 3];
+    for (slot, part) in out.iter_mut().zip(parts) {
+        let value: f32 = part
+            .trim()
+            .parse()
+            .map_err(|_| format!("{part:?} is not a number"))?;
+        if !value.is_finite() {
+            return Err(format!("{part:?} is not finite"));
+        }
+        *slot = value;
+    }
+    Ok(out)
+}

@@ -1,0 +1,32 @@
+//! The `whitted` binary: argument parsing, progress, error reporting. All rendering lives in
+//! the library crates; this crate only wires them to a terminal.
+
+mod args;
+mod failure;
+mod render_cmd;
+
+use clap::error::ErrorKind;
+use clap::Parser;
+
+fn main() {
+    let cli = match args::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(error) => match error.kind() {
+            ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => error.exit(),
+            _ => {
+                // One line, like every other error; clap's own text adds a usage hint on later lines.
+                let text = error.to_string();
+                let first = text.lines().next().unwrap_or("invalid arguments");
+                eprintln!("whitted: {first} (see whitted --help)");
+                std::process::exit(2);
+            }
+        },
+    };
+    let result = match cli.command {
+        args::Command::Render(args) => render_cmd::run(&args),
+    };
+    if let Err(failure) = result {
+        eprintln!("whitted: error: {failure}");
+        std::process::exit(failure.exit_code());
+    }
+}

@@ -1,0 +1,57 @@
+//! Running the `whitted` binary from tests.
+#![allow(dead_code)]
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// Runs `whitted ARGS...` in `dir` with stdin closed.
+pub fn whitted(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("the whitted binary runs")
+}
+
+/// stderr as text.
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Reads a PFM by hand: (width, height, channels, values with row 0 at the top).
+pub fn read_pfm(bytes: &[u8]) -> (usize, usize, usize, Vec<f32>) {
+    let mut fields = Vec::new();
+    let mut pos = 0;
+    while fields.len() < 4 {
+        while bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        let start = pos;
+        while !bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        fields.push(String::from_utf8(bytes[start..pos].to_vec()).unwrap());
+    }
+    pos += 1; // the single whitespace after the scale
+    let channels = match fields[0].as_str() {
+        "PF" => 3,
+        "Pf" => 1,
+        other => panic!("not a PFM: {other}"),
+    };
+    let (w, h): (usize, usize) = (fields[1].parse().unwrap(), fields[2].parse().unwrap());
+    let scale: f32 = fields[3].parse().unwrap();
+    assert!(scale < 0.0, "whitted writes little-endian PFM");
+    let data = &bytes[pos..];
+    assert_eq!(data.len(), w * h * channels * 4);
+    let mut out = vec![0.0; w * h * channels];
+    for row in 0..h {
+        // PFM stores the bottom row first.
+        let file_row = h - 1 - row;
+        for k in 0..w * channels {
+            let at = (file_row * w * channels + k) * 4;
+            out[row * w * channels + k] = f32::from_le_bytes(data[at..at + 4].try_into().unwrap());
+        }
+    }
+    (w, h, channels, out)
+}

@@ -1,0 +1,207 @@
+//! Independent references for the integration tests: the OpenGL 2.1 lighting equation and the
+//! gluLookAt/gluPerspective pinhole, written again here in f64 from the specification, sharing no
+//! code with the crates under test.
+#![allow(dead_code)]
+
+use glam::DVec3;
+
+/// A glLight, in f64.
+#[derive(Clone, Copy, Debug)]
+pub struct RefLight {
+    pub position: [f64; 4],
+    pub ambient: DVec3,
+    pub diffuse: DVec3,
+    pub specular: DVec3,
+    pub spot_direction: DVec3,
+    pub spot_exponent: f64,
+    pub spot_cutoff: f64,
+    pub attenuation: [f64; 3],
+}
+
+impl RefLight {
+    /// OpenGL's GL_LIGHT0 defaults, at `position`.
+    pub fn gl0(position: [f64; 4]) -> RefLight {
+        RefLight {
+            position,
+            ambient: DVec3::ZERO,
+            diffuse: DVec3::ONE,
+            specular: DVec3::ONE,
+            spot_direction: DVec3::new(0.0, 0.0, -1.0),
+            spot_exponent: 0.0,
+            spot_cutoff: 180.0,
+            attenuation: [1.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// A glMaterial, in f64.
+#[derive(Clone, Copy, Debug)]
+pub struct RefMaterial {
+    pub ambient: DVec3,
+    pub diffuse: DVec3,
+    pub specular: DVec3,
+    pub emission: DVec3,
+    pub shininess: f64,
+}
+
+/// The OpenGL 2.1 vertex colour (section 2.14.1), unclamped. `to_viewer` is the unit V.
+/// `visible(light_index)` says whether the light reaches the point (shadows).
+pub fn gl_color(
+    p: DVec3,
+    n: DVec3,
+    to_viewer: DVec3,
+    m: &RefMaterial,
+    lights: &[RefLight],
+    global_ambient: DVec3,
+    visible: impl Fn(usize) -> bool,
+) -> DVec3 {
+    let mut c = m.emission + m.ambient * global_ambient;
+    for (i, l) in lights.iter().enumerate() {
+        let (dir, att) = if l.position[3] == 0.0 {
+            (DVec3::new(l.position[0], l.position[1], l.position[2]).normalize(), 1.0)
+        } else {
+            let lp = DVec3::new(l.position[0], l.position[1], l.position[2]) / l.position[3];
+            let d = (lp - p).length();
+            let [k0, k1, k2] = l.attenuation;
+            ((lp - p) / d, 1.0 / (k0 + k1 * d + k2 * d * d))
+        };
+        let spot = if l.spot_cutoff == 180.0 {
+            1.0
+        } else {
+            let cos = (-dir).dot(l.spot_direction.normalize());
+            if cos < l.spot_cutoff.to_radians().cos() {
+                0.0
+            } else {
+                cos.max(0.0).powf(l.spot_exponent)
+            }
+        };
+        let ndl = n.dot(dir);
+        let mut term = m.ambient * l.ambient;
+        if ndl > 0.0 && visible(i) {
+            term += m.diffuse * l.diffuse * ndl;
+            let h = (dir + to_viewer).normalize();
+            let nh = n.dot(h).max(0.0);
+            let f = if m.shininess == 0.0 { 1.0 } else { nh.powf(m.shininess) };
+            term += m.specular * l.specular * f;
+        }
+        c += att * spot * term;
+    }
+    c
+}
+
+/// Clamps each channel to [0, 1].
+pub fn clamp01(c: DVec3) -> DVec3 {
+    c.clamp(DVec3::ZERO, DVec3::ONE)
+}
+
+/// The world-space direction through image point (x, y) (pixels from the top-left corner) of
+/// the camera gluLookAt(eye, at, up) * gluPerspective(fov_y, w/h): the inverse of the
+/// projection the rasterizer applies, evaluated in f64.
+pub fn glu_ray(eye: DVec3, at: DVec3, up: DVec3, fov_y: f64, w: u32, h: u32, x: f64, y: f64) -> DVec3 {
+    let f = (at - eye).normalize();
+    let s = f.cross(up).normalize();
+    let u = s.cross(f);
+    let t = (fov_y.to_radians() / 2.0).tan();
+    let aspect = w as f64 / h as f64;
+    let ndc_x = 2.0 * x / w as f64 - 1.0;
+    let ndc_y = 1.0 - 2.0 * y / h as f64;
+    (f + s * (ndc_x * t * aspect) + u * (ndc_y * t)).normalize()
+}
+
+/// Ray/sphere in f64: the nearest t > 0, and the discriminant's size relative to r^2 (small
+/// near the silhouette).
+pub fn ray_sphere(o: DVec3, d: DVec3, c: DVec3, r: f64) -> Option<(f64, f64)> {
+    let oc = o - c;
+    let b = oc.dot(d);
+    let disc = b * b - (oc.dot(oc) - r * r);
+    if disc < 0.0 {
+        return None;
+    }
+    let sq = disc.sqrt();
+    let t0 = -b - sq;
+    let t1 = -b + sq;
+    let t = if t0 > 0.0 { t0 } else { t1 };
+    (t > 0.0).then_some((t, disc / (r * r)))
+}
+
+/// Ray/triangle in f64 (Möller-Trumbore, two-sided): t, u, v.
+pub fn ray_triangle(o: DVec3, d: DVec3, a: DVec3, b: DVec3, c: DVec3) -> Option<(f64, f64, f64)> {
+    let e1 = b - a;
+    let e2 = c - a;
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-300 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = o - a;
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = d.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = e2.dot(q) * inv;
+    (t > 0.0).then_some((t, u, v))
+}
+
+/// Reads a Wavefront OBJ's `v`, `vn` and triangular `f a//a b//b c//c` or `f a b c` lines by
+/// hand (not through the loader under test).
+pub fn read_obj(text: &str) -> (Vec<DVec3>, Vec<DVec3>, Vec<[usize; 3]>) {
+    let mut v = Vec::new();
+    let mut vn = Vec::new();
+    let mut f = Vec::new();
+    for line in text.lines() {
+        let mut it = line.split_whitespace();
+        match it.next() {
+            Some("v") => v.push(parse3(&mut it)),
+            Some("vn") => vn.push(parse3(&mut it)),
+            Some("f") => {
+                let idx: Vec<usize> = it
+                    .map(|t| t.split('/').next().unwrap().parse::<usize>().unwrap() - 1)
+                    .collect();
+                f.push([idx[0], idx[1], idx[2]]);
+            }
+            _ => {}
+        }
+    }
+    (v, vn, f)
+}
+
+fn parse3<'a>(it: &mut impl Iterator<Item = &'a str>) -> DVec3 {
+    let mut c = [0.0; 3];
+    for slot in &mut c {
+        *slot = it.next().unwrap().parse().unwrap();
+    }
+    DVec3::from(c)
+}
+
+/// Renders a scene through the library crates with default options, on all threads.
+pub fn render(scene: &whitted_scene::Scene) -> whitted_render::framebuffer::Framebuffer {
+    use std::sync::atomic::AtomicBool;
+    let tracer = whitted_shade::Tracer::new(scene, &whitted_accel::BuildOptions::default()).expect("scene traces");
+    let camera = whitted_render::camera::CameraRays::new(&scene.camera, scene.image.width, scene.image.height);
+    let options = whitted_render::RenderOptions {
+        samples: scene.image.samples,
+        threads: None,
+    };
+    let (fb, _stats) = whitted_render::render(
+        &tracer,
+        &camera,
+        scene.image.width,
+        scene.image.height,
+        &options,
+        &AtomicBool::new(false),
+        |_, _| {},
+    )
+    .expect("render succeeds");
+    fb
+}
+
+/// glam f32 to f64.
+pub fn d(v: glam::Vec3) -> DVec3 {
+    v.as_dvec3()
+}
