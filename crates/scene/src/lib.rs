@@ -1,0 +1,83 @@
+//! The whitted scene model and its loaders.
+//!
+//! A [`Scene`] is everything a render needs, in world space and already validated: a camera,
+//! image settings, OpenGL's lighting-model switches, lights, materials and objects (triangle
+//! meshes and analytic spheres). Scenes come from TOML scene files ([`parse_toml`], documented in
+//! [`toml_format`]), bare Wavefront OBJ files ([`load_obj_scene`]) or the built-in Red Book
+//! sphere ([`default_scene`]); [`load`] picks the loader by file extension.
+//!
+//! Every loader reports problems as a [`SceneError`] naming the file, the line and the key.
+//!
+//! ```
+//! use std::path::Path;
+//!
+//! let scene = whitted_scene::parse_toml(
+//!     r#"
+//!     [camera]
+//!     eye = [0, 0, 5]
+//!     look_at = [0, 0, 0]
+//!
+//!     [materials.red]
+//!     diffuse = [0.8, 0.1, 0.1]
+//!
+//!     [[objects]]
+//!     sphere = { center = [0, 0, 0], radius = 1 }
+//!     material = "red"
+//!     "#,
+//!     Path::new("example.toml"),
+//! )
+//! .unwrap();
+//! assert_eq!(scene.camera.fov_y, 45.0);
+//! assert_eq!(scene.lights.len(), 1); // no [[lights]]: a headlight is added
+//! assert_eq!(scene.materials[0].name, "red");
+//!
+//! let err = whitted_scene::parse_toml("[image]\nwidth = 0\n", Path::new("bad.toml")).unwrap_err();
+//! assert_eq!(err.to_string(), "bad.toml:2: image.width: must be at least 1, got 0");
+//! ```
+
+use std::path::Path;
+
+mod camera;
+mod default_scene;
+mod error;
+pub mod model;
+mod normals;
+mod obj;
+pub mod toml_format;
+pub mod transform;
+
+pub use camera::{frame_bounds, headlight, scene_bounds};
+pub use default_scene::default_scene;
+pub use error::SceneError;
+pub use model::*;
+pub use normals::compute_vertex_normals;
+pub use obj::{load_obj, load_obj_scene};
+pub use toml_format::parse_toml;
+pub use transform::Transform;
+
+/// Loads a scene, choosing the format by the file's extension (case-insensitive):
+/// `.toml` is a TOML scene ([`parse_toml`]), `.obj` a bare OBJ ([`load_obj_scene`]). Any other
+/// extension is an error naming it.
+pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    match ext.as_str() {
+        "toml" => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| SceneError::new(path, format!("cannot read scene file: {e}")))?;
+            parse_toml(&text, path)
+        }
+        "obj" => load_obj_scene(path),
+        "" => Err(SceneError::new(
+            path,
+            "no file extension: expected .toml or .obj",
+        )),
+        other => Err(SceneError::new(
+            path,
+            format!("unsupported scene format '.{other}': expected .toml or .obj"),
+        )),
+    }
+}

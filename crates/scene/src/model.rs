@@ -1,0 +1,248 @@
+//! The scene model: what every loader produces and every renderer consumes.
+//!
+//! All geometry is in world space: loaders apply object transforms once, at load time, so the
+//! renderer never sees a transform. Every value here has been validated by the loader that made
+//! it (finite numbers, positive sizes, indices in range), so consumers need not re-check.
+
+use glam::{Vec3, Vec4};
+
+/// A complete, validated scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// The pinhole camera.
+    pub camera: Camera,
+    /// Output image settings.
+    pub image: ImageSettings,
+    /// Global lighting-model switches.
+    pub lighting: Lighting,
+    /// The light sources, in the order given (OpenGL's GL_LIGHT0, GL_LIGHT1, ...).
+    pub lights: Vec<Light>,
+    /// Every material; [`MaterialId`] indexes this list.
+    pub materials: Vec<Material>,
+    /// The objects, each one shape with one material.
+    pub objects: Vec<Object>,
+}
+
+/// A pinhole camera in the form of `gluLookAt` + `gluPerspective`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position.
+    pub eye: Vec3,
+    /// The point the camera looks at (the image centre).
+    pub look_at: Vec3,
+    /// The up vector; need not be unit or orthogonal to the view direction, only not parallel.
+    pub up: Vec3,
+    /// Vertical field of view in degrees, in (0, 180), edge to edge as in `gluPerspective`.
+    pub fov_y: f32,
+}
+
+/// How computed values are encoded into 8-bit images.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Encoding {
+    /// Values written as computed (OpenGL's fixed-function pipeline, classic ray tracers).
+    #[default]
+    Linear,
+    /// The sRGB transfer curve is applied before quantising.
+    Srgb,
+}
+
+/// Output image settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImageSettings {
+    /// Width in pixels, at least 1.
+    pub width: u32,
+    /// Height in pixels, at least 1.
+    pub height: u32,
+    /// Colour of rays that hit nothing.
+    pub background: Vec3,
+    /// 8-bit encoding.
+    pub encoding: Encoding,
+    /// Samples per pixel, at least 1; 1 is the pixel centre.
+    pub samples: u32,
+}
+
+/// How the reflection model is evaluated across a surface.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ShadingMode {
+    /// One colour per triangle, from the facet normal, at the triangle's third vertex.
+    Flat,
+    /// The model at the three vertices, clamped, blended with the hit's barycentrics.
+    Gouraud,
+    /// The normal interpolated and renormalised, the model evaluated at the hit.
+    #[default]
+    Phong,
+}
+
+/// The specular term's form.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SpecularModel {
+    /// `(N.H)^n` with the halfway vector, as OpenGL computes it.
+    #[default]
+    Blinn,
+    /// `(R.V)^n`, Phong's original form.
+    Phong,
+}
+
+/// Global switches of the lighting model (OpenGL's glLightModel plus ray-tracing settings).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lighting {
+    /// Global ambient light (GL_LIGHT_MODEL_AMBIENT), default 0.2.
+    pub ambient: Vec3,
+    /// true: V runs from the point to the eye; false: the camera's backward axis (GL's default).
+    pub local_viewer: bool,
+    /// true: back faces take the negated normal (GL_LIGHT_MODEL_TWO_SIDE).
+    pub two_sided: bool,
+    /// Shading mode.
+    pub shading: ShadingMode,
+    /// Specular form.
+    pub specular: SpecularModel,
+    /// Cast shadow rays.
+    pub shadows: bool,
+    /// Ray-tree depth; the eye ray is depth 1. At least 1.
+    pub max_depth: u32,
+}
+
+impl Default for Lighting {
+    fn default() -> Self {
+        Lighting {
+            ambient: Vec3::splat(0.2),
+            local_viewer: false,
+            two_sided: false,
+            shading: ShadingMode::Phong,
+            specular: SpecularModel::Blinn,
+            shadows: true,
+            max_depth: 5,
+        }
+    }
+}
+
+/// A light with OpenGL's glLight parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    /// `[x, y, z, w]`: w = 0 is directional, (x, y, z) pointing toward the light; otherwise the
+    /// light sits at (x, y, z) / w.
+    pub position: Vec4,
+    /// Ambient colour, default 0.
+    pub ambient: Vec3,
+    /// Diffuse colour, default 1.
+    pub diffuse: Vec3,
+    /// Specular colour, default 1.
+    pub specular: Vec3,
+    /// Spot axis, default (0, 0, -1). Unit length after validation.
+    pub spot_direction: Vec3,
+    /// Spot exponent, default 0, in [0, 128].
+    pub spot_exponent: f32,
+    /// Spot cutoff in degrees: [0, 90], or 180 (the default) for no spot.
+    pub spot_cutoff: f32,
+    /// `[constant, linear, quadratic]`, default [1, 0, 0], each >= 0, not all zero.
+    pub attenuation: [f32; 3],
+}
+
+impl Default for Light {
+    fn default() -> Self {
+        Light {
+            position: Vec4::new(0.0, 0.0, 1.0, 0.0),
+            ambient: Vec3::ZERO,
+            diffuse: Vec3::ONE,
+            specular: Vec3::ONE,
+            spot_direction: Vec3::new(0.0, 0.0, -1.0),
+            spot_exponent: 0.0,
+            spot_cutoff: 180.0,
+            attenuation: [1.0, 0.0, 0.0],
+        }
+    }
+}
+
+impl Light {
+    /// True for a directional light (w = 0).
+    #[inline]
+    pub fn is_directional(&self) -> bool {
+        self.position.w == 0.0
+    }
+}
+
+/// An index into [`Scene::materials`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct MaterialId(pub u32);
+
+/// A material with OpenGL's glMaterial parameters plus the ray-tracing coefficients.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// The name it was declared under.
+    pub name: String,
+    /// Ambient reflectance, default 0.2.
+    pub ambient: Vec3,
+    /// Diffuse reflectance, default 0.8.
+    pub diffuse: Vec3,
+    /// Specular reflectance, default 0.
+    pub specular: Vec3,
+    /// Emission, default 0.
+    pub emission: Vec3,
+    /// Specular exponent, default 0, >= 0.
+    pub shininess: f32,
+    /// Mirror weight kr, default 0.
+    pub reflectivity: Vec3,
+    /// Transmission weight kt, default 0.
+    pub transparency: Vec3,
+    /// Index of refraction, default 1.
+    pub ior: f32,
+    /// The raw Wavefront MTL `illum` model (0..=10) when the material came from an MTL file that
+    /// gives one; `None` otherwise (TOML materials, the default). Not interpreted yet.
+    pub illum: Option<u8>,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            name: String::from("default"),
+            ambient: Vec3::splat(0.2),
+            diffuse: Vec3::splat(0.8),
+            specular: Vec3::ZERO,
+            emission: Vec3::ZERO,
+            shininess: 0.0,
+            reflectivity: Vec3::ZERO,
+            transparency: Vec3::ZERO,
+            ior: 1.0,
+            illum: None,
+        }
+    }
+}
+
+/// A triangle mesh in world space.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Mesh {
+    /// Vertex positions.
+    pub positions: Vec<Vec3>,
+    /// One unit normal per vertex (same length as `positions`): the file's `vn` where given and
+    /// non-zero, otherwise the angle-weighted average of the adjacent face normals.
+    pub normals: Vec<Vec3>,
+    /// Triangles, counter-clockwise seen from the front; every index < `positions.len()`.
+    pub indices: Vec<[u32; 3]>,
+}
+
+/// An analytic sphere in world space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sphere {
+    /// Centre.
+    pub center: Vec3,
+    /// Radius, > 0.
+    pub radius: f32,
+}
+
+/// The geometry of one object.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// A triangle mesh.
+    Mesh(Mesh),
+    /// An analytic sphere.
+    Sphere(Sphere),
+}
+
+/// One shape with one material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// The geometry, in world space.
+    pub shape: Shape,
+    /// Its material.
+    pub material: MaterialId,
+}

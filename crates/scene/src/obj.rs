@@ -1,0 +1,384 @@
+//! Wavefront OBJ meshes and their MTL materials, through `tobj`.
+//!
+//! tobj 4.0.5 is driven with `single_index` and `triangulate` on. Its triangulation fans every
+//! polygon from its first vertex, which is exact for convex polygons only; OBJ files with
+//! concave faces should be triangulated by their exporter. Points and lines are ignored.
+//!
+//! Because tobj panics or indexes out of bounds on some malformed input, every file is checked
+//! here first, and the OBJ and MTL texts are handed to `tobj::load_obj_buf` / `load_mtl_buf`
+//! only after that (inside `catch_unwind` as a last resort):
+//!
+//! - `v` lines must have three finite numbers; `f` indices must be non-zero integers naming an
+//!   existing `v` / `vt` / `vn` (negative indices count back from the last one defined);
+//! - in MTL files a one-number colour (`Kd 0.8`, legal MTL meaning grey) is expanded to three
+//!   numbers; a colour with two or no numbers, or in the `spectral` / `xyz` forms, is an error.
+//!
+//! Normals: a vertex takes its `vn` when that is finite and non-zero (normalised), otherwise the
+//! angle-weighted normal computed from the faces ([`compute_vertex_normals`]). If only some face
+//! corners of an object carry a `vn`, the file's normals of that object are ignored.
+//!
+//! Materials: a `mtllib` that cannot be read or parsed is an error naming the MTL file;
+//! `usemtl` with a name no MTL defines is tolerated (that part gets no MTL material). The MTL
+//! fields map as `Ka` ambient, `Kd` diffuse, `Ks` specular, `Ke` emission, `Ns` shininess
+//! (kept as written, MTL's 0..1000 range is not rescaled), `Ni` ior (a value <= 0, written by
+//! some exporters, means 1), transparency = `1 - d` as grey, with `d = 1 - Tr` when only `Tr` is
+//! given, and `illum` stored raw in [`Material::illum`]. Absent fields keep
+//! [`Material::default`]'s OpenGL values.
+
+use std::cell::RefCell;
+use std::io::Cursor;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+
+use crate::camera::{frame_bounds, headlight};
+use crate::error::SceneError;
+use crate::model::{Lighting, Material, MaterialId, Mesh, Object, Scene, Shape};
+use crate::normals::compute_vertex_normals;
+
+/// Loads an OBJ file: one entry per tobj model (object, group or material run) that has
+/// triangles, with its MTL material if it has one.
+///
+/// Errors (never panics): unreadable file, malformed `v` / `f` lines, face indices out of range,
+/// unreadable or malformed MTL, non-finite or negative material values, and a file with no
+/// triangles at all.
+pub fn load_obj(path: &Path) -> Result<Vec<(Mesh, Option<Material>)>, SceneError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| SceneError::new(path, format!("cannot read OBJ file: {e}")))?;
+    parse_obj(&text, path)
+}
+
+/// Loads a bare OBJ file as a scene: a camera from [`frame_bounds`] with a 45 degree field of
+/// view, a 512x512 image, one directional headlight, the default lighting model, and the file's
+/// MTL materials (parts without one get [`Material::default`]).
+pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
+    let parts = load_obj(path)?;
+    let mut materials = Vec::new();
+    let mut objects = Vec::new();
+    let mut default_id = None;
+    for (mesh, material) in parts {
+        let id = match material {
+            Some(m) => {
+                materials.push(m);
+                MaterialId((materials.len() - 1) as u32)
+            }
+            None => *default_id.get_or_insert_with(|| {
+                materials.push(Material::default());
+                MaterialId((materials.len() - 1) as u32)
+            }),
+        };
+        objects.push(Object {
+            shape: Shape::Mesh(mesh),
+            material: id,
+        });
+    }
+    let mut scene = Scene {
+        camera: frame_bounds(Vec3::splat(-1.0), Vec3::splat(1.0), 45.0),
+        image: crate::toml_format::default_image(),
+        lighting: Lighting::default(),
+        lights: Vec::new(),
+        materials,
+        objects,
+    };
+    if let Some((min, max)) = crate::camera::scene_bounds(&scene) {
+        scene.camera = frame_bounds(min, max, 45.0);
+    }
+    scene.lights.push(headlight(&scene.camera));
+    Ok(scene)
+}
+
+/// Where each MTL material came from, for error messages.
+struct MtlOrigin {
+    file: PathBuf,
+    line: usize,
+}
+
+pub(crate) fn parse_obj(
+    text: &str,
+    path: &Path,
+) -> Result<Vec<(Mesh, Option<Material>)>, SceneError> {
+    check_obj(text, path)?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mtl_error: RefCell<Option<SceneError>> = RefCell::new(None);
+    let origins: RefCell<Vec<MtlOrigin>> = RefCell::new(Vec::new());
+    let options = tobj::LoadOptions {
+        single_index: true,
+        triangulate: true,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    let loader = |mtl: &Path| -> tobj::MTLLoadResult {
+        let file = dir.join(mtl);
+        let result = std::fs::read_to_string(&file)
+            .map_err(|e| SceneError::new(&file, format!("cannot read MTL file: {e}")))
+            .and_then(|t| preprocess_mtl(&t, &file));
+        match result {
+            Ok((fixed, lines)) => match tobj::load_mtl_buf(&mut Cursor::new(fixed.as_bytes())) {
+                Ok(loaded) => {
+                    let mut origins = origins.borrow_mut();
+                    for m in &loaded.0 {
+                        let line = lines
+                            .iter()
+                            .find(|(n, _)| *n == m.name)
+                            .map_or(1, |(_, l)| *l);
+                        origins.push(MtlOrigin {
+                            file: file.clone(),
+                            line,
+                        });
+                    }
+                    Ok(loaded)
+                }
+                Err(e) => {
+                    mtl_error
+                        .borrow_mut()
+                        .get_or_insert(SceneError::new(&file, format!("malformed MTL: {e}")));
+                    Err(e)
+                }
+            },
+            Err(err) => {
+                mtl_error.borrow_mut().get_or_insert(err);
+                Err(tobj::LoadError::OpenFileFailed)
+            }
+        }
+    };
+    let loaded = catch_unwind(AssertUnwindSafe(|| {
+        tobj::load_obj_buf(&mut Cursor::new(text.as_bytes()), &options, loader)
+    }))
+    .map_err(|_| SceneError::new(path, "the OBJ reader failed on this file (malformed OBJ)"))?;
+    let (models, materials) =
+        loaded.map_err(|e| SceneError::new(path, format!("malformed OBJ: {e}")))?;
+    if let Some(err) = mtl_error.into_inner() {
+        return Err(err);
+    }
+    let materials = materials.map_err(|e| SceneError::new(path, format!("MTL: {e}")))?;
+    let origins = origins.into_inner();
+    let mut converted = Vec::with_capacity(materials.len());
+    for (i, m) in materials.iter().enumerate() {
+        let (file, line) = origins.get(i).map_or((path.to_path_buf(), None), |o| {
+            (o.file.clone(), Some(o.line))
+        });
+        converted.push(convert_material(m).map_err(|(key, message)| SceneError {
+            file,
+            line,
+            key: Some(format!("{}.{}", m.name, key)),
+            message,
+        })?);
+    }
+
+    let mut parts = Vec::new();
+    for model in models {
+        let mesh = convert_mesh(&model.mesh).map_err(|m| SceneError::new(path, m))?;
+        if mesh.indices.is_empty() {
+            continue;
+        }
+        let material = model
+            .mesh
+            .material_id
+            .and_then(|id| converted.get(id).cloned());
+        parts.push((mesh, material));
+    }
+    if parts.is_empty() {
+        return Err(SceneError::new(path, "the OBJ file has no faces"));
+    }
+    Ok(parts)
+}
+
+/// Checks `v` and `f` statements before tobj sees them.
+fn check_obj(text: &str, path: &Path) -> Result<(), SceneError> {
+    let mut total = [0usize; 3];
+    for line in text.lines() {
+        match line.split_whitespace().next() {
+            Some("v") => total[0] += 1,
+            Some("vt") => total[1] += 1,
+            Some("vn") => total[2] += 1,
+            _ => {}
+        }
+    }
+    let mut seen = [0usize; 3];
+    for (i, line) in text.lines().enumerate() {
+        let err = |msg: String| SceneError::new(path, msg).at_line(i + 1);
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => {
+                seen[0] += 1;
+                let nums: Vec<&str> = words.collect();
+                if nums.len() < 3 {
+                    return Err(
+                        err(format!("v: expected 3 numbers, got {}", nums.len())).with_key("v")
+                    );
+                }
+                for n in &nums {
+                    match n.parse::<f32>() {
+                        Ok(x) if x.is_finite() => {}
+                        _ => return Err(err(format!("v: not a finite number: {n}")).with_key("v")),
+                    }
+                }
+            }
+            Some("vt") => seen[1] += 1,
+            Some("vn") => seen[2] += 1,
+            Some("f") => {
+                for corner in words {
+                    let parts: Vec<&str> = corner.split('/').collect();
+                    if parts.len() > 3 || parts[0].is_empty() {
+                        return Err(err(format!("f: malformed vertex '{corner}'")).with_key("f"));
+                    }
+                    for (k, part) in parts.iter().enumerate() {
+                        if part.is_empty() {
+                            continue;
+                        }
+                        let what = ["v", "vt", "vn"][k];
+                        let idx: i64 = part.parse().map_err(|_| {
+                            err(format!("f: malformed index '{part}' in '{corner}'")).with_key("f")
+                        })?;
+                        let ok = if idx > 0 {
+                            idx as usize <= total[k]
+                        } else {
+                            idx != 0 && idx.unsigned_abs() as usize <= seen[k]
+                        };
+                        if !ok {
+                            return Err(err(format!(
+                                "f: {what} index {idx} out of range ({} {what} defined)",
+                                if idx > 0 { total[k] } else { seen[k] }
+                            ))
+                            .with_key("f"));
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// Rewrites MTL colour statements tobj cannot take: one-number colours become three numbers.
+/// Returns the new text (same line numbering) and the line of each `newmtl`.
+fn preprocess_mtl(text: &str, file: &Path) -> Result<(String, Vec<(String, usize)>), SceneError> {
+    let mut out = String::with_capacity(text.len() + 64);
+    let mut names = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let first = words.next();
+        match first {
+            Some(k @ ("Ka" | "Kd" | "Ks" | "Ke")) => {
+                let rest: Vec<&str> = words.collect();
+                let err = |m: String| {
+                    Err(SceneError::new(file, m)
+                        .at_line(i + 1)
+                        .with_key(k.to_string()))
+                };
+                if matches!(rest.first(), Some(&("spectral" | "xyz"))) {
+                    return err(format!("{k}: only r g b colours are supported"));
+                }
+                match rest.len() {
+                    1 => out.push_str(&format!("{k} {0} {0} {0}", rest[0])),
+                    3.. => out.push_str(line),
+                    n => return err(format!("{k}: expected 1 or 3 numbers, got {n}")),
+                }
+            }
+            Some("newmtl") => {
+                let name = line.trim_start()["newmtl".len()..].trim().to_string();
+                names.push((name, i + 1));
+                out.push_str(line);
+            }
+            _ => out.push_str(line),
+        }
+        out.push('\n');
+    }
+    Ok((out, names))
+}
+
+/// Maps one tobj material to ours, or names the offending MTL key.
+fn convert_material(m: &tobj::Material) -> Result<Material, (String, String)> {
+    let mut out = Material {
+        name: m.name.clone(),
+        illum: m.illumination_model,
+        ..Material::default()
+    };
+    let color = |key: &str, c: Option<[f32; 3]>, into: &mut Vec3| -> Result<(), (String, String)> {
+        if let Some(c) = c {
+            let v = Vec3::from(c);
+            if !v.is_finite() {
+                return Err((key.into(), format!("must be finite, got {c:?}")));
+            }
+            if v.min_element() < 0.0 {
+                return Err((key.into(), format!("must not be negative, got {c:?}")));
+            }
+            *into = v;
+        }
+        Ok(())
+    };
+    color("Ka", m.ambient, &mut out.ambient)?;
+    color("Kd", m.diffuse, &mut out.diffuse)?;
+    color("Ks", m.specular, &mut out.specular)?;
+    color("Ke", m.emissive, &mut out.emission)?;
+    if let Some(ns) = m.shininess {
+        if !ns.is_finite() || ns < 0.0 {
+            return Err(("Ns".into(), format!("must be finite and >= 0, got {ns}")));
+        }
+        out.shininess = ns;
+    }
+    if let Some(ni) = m.optical_density {
+        if !ni.is_finite() {
+            return Err(("Ni".into(), format!("must be finite, got {ni}")));
+        }
+        out.ior = if ni > 0.0 { ni } else { 1.0 };
+    }
+    let dissolve = match (m.dissolve, m.unknown_param.get("Tr")) {
+        (Some(d), _) => Some(("d", d)),
+        (None, Some(tr)) => {
+            let tr: f32 = tr
+                .split_whitespace()
+                .next()
+                .and_then(|t| t.parse().ok())
+                .ok_or_else(|| ("Tr".to_string(), format!("not a number: {tr}")))?;
+            Some(("Tr", 1.0 - tr))
+        }
+        (None, None) => None,
+    };
+    if let Some((key, d)) = dissolve {
+        if !(0.0..=1.0).contains(&d) {
+            let shown = if key == "d" { d } else { 1.0 - d };
+            return Err((key.into(), format!("must be in [0, 1], got {shown}")));
+        }
+        out.transparency = Vec3::splat(1.0 - d);
+    }
+    Ok(out)
+}
+
+/// Converts one tobj mesh, checking every index.
+fn convert_mesh(m: &tobj::Mesh) -> Result<Mesh, String> {
+    if m.positions.len() % 3 != 0 || m.indices.len() % 3 != 0 {
+        return Err("malformed mesh data from the OBJ reader".into());
+    }
+    let positions: Vec<Vec3> = m
+        .positions
+        .chunks_exact(3)
+        .map(|c| Vec3::new(c[0], c[1], c[2]))
+        .collect();
+    let n = positions.len();
+    let mut indices = Vec::with_capacity(m.indices.len() / 3);
+    for c in m.indices.chunks_exact(3) {
+        if c.iter().any(|&i| i as usize >= n) {
+            return Err(format!("face index out of range ({n} vertices)"));
+        }
+        indices.push([c[0], c[1], c[2]]);
+    }
+    let mut normals = compute_vertex_normals(&positions, &indices);
+    if m.normals.len() == m.positions.len() {
+        for (out, c) in normals.iter_mut().zip(m.normals.chunks_exact(3)) {
+            let given = Vec3::new(c[0], c[1], c[2]);
+            let len = given.length();
+            if len.is_finite() && len > 0.0 {
+                *out = given / len;
+            }
+        }
+    }
+    Ok(Mesh {
+        positions,
+        normals,
+        indices,
+    })
+}

@@ -1,0 +1,942 @@
+//! The TOML scene format: serde's raw view of the file, then conversion and validation into the
+//! [`Scene`] model, with every error located by line and key path.
+//!
+//! Keys follow OpenGL's names so code ports by name. Defaults are OpenGL's where OpenGL has one.
+//! Relative paths are resolved against the scene file's directory.
+//!
+//! ```toml
+//! [camera]      # eye, look_at (both required), up = [0, 1, 0], fov_y = 45 (vertical, degrees)
+//! [image]       # width = 512, height = 512, background = [0, 0, 0],
+//!               # encoding = "linear" | "srgb", samples = 1
+//! [lighting]    # ambient = 0.2 grey, local_viewer = false, two_sided = false,
+//!               # shading = "phong" | "gouraud" | "flat", specular = "blinn" | "phong",
+//!               # shadows = true, max_depth = 5
+//! [[lights]]    # position = [0, 0, 1, 0], ambient = [0, 0, 0], diffuse = [1, 1, 1],
+//!               # specular = [1, 1, 1], spot_direction = [0, 0, -1], spot_exponent = 0,
+//!               # spot_cutoff = 180, attenuation = [1, 0, 0]
+//! [materials.NAME]  # ambient = 0.2, diffuse = 0.8, specular = 0, emission = 0, shininess = 0,
+//!                   # reflectivity = 0, transparency = 0, ior = 1
+//! [[objects]]   # mesh = "file.obj" or sphere = { center = [0, 0, 0], radius = 1 },
+//!               # material = "NAME", translate = [x, y, z], scale = s or [sx, sy, sz],
+//!               # rotate = [rx, ry, rz] (degrees; see the `transform` module)
+//! ```
+//!
+//! - A colour is 3 numbers, or 4 (the alpha is ignored), or 1 number meaning grey; this holds
+//!   for every colour key (material, light, lighting ambient, background) and for
+//!   `reflectivity` / `transparency`.
+//! - Without a `[camera]` section the camera frames the bounds of all objects (as
+//!   [`crate::frame_bounds`] with `fov_y` 45). Without any `[[lights]]` one headlight is added:
+//!   a directional light from the camera's side, position `(normalize(eye - look_at), 0)`, with
+//!   the default light colours.
+//! - Without `material`, a mesh uses its MTL materials and a sphere (or a mesh part without an
+//!   MTL material) uses [`Material::default`] (OpenGL's default material, pushed once).
+//!   Materials are listed TOML materials first (in file order), then MTL materials, in the order
+//!   met, then the default material if used.
+//! - Shininess may be any value >= 0 (OpenGL itself stops at 128).
+
+use std::fmt;
+use std::path::Path;
+
+use glam::{Vec3, Vec4};
+use serde::de::{self, Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::Deserialize as DeriveDeserialize;
+use toml::Spanned;
+
+use crate::camera::{frame_bounds, headlight, scene_bounds};
+use crate::error::{line_of, SceneError};
+use crate::model::{
+    Camera, Encoding, ImageSettings, Light, Lighting, Material, MaterialId, Object, Scene,
+    ShadingMode, Shape, SpecularModel, Sphere,
+};
+use crate::transform::Transform;
+
+/// The largest width or height accepted.
+pub const MAX_IMAGE_SIDE: i64 = 65535;
+/// The largest pixel count accepted, 2^26.
+pub const MAX_IMAGE_PIXELS: i64 = 1 << 26;
+
+/// The default image settings: 512x512, black background, linear encoding, 1 sample.
+pub(crate) fn default_image() -> ImageSettings {
+    ImageSettings {
+        width: 512,
+        height: 512,
+        background: Vec3::ZERO,
+        encoding: Encoding::Linear,
+        samples: 1,
+    }
+}
+
+/// Parses a TOML scene. `file` names the scene in error messages, and relative mesh paths are
+/// resolved against its parent directory.
+pub fn parse_toml(text: &str, file: &Path) -> Result<Scene, SceneError> {
+    let tree: Node = toml::from_str(text).map_err(|e| {
+        let mut err = SceneError::new(file, e.message().trim());
+        err.line = e.span().map(|s| line_of(text, s.start));
+        err
+    })?;
+    let doc = Doc { text, file, tree };
+    let raw: RawScene = toml::from_str(text).map_err(|e| {
+        let mut err = SceneError::new(file, e.message().trim());
+        if let Some(span) = e.span() {
+            err.line = Some(line_of(text, span.start));
+            err.key = doc.path_at(span.start).map(|p| p.to_string());
+        }
+        err
+    })?;
+    doc.convert(raw)
+}
+
+// ----- the span tree: every key and value with its byte range, for locating errors -----
+
+/// The document as a tree of spanned keys and values.
+enum Node {
+    Table(Vec<(Spanned<String>, Spanned<Node>)>),
+    Array(Vec<Spanned<Node>>),
+    Leaf,
+}
+
+impl<'de> Deserialize<'de> for Node {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Node;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("any TOML value")
+            }
+            fn visit_bool<E>(self, _: bool) -> Result<Node, E> {
+                Ok(Node::Leaf)
+            }
+            fn visit_i64<E>(self, _: i64) -> Result<Node, E> {
+                Ok(Node::Leaf)
+            }
+            fn visit_u64<E>(self, _: u64) -> Result<Node, E> {
+                Ok(Node::Leaf)
+            }
+            fn visit_f64<E>(self, _: f64) -> Result<Node, E> {
+                Ok(Node::Leaf)
+            }
+            fn visit_str<E>(self, _: &str) -> Result<Node, E> {
+                Ok(Node::Leaf)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<Node, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = a.next_element()? {
+                    v.push(x);
+                }
+                Ok(Node::Array(v))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<Node, A::Error> {
+                let mut v = Vec::new();
+                // Datetimes arrive as a one-entry map with a private, unspanned key: a leaf.
+                while let Some(k) = match a.next_key::<Spanned<String>>() {
+                    Ok(k) => k,
+                    Err(_) => return Ok(Node::Leaf),
+                } {
+                    let value = a.next_value::<Spanned<Node>>();
+                    match value {
+                        Ok(value) => v.push((k, value)),
+                        Err(_) => return Ok(Node::Leaf),
+                    }
+                }
+                Ok(Node::Table(v))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// One step of a key path.
+#[derive(Clone, Debug)]
+enum Seg {
+    Key(String),
+    Index(usize),
+}
+
+/// A key path such as `lights[0].spot_cutoff`.
+#[derive(Clone, Debug, Default)]
+struct KeyPath(Vec<Seg>);
+
+impl KeyPath {
+    fn key(&self, k: &str) -> KeyPath {
+        let mut p = self.clone();
+        p.0.push(Seg::Key(k.to_string()));
+        p
+    }
+    fn index(&self, i: usize) -> KeyPath {
+        let mut p = self.clone();
+        p.0.push(Seg::Index(i));
+        p
+    }
+}
+
+impl fmt::Display for KeyPath {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, seg) in self.0.iter().enumerate() {
+            match seg {
+                Seg::Key(k) if i == 0 => write!(f, "{k}")?,
+                Seg::Key(k) => write!(f, ".{k}")?,
+                Seg::Index(n) => write!(f, "[{n}]")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+fn contains(span: &std::ops::Range<usize>, offset: usize) -> bool {
+    span.contains(&offset) || (span.is_empty() && span.start == offset)
+}
+
+struct Doc<'a> {
+    text: &'a str,
+    file: &'a Path,
+    tree: Node,
+}
+
+impl Doc<'_> {
+    /// The deepest key path whose key or value covers byte `offset`.
+    fn path_at(&self, offset: usize) -> Option<KeyPath> {
+        fn search(node: &Node, offset: usize, path: &KeyPath) -> Option<KeyPath> {
+            match node {
+                Node::Table(entries) => {
+                    for (k, v) in entries {
+                        let here = path.key(k.get_ref());
+                        if contains(&k.span(), offset) {
+                            return Some(here);
+                        }
+                        if let Some(found) = search(v.get_ref(), offset, &here) {
+                            return Some(found);
+                        }
+                        if contains(&v.span(), offset) {
+                            return Some(here);
+                        }
+                    }
+                    None
+                }
+                Node::Array(items) => {
+                    for (i, v) in items.iter().enumerate() {
+                        let here = path.index(i);
+                        if let Some(found) = search(v.get_ref(), offset, &here) {
+                            return Some(found);
+                        }
+                        if contains(&v.span(), offset) {
+                            return Some(here);
+                        }
+                    }
+                    None
+                }
+                Node::Leaf => None,
+            }
+        }
+        search(&self.tree, offset, &KeyPath::default())
+    }
+
+    /// The line of the deepest existing prefix of `path` (the key's line, or for an array
+    /// element the line it starts on).
+    fn line_of_path(&self, path: &KeyPath) -> Option<usize> {
+        let mut node = &self.tree;
+        let mut span = None;
+        for seg in &path.0 {
+            match (seg, node) {
+                (Seg::Key(key), Node::Table(entries)) => {
+                    match entries.iter().find(|(k, _)| k.get_ref() == key) {
+                        Some((k, v)) => {
+                            span = Some(k.span());
+                            node = v.get_ref();
+                        }
+                        None => break,
+                    }
+                }
+                (Seg::Index(i), Node::Array(items)) => match items.get(*i) {
+                    Some(v) => {
+                        span = Some(v.span());
+                        node = v.get_ref();
+                    }
+                    None => break,
+                },
+                _ => break,
+            }
+        }
+        span.map(|s| line_of(self.text, s.start))
+    }
+
+    fn err(&self, path: &KeyPath, message: impl Into<String>) -> SceneError {
+        SceneError {
+            file: self.file.to_path_buf(),
+            line: self.line_of_path(path),
+            key: Some(path.to_string()).filter(|k| !k.is_empty()),
+            message: message.into(),
+        }
+    }
+}
+
+// ----- serde's raw view -----
+
+/// A number or an array of numbers, as written.
+#[derive(Clone, Debug)]
+struct Nums {
+    scalar: bool,
+    values: Vec<f64>,
+}
+
+impl<'de> Deserialize<'de> for Nums {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Nums;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number or an array of numbers")
+            }
+            fn visit_i64<E: de::Error>(self, x: i64) -> Result<Nums, E> {
+                self.visit_f64(x as f64)
+            }
+            fn visit_u64<E: de::Error>(self, x: u64) -> Result<Nums, E> {
+                self.visit_f64(x as f64)
+            }
+            fn visit_f64<E>(self, x: f64) -> Result<Nums, E> {
+                Ok(Nums {
+                    scalar: true,
+                    values: vec![x],
+                })
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<Nums, A::Error> {
+                let mut values = Vec::new();
+                while let Some(x) = a.next_element::<f64>()? {
+                    values.push(x);
+                }
+                Ok(Nums {
+                    scalar: false,
+                    values,
+                })
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A table whose entries keep their file order.
+struct Ordered<T>(Vec<(String, T)>);
+
+impl<T> Default for Ordered<T> {
+    fn default() -> Self {
+        Ordered(Vec::new())
+    }
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Ordered<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> Visitor<'de> for V<T> {
+            type Value = Ordered<T>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a table")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<Ordered<T>, A::Error> {
+                let mut v = Vec::new();
+                while let Some((k, x)) = a.next_entry::<String, T>()? {
+                    v.push((k, x));
+                }
+                Ok(Ordered(v))
+            }
+        }
+        d.deserialize_map(V(std::marker::PhantomData))
+    }
+}
+
+#[derive(DeriveDeserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    camera: Option<RawCamera>,
+    image: Option<RawImage>,
+    lighting: Option<RawLighting>,
+    #[serde(default)]
+    lights: Vec<RawLight>,
+    #[serde(default)]
+    materials: Ordered<RawMaterial>,
+    #[serde(default)]
+    objects: Vec<RawObject>,
+}
+
+#[derive(DeriveDeserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCamera {
+    eye: Nums,
+    look_at: Nums,
+    up: Option<Nums>,
+    fov_y: Option<f64>,
+}
+
+#[derive(DeriveDeserialize)]
+#[serde(deny_unknown_fields)]
+struct RawImage {
+    width: Option<i64>,
+    height: Option<i64>,
+    background: Option<Nums>,
+    encoding: Option<String>,
+    samples: Option<i64>,
+}
+
+#[derive(DeriveDeserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLighting {
+    ambient: Option<Nums>,
+    local_viewer: Option<bool>,
+    two_sided: Option<bool>,
+    shading: Option<String>,
+    specular: Option<String>,
+    shadows: Option<bool>,
+    max_depth: Option<i64>,
+}
+
+#[derive(DeriveDeserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLight {
+    position: Option<Nums>,
+    ambient: Option<Nums>,
+    diffuse: Option<Nums>,
+    specular: Option<Nums>,
+    spot_direction: Option<Nums>,
+    spot_exponent: Option<f64>,
+    spot_cutoff: Option<f64>,
+    attenuation: Option<Nums>,
+}
+
+#[derive(DeriveDeserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMaterial {
+    ambient: Option<Nums>,
+    diffuse: Option<Nums>,
+    specular: Option<Nums>,
+    emission: Option<Nums>,
+    shininess: Option<f64>,
+    reflectivity: Option<Nums>,
+    transparency: Option<Nums>,
+    ior: Option<f64>,
+}
+
+#[derive(DeriveDeserialize)]
+#[serde(deny_unknown_fields)]
+struct RawObject {
+    mesh: Option<String>,
+    sphere: Option<RawSphere>,
+    material: Option<String>,
+    translate: Option<Nums>,
+    scale: Option<Nums>,
+    rotate: Option<Nums>,
+}
+
+#[derive(DeriveDeserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSphere {
+    center: Option<Nums>,
+    radius: Option<f64>,
+}
+
+// ----- conversion and validation -----
+
+fn fmt_list(v: &[f64]) -> String {
+    let items: Vec<String> = v.iter().map(|x| x.to_string()).collect();
+    format!("[{}]", items.join(", "))
+}
+
+impl Doc<'_> {
+    fn number(&self, x: f64, path: &KeyPath) -> Result<f32, SceneError> {
+        if !x.is_finite() {
+            return Err(self.err(path, format!("must be a finite number, got {x}")));
+        }
+        let y = x as f32;
+        if !y.is_finite() {
+            return Err(self.err(path, format!("out of range, got {x}")));
+        }
+        Ok(y)
+    }
+
+    fn numbers(&self, n: &Nums, path: &KeyPath) -> Result<Vec<f32>, SceneError> {
+        n.values.iter().map(|&x| self.number(x, path)).collect()
+    }
+
+    /// Exactly `N` numbers in an array.
+    fn array<const N: usize>(&self, n: &Nums, path: &KeyPath) -> Result<[f32; N], SceneError> {
+        if n.scalar || n.values.len() != N {
+            let got = if n.scalar {
+                String::from("a single number")
+            } else {
+                fmt_list(&n.values)
+            };
+            return Err(self.err(path, format!("expected an array of {N} numbers, got {got}")));
+        }
+        let v = self.numbers(n, path)?;
+        let mut out = [0.0; N];
+        out.copy_from_slice(&v);
+        Ok(out)
+    }
+
+    fn vec3(&self, n: Option<&Nums>, path: &KeyPath, default: Vec3) -> Result<Vec3, SceneError> {
+        n.map_or(Ok(default), |n| self.array::<3>(n, path).map(Vec3::from))
+    }
+
+    /// 1 number (grey), 3, or 4 (alpha ignored).
+    fn color(&self, n: Option<&Nums>, path: &KeyPath, default: Vec3) -> Result<Vec3, SceneError> {
+        let Some(n) = n else { return Ok(default) };
+        let v = self.numbers(n, path)?;
+        match v.len() {
+            1 => Ok(Vec3::splat(v[0])),
+            3 | 4 => Ok(Vec3::new(v[0], v[1], v[2])),
+            _ => Err(self.err(
+                path,
+                format!(
+                    "a colour is 1 number (grey), 3 or 4 numbers, got {}",
+                    fmt_list(&n.values)
+                ),
+            )),
+        }
+    }
+
+    fn material_color(
+        &self,
+        n: Option<&Nums>,
+        path: &KeyPath,
+        default: Vec3,
+    ) -> Result<Vec3, SceneError> {
+        let c = self.color(n, path, default)?;
+        if c.min_element() < 0.0 {
+            return Err(self.err(path, format!("must not be negative, got {c}")));
+        }
+        Ok(c)
+    }
+
+    fn scalar(&self, x: Option<f64>, path: &KeyPath, default: f32) -> Result<f32, SceneError> {
+        x.map_or(Ok(default), |x| self.number(x, path))
+    }
+
+    fn count(
+        &self,
+        x: Option<i64>,
+        path: &KeyPath,
+        default: u32,
+        max: i64,
+    ) -> Result<u32, SceneError> {
+        let Some(x) = x else { return Ok(default) };
+        if x < 1 {
+            return Err(self.err(path, format!("must be at least 1, got {x}")));
+        }
+        if x > max {
+            return Err(self.err(path, format!("must be at most {max}, got {x}")));
+        }
+        Ok(x as u32)
+    }
+
+    fn choice<T: Copy>(
+        &self,
+        x: Option<&String>,
+        path: &KeyPath,
+        default: T,
+        options: &[(&str, T)],
+    ) -> Result<T, SceneError> {
+        let Some(x) = x else { return Ok(default) };
+        options
+            .iter()
+            .find(|(name, _)| name == x)
+            .map(|&(_, v)| v)
+            .ok_or_else(|| {
+                let names: Vec<String> = options.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+                self.err(
+                    path,
+                    format!("must be one of {}, got \"{x}\"", names.join(", ")),
+                )
+            })
+    }
+
+    fn convert(&self, raw: RawScene) -> Result<Scene, SceneError> {
+        let root = KeyPath::default();
+        let camera = raw
+            .camera
+            .as_ref()
+            .map(|c| self.camera(c, &root.key("camera")))
+            .transpose()?;
+        let image = match &raw.image {
+            Some(i) => self.image(i, &root.key("image"))?,
+            None => default_image(),
+        };
+        let lighting = match &raw.lighting {
+            Some(l) => self.lighting(l, &root.key("lighting"))?,
+            None => Lighting::default(),
+        };
+        let lights = raw
+            .lights
+            .iter()
+            .enumerate()
+            .map(|(i, l)| self.light(l, &root.key("lights").index(i)))
+            .collect::<Result<Vec<_>, _>>()?;
+        let materials = raw
+            .materials
+            .0
+            .iter()
+            .map(|(name, m)| self.material(name, m, &root.key("materials").key(name)))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut scene = Scene {
+            camera: camera.unwrap_or_else(|| frame_bounds(Vec3::splat(-1.0), Vec3::ONE, 45.0)),
+            image,
+            lighting,
+            lights,
+            materials,
+            objects: Vec::new(),
+        };
+        let toml_materials = scene.materials.len();
+        let mut default_id = None;
+        for (i, o) in raw.objects.iter().enumerate() {
+            self.object(
+                o,
+                &root.key("objects").index(i),
+                toml_materials,
+                &mut default_id,
+                &mut scene,
+            )?;
+        }
+        if camera.is_none() {
+            if let Some((min, max)) = scene_bounds(&scene) {
+                scene.camera = frame_bounds(min, max, 45.0);
+            }
+        }
+        if scene.lights.is_empty() {
+            scene.lights.push(headlight(&scene.camera));
+        }
+        Ok(scene)
+    }
+
+    fn camera(&self, c: &RawCamera, path: &KeyPath) -> Result<Camera, SceneError> {
+        let eye = self.vec3(Some(&c.eye), &path.key("eye"), Vec3::ZERO)?;
+        let look_at = self.vec3(Some(&c.look_at), &path.key("look_at"), Vec3::ZERO)?;
+        let up = self.vec3(c.up.as_ref(), &path.key("up"), Vec3::Y)?;
+        let fov_y = self.scalar(c.fov_y, &path.key("fov_y"), 45.0)?;
+        if !(fov_y > 0.0 && fov_y < 180.0) {
+            return Err(self.err(
+                &path.key("fov_y"),
+                format!("must be in (0, 180) degrees, got {fov_y}"),
+            ));
+        }
+        if eye == look_at {
+            return Err(self.err(
+                &path.key("look_at"),
+                format!("must differ from eye, both are {eye}"),
+            ));
+        }
+        let camera = Camera {
+            eye,
+            look_at,
+            up,
+            fov_y,
+        };
+        camera
+            .validate()
+            .map_err(|m| self.err(&path.key("up"), m))?;
+        Ok(camera)
+    }
+
+    fn image(&self, i: &RawImage, path: &KeyPath) -> Result<ImageSettings, SceneError> {
+        let side = |x: Option<i64>, key: &str| -> Result<u32, SceneError> {
+            let p = path.key(key);
+            match x {
+                Some(x) if x > MAX_IMAGE_SIDE => Err(self.err(
+                    &p,
+                    format!("image too large: {key} {x} exceeds {MAX_IMAGE_SIDE}"),
+                )),
+                _ => self.count(x, &p, 512, MAX_IMAGE_SIDE),
+            }
+        };
+        let width = side(i.width, "width")?;
+        let height = side(i.height, "height")?;
+        let pixels = i64::from(width) * i64::from(height);
+        if pixels > MAX_IMAGE_PIXELS {
+            let p = if i.height.is_some() {
+                path.key("height")
+            } else {
+                path.key("width")
+            };
+            return Err(self.err(
+                &p,
+                format!(
+                    "image too large: {width} x {height} = {pixels} pixels exceeds 2^26 = {MAX_IMAGE_PIXELS}"
+                ),
+            ));
+        }
+        Ok(ImageSettings {
+            width,
+            height,
+            background: self.color(i.background.as_ref(), &path.key("background"), Vec3::ZERO)?,
+            encoding: self.choice(
+                i.encoding.as_ref(),
+                &path.key("encoding"),
+                Encoding::Linear,
+                &[("linear", Encoding::Linear), ("srgb", Encoding::Srgb)],
+            )?,
+            samples: self.count(i.samples, &path.key("samples"), 1, u32::MAX.into())?,
+        })
+    }
+
+    fn lighting(&self, l: &RawLighting, path: &KeyPath) -> Result<Lighting, SceneError> {
+        let d = Lighting::default();
+        Ok(Lighting {
+            ambient: self.color(l.ambient.as_ref(), &path.key("ambient"), d.ambient)?,
+            local_viewer: l.local_viewer.unwrap_or(d.local_viewer),
+            two_sided: l.two_sided.unwrap_or(d.two_sided),
+            shading: self.choice(
+                l.shading.as_ref(),
+                &path.key("shading"),
+                d.shading,
+                &[
+                    ("phong", ShadingMode::Phong),
+                    ("gouraud", ShadingMode::Gouraud),
+                    ("flat", ShadingMode::Flat),
+                ],
+            )?,
+            specular: self.choice(
+                l.specular.as_ref(),
+                &path.key("specular"),
+                d.specular,
+                &[
+                    ("blinn", SpecularModel::Blinn),
+                    ("phong", SpecularModel::Phong),
+                ],
+            )?,
+            shadows: l.shadows.unwrap_or(d.shadows),
+            max_depth: self.count(
+                l.max_depth,
+                &path.key("max_depth"),
+                d.max_depth,
+                u32::MAX.into(),
+            )?,
+        })
+    }
+
+    fn light(&self, l: &RawLight, path: &KeyPath) -> Result<Light, SceneError> {
+        let d = Light::default();
+        let position = match &l.position {
+            Some(n) => Vec4::from(self.array::<4>(n, &path.key("position"))?),
+            None => d.position,
+        };
+        if position.w == 0.0 && position.truncate() == Vec3::ZERO {
+            return Err(self.err(
+                &path.key("position"),
+                "a directional light (w = 0) needs a non-zero direction",
+            ));
+        }
+        let spot_direction = self.vec3(
+            l.spot_direction.as_ref(),
+            &path.key("spot_direction"),
+            d.spot_direction,
+        )?;
+        if spot_direction.length() == 0.0 {
+            return Err(self.err(&path.key("spot_direction"), "must not be zero length"));
+        }
+        let spot_exponent =
+            self.scalar(l.spot_exponent, &path.key("spot_exponent"), d.spot_exponent)?;
+        if !(0.0..=128.0).contains(&spot_exponent) {
+            return Err(self.err(
+                &path.key("spot_exponent"),
+                format!("must be in [0, 128], got {spot_exponent}"),
+            ));
+        }
+        let spot_cutoff = self.scalar(l.spot_cutoff, &path.key("spot_cutoff"), d.spot_cutoff)?;
+        if !((0.0..=90.0).contains(&spot_cutoff) || spot_cutoff == 180.0) {
+            return Err(self.err(
+                &path.key("spot_cutoff"),
+                format!("must be in [0, 90] or 180, got {spot_cutoff}"),
+            ));
+        }
+        let attenuation = match &l.attenuation {
+            Some(n) => self.array::<3>(n, &path.key("attenuation"))?,
+            None => d.attenuation,
+        };
+        if attenuation.iter().any(|&k| k < 0.0) || attenuation.iter().sum::<f32>() <= 0.0 {
+            return Err(self.err(
+                &path.key("attenuation"),
+                format!(
+                    "[constant, linear, quadratic] must be >= 0 and not all zero, got {attenuation:?}"
+                ),
+            ));
+        }
+        Ok(Light {
+            position,
+            ambient: self.color(l.ambient.as_ref(), &path.key("ambient"), d.ambient)?,
+            diffuse: self.color(l.diffuse.as_ref(), &path.key("diffuse"), d.diffuse)?,
+            specular: self.color(l.specular.as_ref(), &path.key("specular"), d.specular)?,
+            spot_direction: spot_direction.normalize(),
+            spot_exponent,
+            spot_cutoff,
+            attenuation,
+        })
+    }
+
+    fn material(
+        &self,
+        name: &str,
+        m: &RawMaterial,
+        path: &KeyPath,
+    ) -> Result<Material, SceneError> {
+        let d = Material::default();
+        let shininess = self.scalar(m.shininess, &path.key("shininess"), d.shininess)?;
+        if shininess < 0.0 {
+            return Err(self.err(
+                &path.key("shininess"),
+                format!("must be >= 0, got {shininess}"),
+            ));
+        }
+        let ior = self.scalar(m.ior, &path.key("ior"), d.ior)?;
+        if ior <= 0.0 {
+            return Err(self.err(&path.key("ior"), format!("must be > 0, got {ior}")));
+        }
+        Ok(Material {
+            name: name.to_string(),
+            ambient: self.material_color(m.ambient.as_ref(), &path.key("ambient"), d.ambient)?,
+            diffuse: self.material_color(m.diffuse.as_ref(), &path.key("diffuse"), d.diffuse)?,
+            specular: self.material_color(
+                m.specular.as_ref(),
+                &path.key("specular"),
+                d.specular,
+            )?,
+            emission: self.material_color(
+                m.emission.as_ref(),
+                &path.key("emission"),
+                d.emission,
+            )?,
+            shininess,
+            reflectivity: self.material_color(
+                m.reflectivity.as_ref(),
+                &path.key("reflectivity"),
+                d.reflectivity,
+            )?,
+            transparency: self.material_color(
+                m.transparency.as_ref(),
+                &path.key("transparency"),
+                d.transparency,
+            )?,
+            ior,
+            illum: None,
+        })
+    }
+
+    fn transform(&self, o: &RawObject, path: &KeyPath) -> Result<Transform, SceneError> {
+        let d = Transform::default();
+        let scale = match &o.scale {
+            None => d.scale,
+            Some(n) if n.scalar => Vec3::splat(self.numbers(n, &path.key("scale"))?[0]),
+            Some(n) => Vec3::from(self.array::<3>(n, &path.key("scale"))?),
+        };
+        if scale.x * scale.y * scale.z == 0.0 {
+            return Err(self.err(
+                &path.key("scale"),
+                format!("must be non-zero on every axis, got {scale}"),
+            ));
+        }
+        Ok(Transform {
+            translate: self.vec3(o.translate.as_ref(), &path.key("translate"), d.translate)?,
+            rotate_deg: self.vec3(o.rotate.as_ref(), &path.key("rotate"), d.rotate_deg)?,
+            scale,
+        })
+    }
+
+    fn object(
+        &self,
+        o: &RawObject,
+        path: &KeyPath,
+        toml_materials: usize,
+        default_id: &mut Option<MaterialId>,
+        scene: &mut Scene,
+    ) -> Result<(), SceneError> {
+        let transform = self.transform(o, path)?;
+        let material = match &o.material {
+            None => None,
+            Some(name) => {
+                let found = scene.materials[..toml_materials]
+                    .iter()
+                    .position(|m| &m.name == name);
+                match found {
+                    Some(i) => Some(MaterialId(i as u32)),
+                    None => {
+                        let known: Vec<String> = scene.materials[..toml_materials]
+                            .iter()
+                            .map(|m| format!("\"{}\"", m.name))
+                            .collect();
+                        let known = if known.is_empty() {
+                            String::from("none are defined")
+                        } else {
+                            format!("defined: {}", known.join(", "))
+                        };
+                        return Err(self.err(
+                            &path.key("material"),
+                            format!("no material named \"{name}\" ({known})"),
+                        ));
+                    }
+                }
+            }
+        };
+        let mut default_material = |scene: &mut Scene| {
+            *default_id.get_or_insert_with(|| {
+                scene.materials.push(Material::default());
+                MaterialId((scene.materials.len() - 1) as u32)
+            })
+        };
+        match (&o.mesh, &o.sphere) {
+            (Some(_), Some(_)) => Err(self.err(
+                path,
+                "an object takes either mesh or sphere, not both",
+            )),
+            (None, None) => Err(self.err(
+                path,
+                "an object needs mesh = \"file.obj\" or sphere = { center = [x, y, z], radius = r }",
+            )),
+            (None, Some(s)) => {
+                let sp = path.key("sphere");
+                let center = self.vec3(s.center.as_ref(), &sp.key("center"), Vec3::ZERO)?;
+                let radius = self.scalar(s.radius, &sp.key("radius"), 1.0)?;
+                if radius <= 0.0 {
+                    return Err(self.err(
+                        &sp.key("radius"),
+                        format!("must be positive, got {radius}"),
+                    ));
+                }
+                let t = transform.scale;
+                if t.x != t.y || t.y != t.z {
+                    return Err(self.err(
+                        &path.key("scale"),
+                        format!("a sphere takes only a uniform scale, got {t}"),
+                    ));
+                }
+                let sphere = transform.apply_to_sphere(&Sphere { center, radius });
+                let material = material.unwrap_or_else(|| default_material(scene));
+                scene.objects.push(Object {
+                    shape: Shape::Sphere(sphere),
+                    material,
+                });
+                Ok(())
+            }
+            (Some(mesh), None) => {
+                let mp = path.key("mesh");
+                let dir = self.file.parent().unwrap_or(Path::new(""));
+                let file = dir.join(mesh);
+                if !file.is_file() {
+                    return Err(self.err(
+                        &mp,
+                        format!("mesh file not found: {}", file.display()),
+                    ));
+                }
+                for (mut part, mtl) in crate::obj::load_obj(&file)? {
+                    transform.apply_to_mesh(&mut part);
+                    let id = match (material, mtl) {
+                        (Some(id), _) => id,
+                        (None, Some(m)) => {
+                            scene.materials.push(m);
+                            MaterialId((scene.materials.len() - 1) as u32)
+                        }
+                        (None, None) => default_material(scene),
+                    };
+                    scene.objects.push(Object {
+                        shape: Shape::Mesh(part),
+                        material: id,
+                    });
+                }
+                Ok(())
+            }
+        }
+    }
+}
