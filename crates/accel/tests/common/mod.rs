@@ -1,0 +1,181 @@
+//! Shared helpers of the integration tests: meshes, a tiny RNG, f64 reference intersections.
+#![allow(dead_code)]
+
+use std::collections::HashMap;
+
+use glam::{DVec3, Vec3};
+
+/// SplitMix64: small, deterministic, good enough for test inputs.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn f32(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.f32()
+    }
+    pub fn vec3(&mut self, lo: f32, hi: f32) -> Vec3 {
+        Vec3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
+    }
+    /// Uniform on the unit sphere.
+    pub fn unit(&mut self) -> Vec3 {
+        loop {
+            let v = self.vec3(-1.0, 1.0);
+            let l = v.length_squared();
+            if l > 1e-4 && l <= 1.0 {
+                return v / l.sqrt();
+            }
+        }
+    }
+}
+
+/// The axis-aligned box [lo, hi] as 8 shared vertices and 12 outward-wound triangles.
+pub fn box_mesh(lo: Vec3, hi: Vec3) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let p = |i: u32| {
+        Vec3::new(
+            if i & 1 != 0 { hi.x } else { lo.x },
+            if i & 2 != 0 { hi.y } else { lo.y },
+            if i & 4 != 0 { hi.z } else { lo.z },
+        )
+    };
+    let positions: Vec<Vec3> = (0..8).map(p).collect();
+    // Quads (counter-clockwise seen from outside), split along one diagonal.
+    let quads = [
+        [0, 4, 6, 2], // -x
+        [1, 3, 7, 5], // +x
+        [0, 1, 5, 4], // -y
+        [2, 6, 7, 3], // +y
+        [0, 2, 3, 1], // -z
+        [4, 5, 7, 6], // +z
+    ];
+    let mut indices = Vec::new();
+    for q in quads {
+        indices.push([q[0], q[1], q[2]]);
+        indices.push([q[0], q[2], q[3]]);
+    }
+    (positions, indices)
+}
+
+/// A closed icosphere of radius 1 centred at the origin, with shared vertices.
+pub fn icosphere(subdivisions: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut verts: Vec<DVec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
+    .collect();
+    let mut faces: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..subdivisions {
+        let mut cache: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut mid = |a: u32, b: u32, verts: &mut Vec<DVec3>| {
+            let key = (a.min(b), a.max(b));
+            *cache.entry(key).or_insert_with(|| {
+                verts.push(((verts[a as usize] + verts[b as usize]) * 0.5).normalize());
+                verts.len() as u32 - 1
+            })
+        };
+        let mut next = Vec::with_capacity(faces.len() * 4);
+        for [a, b, c] in faces {
+            let ab = mid(a, b, &mut verts);
+            let bc = mid(b, c, &mut verts);
+            let ca = mid(c, a, &mut verts);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        faces = next;
+    }
+    (verts.iter().map(|v| v.as_vec3()).collect(), faces)
+}
+
+/// Unique undirected edges of an indexed mesh.
+pub fn edges(indices: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    let mut e: Vec<(u32, u32)> = indices
+        .iter()
+        .flat_map(|&[a, b, c]| [(a, b), (b, c), (c, a)])
+        .map(|(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    e.sort_unstable();
+    e.dedup();
+    e
+}
+
+/// f64 reference ray/triangle: plane intersection then barycentrics. Returns
+/// `(t, margin)` where margin = min barycentric (negative outside), or None if parallel.
+pub fn ref_triangle(o: Vec3, d: Vec3, v: [Vec3; 3]) -> Option<(f64, f64)> {
+    let (o, d) = (o.as_dvec3(), d.as_dvec3());
+    let [a, b, c] = v.map(|p| p.as_dvec3());
+    let (e1, e2) = (b - a, c - a);
+    let n = e1.cross(e2);
+    let nn = n.length_squared();
+    let denom = n.dot(d);
+    if nn == 0.0 || denom == 0.0 {
+        return None;
+    }
+    let t = n.dot(a - o) / denom;
+    let w = o + t * d - a;
+    let u = w.cross(e2).dot(n) / nn;
+    let vv = e1.cross(w).dot(n) / nn;
+    Some((t, u.min(vv).min(1.0 - u - vv)))
+}
+
+/// f64 reference ray/sphere: `(t_near, t_far, margin)` with margin = (r^2 - l^2)/r^2 where l
+/// is the distance from the centre to the line; for a miss (margin < 0) both t are the
+/// closest approach.
+pub fn ref_sphere(o: Vec3, d: Vec3, c: Vec3, r: f32) -> (f64, f64, f64) {
+    let (o, d, c, r) = (o.as_dvec3(), d.as_dvec3(), c.as_dvec3(), r as f64);
+    let f = o - c;
+    let a = d.dot(d);
+    let b = f.dot(d);
+    let closest = f - (b / a) * d;
+    let l2 = closest.length_squared();
+    let margin = (r * r - l2) / (r * r);
+    if margin < 0.0 {
+        return (-b / a, -b / a, margin);
+    }
+    let disc = a * (r * r - l2);
+    let q = -(b + disc.sqrt().copysign(b));
+    let cc = f.dot(f) - r * r;
+    let (t0, t1) = (q / a, cc / q);
+    (t0.min(t1), t0.max(t1), margin)
+}
