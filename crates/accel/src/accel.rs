@@ -171,3 +171,116 @@ impl Accel {
         self.bvh.used_fallback
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{AccelBuilder, BuildOptions, BuildPreset};
+
+    /// SplitMix64.
+    fn rng(state: &mut u64) -> f32 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    }
+
+    /// Reference without any BVH: the nearest t over every primitive.
+    fn linear_closest(a: &Accel, ray: &Ray) -> Option<f32> {
+        let r = PreparedRay::new(ray)?;
+        let mut best = None;
+        let mut tmax = r.tmax;
+        for t in &a.triangles {
+            if let Some(h) = t.intersect(&r, tmax) {
+                tmax = h.t;
+                best = Some(h.t);
+            }
+        }
+        for s in &a.spheres {
+            if let Some(t) = s.intersect(&r, tmax) {
+                tmax = t;
+                best = Some(t);
+            }
+        }
+        best
+    }
+
+    fn soup_builder(seed: u64, n: usize) -> AccelBuilder {
+        let mut s = seed;
+        let mut b = AccelBuilder::new();
+        for i in 0..n {
+            let c = Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 10.0;
+            if i % 10 == 0 {
+                b.add_sphere(c, 0.3 + rng(&mut s).abs()).unwrap();
+            } else {
+                let p: Vec<Vec3> = (0..3)
+                    .map(|_| c + Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)))
+                    .collect();
+                b.add_triangles(&p, &[[0, 1, 2]]).unwrap();
+            }
+        }
+        b
+    }
+
+    fn check_against_linear(a: &Accel, seed: u64) {
+        let mut s = seed;
+        for _ in 0..2000 {
+            let o = Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 15.0;
+            let d = Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s));
+            let ray = Ray::new(o, d, 0.0, f32::INFINITY);
+            let got = a.closest_hit(&ray).map(|h| h.t);
+            assert_eq!(got, linear_closest(a, &ray), "ray {ray:?}");
+            assert_eq!(a.occluded(&ray), got.is_some());
+        }
+    }
+
+    #[test]
+    fn bvh_traversal_equals_linear_scan_for_every_builder() {
+        for preset in BuildPreset::ALL {
+            let a = soup_builder(42, 2000).build(&BuildOptions { preset });
+            assert!(!a.used_fallback());
+            assert!(a.depth() <= crate::bvh::MAX_DEPTH);
+            check_against_linear(&a, 7);
+        }
+        let a = soup_builder(42, 2000)
+            .force_fallback()
+            .build(&BuildOptions::default());
+        assert!(a.used_fallback());
+        // ceil(log2(2000 / 4)) + 1 levels, + 1 for a split mixed leaf.
+        assert!(a.depth() <= 11, "depth {}", a.depth());
+        check_against_linear(&a, 7);
+    }
+
+    #[test]
+    fn degenerate_distributions_stay_within_the_stack() {
+        // Exponentially spaced triangles: a classic recipe for deep agglomerative trees.
+        let mut b = AccelBuilder::new();
+        for k in 0..3000 {
+            let x = 1.01f32.powi(k);
+            let p = [
+                Vec3::new(x, 0.0, 0.0),
+                Vec3::new(x, 1.0, 0.0),
+                Vec3::new(x, 0.0, 1.0),
+            ];
+            b.add_triangles(&p, &[[0, 1, 2]]).unwrap();
+        }
+        // Many copies of one triangle.
+        let p = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        for _ in 0..3000 {
+            b.add_triangles(&p, &[[0, 1, 2]]).unwrap();
+        }
+        for preset in BuildPreset::ALL {
+            let a = b.clone().build(&BuildOptions { preset });
+            eprintln!(
+                "{preset:?}: depth {} fallback {}",
+                a.depth(),
+                a.used_fallback()
+            );
+            assert!(a.depth() <= crate::bvh::MAX_DEPTH);
+            let ray = Ray::new(Vec3::new(-1.0, 0.25, 0.25), Vec3::X, 0.0, f32::INFINITY);
+            assert_eq!(a.closest_hit(&ray).map(|h| h.t), linear_closest(&a, &ray));
+            assert_eq!(a.closest_hit(&ray).unwrap().t, 2.0);
+        }
+    }
+}
