@@ -40,7 +40,6 @@ use std::path::Path;
 use glam::{Vec3, Vec4};
 use serde::de::{self, Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize as DeriveDeserialize;
-use toml::Spanned;
 
 use crate::camera::{frame_bounds, headlight, scene_bounds};
 use crate::error::{line_of, SceneError};
@@ -69,12 +68,16 @@ pub(crate) fn default_image() -> ImageSettings {
 /// Parses a TOML scene. `file` names the scene in error messages, and relative mesh paths are
 /// resolved against its parent directory.
 pub fn parse_toml(text: &str, file: &Path) -> Result<Scene, SceneError> {
-    let tree: Node = toml::from_str(text).map_err(|e| {
+    let tree: SpanNode = toml::from_str(text).map_err(|e| {
         let mut err = SceneError::new(file, e.message().trim());
         err.line = e.span().map(|s| line_of(text, s.start));
         err
     })?;
-    let doc = Doc { text, file, tree };
+    let doc = Doc {
+        text,
+        file,
+        tree: tree.node,
+    };
     let raw: RawScene = toml::from_str(text).map_err(|e| {
         let mut err = SceneError::new(file, e.message().trim());
         if let Some(span) = e.span() {
@@ -88,60 +91,149 @@ pub fn parse_toml(text: &str, file: &Path) -> Result<Scene, SceneError> {
 
 // ----- the span tree: every key and value with its byte range, for locating errors -----
 
-/// The document as a tree of spanned keys and values.
+/// The document as a tree of keys and values with their byte ranges where toml knows them
+/// (implicit tables made by dotted keys such as `[materials.red]` have none).
 enum Node {
-    Table(Vec<(Spanned<String>, Spanned<Node>)>),
-    Array(Vec<Spanned<Node>>),
+    Table(Vec<(SpanKey, SpanNode)>),
+    Array(Vec<SpanNode>),
     Leaf,
+}
+
+/// The names of `serde_spanned`'s protocol, which toml's deserializer answers with spans.
+const SPANNED_NAME: &str = "$__serde_spanned_private_Spanned";
+const SPANNED_START: &str = "$__serde_spanned_private_start";
+const SPANNED_END: &str = "$__serde_spanned_private_end";
+const SPANNED_VALUE: &str = "$__serde_spanned_private_value";
+const SPANNED_FIELDS: &[&str] = &[SPANNED_START, SPANNED_END, SPANNED_VALUE];
+
+/// A table key, with its span when toml gives one.
+struct SpanKey {
+    name: String,
+    span: Option<std::ops::Range<usize>>,
+}
+
+/// A value, with its span when toml gives one.
+struct SpanNode {
+    node: Node,
+    span: Option<std::ops::Range<usize>>,
+}
+
+fn leaf<E>() -> Result<SpanNode, E> {
+    Ok(SpanNode {
+        node: Node::Leaf,
+        span: None,
+    })
+}
+
+impl<'de> Deserialize<'de> for SpanKey {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = SpanKey;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a key")
+            }
+            fn visit_str<E>(self, s: &str) -> Result<SpanKey, E> {
+                Ok(SpanKey {
+                    name: s.to_string(),
+                    span: None,
+                })
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<SpanKey, A::Error> {
+                let (mut start, mut end, mut name) = (0, 0, String::new());
+                while let Some(k) = a.next_key::<String>()? {
+                    match k.as_str() {
+                        SPANNED_START => start = a.next_value()?,
+                        SPANNED_END => end = a.next_value()?,
+                        _ => name = a.next_value()?,
+                    }
+                }
+                Ok(SpanKey {
+                    name,
+                    span: Some(start..end),
+                })
+            }
+        }
+        d.deserialize_struct(SPANNED_NAME, SPANNED_FIELDS, V)
+    }
+}
+
+/// Visits one value; asked through `deserialize_struct` with the spanned protocol's names it
+/// also receives the span.
+struct NodeVisitor;
+
+impl<'de> Deserialize<'de> for SpanNode {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_struct(SPANNED_NAME, SPANNED_FIELDS, NodeVisitor)
+    }
 }
 
 impl<'de> Deserialize<'de> for Node {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = Node;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("any TOML value")
-            }
-            fn visit_bool<E>(self, _: bool) -> Result<Node, E> {
-                Ok(Node::Leaf)
-            }
-            fn visit_i64<E>(self, _: i64) -> Result<Node, E> {
-                Ok(Node::Leaf)
-            }
-            fn visit_u64<E>(self, _: u64) -> Result<Node, E> {
-                Ok(Node::Leaf)
-            }
-            fn visit_f64<E>(self, _: f64) -> Result<Node, E> {
-                Ok(Node::Leaf)
-            }
-            fn visit_str<E>(self, _: &str) -> Result<Node, E> {
-                Ok(Node::Leaf)
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<Node, A::Error> {
-                let mut v = Vec::new();
-                while let Some(x) = a.next_element()? {
-                    v.push(x);
-                }
-                Ok(Node::Array(v))
-            }
-            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<Node, A::Error> {
-                let mut v = Vec::new();
-                // Datetimes arrive as a one-entry map with a private, unspanned key: a leaf.
-                while let Some(k) = match a.next_key::<Spanned<String>>() {
-                    Ok(k) => k,
-                    Err(_) => return Ok(Node::Leaf),
-                } {
-                    let value = a.next_value::<Spanned<Node>>();
-                    match value {
-                        Ok(value) => v.push((k, value)),
-                        Err(_) => return Ok(Node::Leaf),
-                    }
-                }
-                Ok(Node::Table(v))
+        d.deserialize_any(NodeVisitor).map(|s| s.node)
+    }
+}
+
+impl<'de> Visitor<'de> for NodeVisitor {
+    type Value = SpanNode;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("any TOML value")
+    }
+    fn visit_bool<E>(self, _: bool) -> Result<SpanNode, E> {
+        leaf()
+    }
+    fn visit_i64<E>(self, _: i64) -> Result<SpanNode, E> {
+        leaf()
+    }
+    fn visit_u64<E>(self, _: u64) -> Result<SpanNode, E> {
+        leaf()
+    }
+    fn visit_f64<E>(self, _: f64) -> Result<SpanNode, E> {
+        leaf()
+    }
+    fn visit_str<E>(self, _: &str) -> Result<SpanNode, E> {
+        leaf()
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<SpanNode, A::Error> {
+        let mut v = Vec::new();
+        while let Some(x) = a.next_element()? {
+            v.push(x);
+        }
+        Ok(SpanNode {
+            node: Node::Array(v),
+            span: None,
+        })
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<SpanNode, A::Error> {
+        let (mut start, mut end, mut value) = (0, 0, None);
+        let mut entries = Vec::new();
+        loop {
+            // A datetime arrives as a one-entry map with a private key: a leaf.
+            let key = match a.next_key::<SpanKey>() {
+                Ok(Some(k)) => k,
+                Ok(None) => break,
+                Err(_) => return leaf(),
+            };
+            match (key.span.is_none(), key.name.as_str()) {
+                (true, SPANNED_START) => start = a.next_value()?,
+                (true, SPANNED_END) => end = a.next_value()?,
+                (true, SPANNED_VALUE) => value = Some(a.next_value::<Node>()?),
+                _ => match a.next_value::<SpanNode>() {
+                    Ok(v) => entries.push((key, v)),
+                    Err(_) => return leaf(),
+                },
             }
         }
-        d.deserialize_any(V)
+        Ok(match value {
+            Some(node) => SpanNode {
+                node,
+                span: Some(start..end),
+            },
+            None => SpanNode {
+                node: Node::Table(entries),
+                span: None,
+            },
+        })
     }
 }
 
@@ -182,8 +274,9 @@ impl fmt::Display for KeyPath {
     }
 }
 
-fn contains(span: &std::ops::Range<usize>, offset: usize) -> bool {
-    span.contains(&offset) || (span.is_empty() && span.start == offset)
+fn contains(span: &Option<std::ops::Range<usize>>, offset: usize) -> bool {
+    span.as_ref()
+        .is_some_and(|s| s.contains(&offset) || (s.is_empty() && s.start == offset))
 }
 
 struct Doc<'a> {
@@ -199,14 +292,14 @@ impl Doc<'_> {
             match node {
                 Node::Table(entries) => {
                     for (k, v) in entries {
-                        let here = path.key(k.get_ref());
-                        if contains(&k.span(), offset) {
+                        let here = path.key(&k.name);
+                        if contains(&k.span, offset) {
                             return Some(here);
                         }
-                        if let Some(found) = search(v.get_ref(), offset, &here) {
+                        if let Some(found) = search(&v.node, offset, &here) {
                             return Some(found);
                         }
-                        if contains(&v.span(), offset) {
+                        if contains(&v.span, offset) {
                             return Some(here);
                         }
                     }
@@ -215,10 +308,10 @@ impl Doc<'_> {
                 Node::Array(items) => {
                     for (i, v) in items.iter().enumerate() {
                         let here = path.index(i);
-                        if let Some(found) = search(v.get_ref(), offset, &here) {
+                        if let Some(found) = search(&v.node, offset, &here) {
                             return Some(found);
                         }
-                        if contains(&v.span(), offset) {
+                        if contains(&v.span, offset) {
                             return Some(here);
                         }
                     }
@@ -238,18 +331,18 @@ impl Doc<'_> {
         for seg in &path.0 {
             match (seg, node) {
                 (Seg::Key(key), Node::Table(entries)) => {
-                    match entries.iter().find(|(k, _)| k.get_ref() == key) {
+                    match entries.iter().find(|(k, _)| &k.name == key) {
                         Some((k, v)) => {
-                            span = Some(k.span());
-                            node = v.get_ref();
+                            span = k.span.clone().or(span);
+                            node = &v.node;
                         }
                         None => break,
                     }
                 }
                 (Seg::Index(i), Node::Array(items)) => match items.get(*i) {
                     Some(v) => {
-                        span = Some(v.span());
-                        node = v.get_ref();
+                        span = v.span.clone().or(span);
+                        node = &v.node;
                     }
                     None => break,
                 },
@@ -843,6 +936,18 @@ impl Doc<'_> {
         default_id: &mut Option<MaterialId>,
         scene: &mut Scene,
     ) -> Result<(), SceneError> {
+        match (&o.mesh, &o.sphere) {
+            (Some(_), Some(_)) => {
+                return Err(self.err(path, "an object takes either mesh or sphere, not both"))
+            }
+            (None, None) => {
+                return Err(self.err(
+                    path,
+                    "an object needs mesh = \"file.obj\" or sphere = { center = [x, y, z], radius = r }",
+                ))
+            }
+            _ => {}
+        }
         let transform = self.transform(o, path)?;
         let material = match &o.material {
             None => None,
@@ -877,23 +982,15 @@ impl Doc<'_> {
             })
         };
         match (&o.mesh, &o.sphere) {
-            (Some(_), Some(_)) => Err(self.err(
-                path,
-                "an object takes either mesh or sphere, not both",
-            )),
-            (None, None) => Err(self.err(
-                path,
-                "an object needs mesh = \"file.obj\" or sphere = { center = [x, y, z], radius = r }",
-            )),
+            (Some(_), Some(_)) | (None, None) => unreachable!("checked above"),
             (None, Some(s)) => {
                 let sp = path.key("sphere");
                 let center = self.vec3(s.center.as_ref(), &sp.key("center"), Vec3::ZERO)?;
                 let radius = self.scalar(s.radius, &sp.key("radius"), 1.0)?;
                 if radius <= 0.0 {
-                    return Err(self.err(
-                        &sp.key("radius"),
-                        format!("must be positive, got {radius}"),
-                    ));
+                    return Err(
+                        self.err(&sp.key("radius"), format!("must be positive, got {radius}"))
+                    );
                 }
                 let t = transform.scale;
                 if t.x != t.y || t.y != t.z {
@@ -915,10 +1012,7 @@ impl Doc<'_> {
                 let dir = self.file.parent().unwrap_or(Path::new(""));
                 let file = dir.join(mesh);
                 if !file.is_file() {
-                    return Err(self.err(
-                        &mp,
-                        format!("mesh file not found: {}", file.display()),
-                    ));
+                    return Err(self.err(&mp, format!("mesh file not found: {}", file.display())));
                 }
                 for (mut part, mtl) in crate::obj::load_obj(&file)? {
                     transform.apply_to_mesh(&mut part);
