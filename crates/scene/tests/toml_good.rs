@@ -1,0 +1,300 @@
+//! A scene using every key parses to exactly the values written; omitted keys take OpenGL's
+//! defaults (the numbers below are the OpenGL 2.1 specification's, written out literally).
+
+use std::fs;
+
+use glam::{Vec3, Vec4};
+use whitted_scene::*;
+
+const FULL: &str = r#"
+[camera]
+eye = [1, 2, 10]
+look_at = [0, 1, 0]
+up = [0, 0.5, 0.1]
+fov_y = 35.5
+
+[image]
+width = 640
+height = 480
+background = [0.1, 0.2, 0.3, 1.0]
+encoding = "srgb"
+samples = 4
+
+[lighting]
+ambient = [0.05, 0.06, 0.07]
+local_viewer = true
+two_sided = true
+shading = "gouraud"
+specular = "phong"
+shadows = false
+max_depth = 3
+
+[[lights]]
+position = [1, 2, 3, 1]
+ambient = [0.1, 0.1, 0.1]
+diffuse = [0.9, 0.8, 0.7]
+specular = 0.5
+spot_direction = [0, -2, 0]
+spot_exponent = 12.5
+spot_cutoff = 45
+attenuation = [1, 0.1, 0.01]
+
+[[lights]]
+position = [0, 1, 0, 0]
+
+[materials.gold]
+ambient = [0.24725, 0.1995, 0.0745]
+diffuse = [0.75164, 0.60648, 0.22648, 1.0]
+specular = [0.628281, 0.555802, 0.366065]
+emission = 0.1
+shininess = 51.2
+reflectivity = 0.3
+transparency = [0.1, 0.2, 0.3]
+ior = 1.5
+
+[materials.plain]
+
+[[objects]]
+sphere = { center = [1, 2, 3], radius = 0.5 }
+material = "gold"
+
+[[objects]]
+sphere = { radius = 2 }
+translate = [0, 0, -4]
+
+[[objects]]
+mesh = "tri.obj"
+material = "plain"
+
+[[objects]]
+mesh = "tri.obj"
+"#;
+
+#[test]
+fn every_key_round_trips() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::write(
+        dir.path().join("tri.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let path = dir.path().join("full.toml");
+    fs::write(&path, FULL).unwrap();
+    let s = load(&path).unwrap();
+
+    assert_eq!(s.camera.eye, Vec3::new(1.0, 2.0, 10.0));
+    assert_eq!(s.camera.look_at, Vec3::new(0.0, 1.0, 0.0));
+    assert_eq!(s.camera.up, Vec3::new(0.0, 0.5, 0.1));
+    assert_eq!(s.camera.fov_y, 35.5);
+
+    assert_eq!(s.image.width, 640);
+    assert_eq!(s.image.height, 480);
+    assert_eq!(s.image.background, Vec3::new(0.1, 0.2, 0.3));
+    assert_eq!(s.image.encoding, Encoding::Srgb);
+    assert_eq!(s.image.samples, 4);
+
+    assert_eq!(s.lighting.ambient, Vec3::new(0.05, 0.06, 0.07));
+    assert!(s.lighting.local_viewer);
+    assert!(s.lighting.two_sided);
+    assert_eq!(s.lighting.shading, ShadingMode::Gouraud);
+    assert_eq!(s.lighting.specular, SpecularModel::Phong);
+    assert!(!s.lighting.shadows);
+    assert_eq!(s.lighting.max_depth, 3);
+
+    assert_eq!(s.lights.len(), 2);
+    let l = &s.lights[0];
+    assert_eq!(l.position, Vec4::new(1.0, 2.0, 3.0, 1.0));
+    assert_eq!(l.ambient, Vec3::splat(0.1));
+    assert_eq!(l.diffuse, Vec3::new(0.9, 0.8, 0.7));
+    assert_eq!(l.specular, Vec3::splat(0.5));
+    assert_eq!(l.spot_direction, Vec3::new(0.0, -1.0, 0.0)); // normalised
+    assert_eq!(l.spot_exponent, 12.5);
+    assert_eq!(l.spot_cutoff, 45.0);
+    assert_eq!(l.attenuation, [1.0, 0.1, 0.01]);
+    assert_eq!(s.lights[1].position, Vec4::new(0.0, 1.0, 0.0, 0.0));
+
+    // TOML materials first, in file order, then the default material (used once, by both the
+    // second sphere and the MTL-less mesh).
+    assert_eq!(s.materials.len(), 3);
+    let g = &s.materials[0];
+    assert_eq!(g.name, "gold");
+    assert_eq!(g.ambient, Vec3::new(0.24725, 0.1995, 0.0745));
+    assert_eq!(g.diffuse, Vec3::new(0.75164, 0.60648, 0.22648));
+    assert_eq!(g.specular, Vec3::new(0.628281, 0.555802, 0.366065));
+    assert_eq!(g.emission, Vec3::splat(0.1));
+    assert_eq!(g.shininess, 51.2);
+    assert_eq!(g.reflectivity, Vec3::splat(0.3));
+    assert_eq!(g.transparency, Vec3::new(0.1, 0.2, 0.3));
+    assert_eq!(g.ior, 1.5);
+    assert_eq!(g.illum, None);
+    assert_eq!(s.materials[1].name, "plain");
+    assert_eq!(s.materials[2], Material::default());
+
+    assert_eq!(s.objects.len(), 4);
+    assert_eq!(
+        s.objects[0].shape,
+        Shape::Sphere(Sphere {
+            center: Vec3::new(1.0, 2.0, 3.0),
+            radius: 0.5
+        })
+    );
+    assert_eq!(s.objects[0].material, MaterialId(0));
+    assert_eq!(
+        s.objects[1].shape,
+        Shape::Sphere(Sphere {
+            center: Vec3::new(0.0, 0.0, -4.0),
+            radius: 2.0
+        })
+    );
+    assert_eq!(s.objects[1].material, MaterialId(2));
+    assert_eq!(s.objects[2].material, MaterialId(1));
+    assert_eq!(s.objects[3].material, MaterialId(2));
+    let Shape::Mesh(m) = &s.objects[2].shape else {
+        panic!("not a mesh")
+    };
+    assert_eq!(m.indices, vec![[0, 1, 2]]);
+    assert_eq!(m.normals, vec![Vec3::Z; 3]);
+}
+
+#[test]
+fn omitted_keys_take_opengl_defaults() {
+    let text = r#"
+[camera]
+eye = [0, 0, 5]
+look_at = [0, 0, 0]
+[image]
+[lighting]
+[[lights]]
+[materials.m]
+[[objects]]
+sphere = {}
+material = "m"
+"#;
+    let s = parse_toml(text, "defaults.toml".as_ref()).unwrap();
+    assert_eq!(s.camera.up, Vec3::new(0.0, 1.0, 0.0));
+    assert_eq!(s.camera.fov_y, 45.0);
+    assert_eq!((s.image.width, s.image.height), (512, 512));
+    assert_eq!(s.image.background, Vec3::new(0.0, 0.0, 0.0));
+    assert_eq!(s.image.encoding, Encoding::Linear);
+    assert_eq!(s.image.samples, 1);
+    // glLightModel: GL_LIGHT_MODEL_AMBIENT (0.2, 0.2, 0.2), LOCAL_VIEWER and TWO_SIDE false.
+    assert_eq!(s.lighting.ambient, Vec3::new(0.2, 0.2, 0.2));
+    assert!(!s.lighting.local_viewer);
+    assert!(!s.lighting.two_sided);
+    assert_eq!(s.lighting.shading, ShadingMode::Phong);
+    assert_eq!(s.lighting.specular, SpecularModel::Blinn);
+    assert!(s.lighting.shadows);
+    assert_eq!(s.lighting.max_depth, 5);
+    // glLight: position (0, 0, 1, 0), ambient 0, diffuse/specular 1 (light 0), spot direction
+    // (0, 0, -1), exponent 0, cutoff 180, attenuation (1, 0, 0).
+    let l = &s.lights[0];
+    assert_eq!(l.position, Vec4::new(0.0, 0.0, 1.0, 0.0));
+    assert_eq!(l.ambient, Vec3::new(0.0, 0.0, 0.0));
+    assert_eq!(l.diffuse, Vec3::new(1.0, 1.0, 1.0));
+    assert_eq!(l.specular, Vec3::new(1.0, 1.0, 1.0));
+    assert_eq!(l.spot_direction, Vec3::new(0.0, 0.0, -1.0));
+    assert_eq!(l.spot_exponent, 0.0);
+    assert_eq!(l.spot_cutoff, 180.0);
+    assert_eq!(l.attenuation, [1.0, 0.0, 0.0]);
+    // glMaterial: ambient 0.2, diffuse 0.8, specular 0, emission 0, shininess 0.
+    let m = &s.materials[0];
+    assert_eq!(m.name, "m");
+    assert_eq!(m.ambient, Vec3::new(0.2, 0.2, 0.2));
+    assert_eq!(m.diffuse, Vec3::new(0.8, 0.8, 0.8));
+    assert_eq!(m.specular, Vec3::new(0.0, 0.0, 0.0));
+    assert_eq!(m.emission, Vec3::new(0.0, 0.0, 0.0));
+    assert_eq!(m.shininess, 0.0);
+    assert_eq!(m.reflectivity, Vec3::new(0.0, 0.0, 0.0));
+    assert_eq!(m.transparency, Vec3::new(0.0, 0.0, 0.0));
+    assert_eq!(m.ior, 1.0);
+    // sphere = {} is the unit sphere at the origin.
+    assert_eq!(
+        s.objects[0].shape,
+        Shape::Sphere(Sphere {
+            center: Vec3::ZERO,
+            radius: 1.0
+        })
+    );
+}
+
+#[test]
+fn no_camera_frames_the_bounds_and_no_lights_adds_a_headlight() {
+    let s = parse_toml(
+        "[[objects]]\nsphere = { center = [1, 2, 3], radius = 1 }\n",
+        "s.toml".as_ref(),
+    )
+    .unwrap();
+    assert_eq!(s.camera.look_at, Vec3::new(1.0, 2.0, 3.0));
+    assert_eq!(s.camera.fov_y, 45.0);
+    assert_eq!(s.camera.up, Vec3::Y);
+    // The bounding box [0,1,2]..[2,3,4] has half-diagonal sqrt(3); the bounding sphere fits
+    // the 45 degree fov at distance sqrt(3) / sin(22.5 degrees).
+    let expected = 3f32.sqrt() / (22.5f32).to_radians().sin();
+    let view = s.camera.eye - s.camera.look_at;
+    assert!((view.length() - expected).abs() < 1e-4, "{view}");
+    assert!(view.z > 0.0 && view.y > 0.0 && view.x == 0.0, "{view}");
+    assert!(s.camera.validate().is_ok());
+    assert_eq!(s.lights.len(), 1);
+    let dir = view.normalize();
+    let l = s.lights[0];
+    assert_eq!(l.position, Vec4::new(dir.x, dir.y, dir.z, 0.0));
+    assert_eq!(l.diffuse, Vec3::ONE);
+    assert_eq!(l.specular, Vec3::ONE);
+    assert_eq!(l.ambient, Vec3::ZERO);
+}
+
+#[test]
+fn camera_validate_rules() {
+    let good = Camera {
+        eye: Vec3::new(0.0, 0.0, 5.0),
+        look_at: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_y: 45.0,
+    };
+    assert!(good.validate().is_ok());
+    let bad = [
+        Camera { fov_y: 0.0, ..good },
+        Camera {
+            fov_y: 180.0,
+            ..good
+        },
+        Camera {
+            fov_y: f32::NAN,
+            ..good
+        },
+        Camera {
+            eye: Vec3::ZERO,
+            ..good
+        },
+        Camera {
+            up: Vec3::ZERO,
+            ..good
+        },
+        Camera {
+            up: Vec3::new(0.0, 0.0, -3.0),
+            ..good
+        },
+        Camera {
+            eye: Vec3::new(f32::INFINITY, 0.0, 0.0),
+            ..good
+        },
+    ];
+    for c in bad {
+        assert!(c.validate().is_err(), "{c:?}");
+    }
+}
+
+#[test]
+fn relative_mesh_paths_resolve_against_the_scene_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::create_dir(dir.path().join("meshes")).unwrap();
+    fs::write(
+        dir.path().join("meshes/t.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let path = dir.path().join("s.toml");
+    fs::write(&path, "[[objects]]\nmesh = \"meshes/t.obj\"\n").unwrap();
+    let s = load(&path).unwrap();
+    assert_eq!(s.objects.len(), 1);
+}
