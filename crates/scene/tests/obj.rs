@@ -1,0 +1,255 @@
+//! OBJ/MTL loading: normals, malformed input as errors (never panics), MTL mapping.
+
+use std::fs;
+use std::path::PathBuf;
+
+use glam::Vec3;
+use whitted_scene::*;
+
+fn write(files: &[(&str, &str)]) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, text) in files {
+        fs::write(dir.path().join(name), text).unwrap();
+    }
+    let first = dir.path().join(files[0].0);
+    (dir, first)
+}
+
+fn close(a: Vec3, b: Vec3) -> bool {
+    (a - b).length() < 1e-5
+}
+
+#[test]
+fn normals_from_vn_are_used_and_normalised() {
+    let (_d, p) = write(&[(
+        "a.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 2 2\nf 1//1 2//1 3//1\n",
+    )]);
+    let parts = load_obj(&p).unwrap();
+    assert_eq!(parts.len(), 1);
+    let expected = Vec3::new(0.0, 1.0, 1.0).normalize();
+    assert!(parts[0].0.normals.iter().all(|n| close(*n, expected)));
+}
+
+#[test]
+fn normals_are_computed_without_vn() {
+    // Counter-clockwise in the xy plane: +z. The quad is fanned into two triangles.
+    let (_d, p) = write(&[("a.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")]);
+    let (mesh, mat) = &load_obj(&p).unwrap()[0];
+    assert!(mat.is_none());
+    assert_eq!(mesh.indices.len(), 2);
+    assert_eq!(mesh.normals.len(), mesh.positions.len());
+    assert!(mesh.normals.iter().all(|n| close(*n, Vec3::Z)));
+    // Clockwise: -z.
+    let (_d, p) = write(&[("a.obj", "v 0 0 0\nv 0 1 0\nv 1 0 0\nf 1 2 3\n")]);
+    assert!(load_obj(&p).unwrap()[0]
+        .0
+        .normals
+        .iter()
+        .all(|n| close(*n, -Vec3::Z)));
+}
+
+#[test]
+fn zero_length_vn_falls_back_to_the_computed_normal() {
+    let (_d, p) = write(&[(
+        "a.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 0\nvn 1 0 0\nf 1//1 2//2 3//2\n",
+    )]);
+    let (mesh, _) = &load_obj(&p).unwrap()[0];
+    for (pos, n) in mesh.positions.iter().zip(&mesh.normals) {
+        let expected = if *pos == Vec3::ZERO { Vec3::Z } else { Vec3::X };
+        assert!(close(*n, expected), "{pos} -> {n}");
+    }
+}
+
+#[test]
+fn degenerate_triangles_are_kept() {
+    let (_d, p) = write(&[(
+        "a.obj",
+        "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n",
+    )]);
+    assert_eq!(load_obj(&p).unwrap()[0].0.indices.len(), 2);
+}
+
+#[test]
+fn malformed_obj_is_an_error_with_a_line_not_a_panic() {
+    let cases: &[(&str, usize, &str)] = &[
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", 4, "out of range"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", 4, "out of range"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n", 4, "out of range"),
+        ("v 0 0 0\nv 1 0 0\nf -1 -2 -3\nv 0 1 0\n", 3, "out of range"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/5 2/5 3/5\n", 4, "vt index"),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//2 2//1 3//1\n",
+            5,
+            "vn index",
+        ),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n", 4, "malformed"),
+        ("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", 2, "finite"),
+        ("v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", 1, "3 numbers"),
+    ];
+    for &(text, line, fragment) in cases {
+        let (_d, p) = write(&[("a.obj", text)]);
+        let err = load_obj(&p).unwrap_err();
+        assert_eq!(err.file, p, "{text}");
+        assert_eq!(err.line, Some(line), "{text}: {err}");
+        assert!(err.to_string().contains(fragment), "{text}: {err}");
+    }
+}
+
+#[test]
+fn no_faces_is_an_error() {
+    for text in [
+        "",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\n",
+        "v 0 0 0\nv 1 0 0\nl 1 2\n",
+    ] {
+        let (_d, p) = write(&[("a.obj", text)]);
+        let err = load_obj(&p).unwrap_err();
+        assert!(err.to_string().contains("no faces"), "{err}");
+    }
+}
+
+const TRI_WITH_MTL: &str = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl grey\nf 1 2 3\n";
+
+fn mtl(text: &str) -> Result<Material, SceneError> {
+    let (_d, p) = write(&[("a.obj", TRI_WITH_MTL), ("m.mtl", text)]);
+    let parts = load_obj(&p)?;
+    Ok(parts[0].1.clone().expect("material"))
+}
+
+#[test]
+fn mtl_one_number_colour_is_grey() {
+    let m = mtl("newmtl grey\nKd 0.8\nKs 0.25\n").unwrap();
+    assert_eq!(m.name, "grey");
+    assert_eq!(m.diffuse, Vec3::splat(0.8));
+    assert_eq!(m.specular, Vec3::splat(0.25));
+    // Absent fields keep OpenGL's defaults.
+    assert_eq!(m.ambient, Vec3::splat(0.2));
+    assert_eq!(m.emission, Vec3::ZERO);
+    assert_eq!(m.transparency, Vec3::ZERO);
+    assert_eq!(m.ior, 1.0);
+    assert_eq!(m.illum, None);
+}
+
+#[test]
+fn mtl_fields_map_to_the_material() {
+    let m = mtl(
+        "# comment\nnewmtl grey\nKa 0.1 0.2 0.3\nKd 0.4 0.5 0.6\nKs 0.7 0.8 0.9\nKe 0.01 0.02 0.03\nNs 96\nNi 1.45\nd 0.6\nillum 7\n",
+    )
+    .unwrap();
+    assert_eq!(m.ambient, Vec3::new(0.1, 0.2, 0.3));
+    assert_eq!(m.diffuse, Vec3::new(0.4, 0.5, 0.6));
+    assert_eq!(m.specular, Vec3::new(0.7, 0.8, 0.9));
+    assert_eq!(m.emission, Vec3::new(0.01, 0.02, 0.03));
+    assert_eq!(m.shininess, 96.0);
+    assert_eq!(m.ior, 1.45);
+    assert!(close(m.transparency, Vec3::splat(0.4)));
+    assert_eq!(m.illum, Some(7));
+}
+
+#[test]
+fn mtl_tr_is_transparency_when_d_is_absent() {
+    let m = mtl("newmtl grey\nTr 0.25\n").unwrap();
+    assert_eq!(m.transparency, Vec3::splat(0.25));
+    // d wins over Tr.
+    let m = mtl("newmtl grey\nTr 0.25\nd 1\n").unwrap();
+    assert_eq!(m.transparency, Vec3::ZERO);
+}
+
+#[test]
+fn mtl_ni_zero_means_one() {
+    assert_eq!(mtl("newmtl grey\nNi 0.0\n").unwrap().ior, 1.0);
+}
+
+#[test]
+fn malformed_mtl_is_an_error_naming_the_mtl() {
+    for (text, line) in [
+        ("newmtl grey\nKd 0.5 0.5\n", Some(2)),
+        ("newmtl grey\n\nKa\n", Some(3)),
+        ("newmtl grey\nKd spectral x.rfl\n", Some(2)),
+        ("newmtl grey\nKd -0.5 0.5 0.5\n", Some(1)),
+        ("newmtl grey\nKd 0.5 nan 0.5\n", Some(1)),
+        ("newmtl grey\nd 1.5\n", Some(1)),
+    ] {
+        let err = mtl(text).unwrap_err();
+        assert!(err.file.ends_with("m.mtl"), "{text}: {err}");
+        assert_eq!(err.line, line, "{text}: {err}");
+    }
+}
+
+#[test]
+fn missing_mtl_is_reported() {
+    let (_d, p) = write(&[("a.obj", TRI_WITH_MTL)]);
+    let err = load_obj(&p).unwrap_err();
+    assert!(err.file.ends_with("m.mtl"), "{err}");
+    assert!(err.to_string().contains("cannot read MTL"), "{err}");
+}
+
+#[test]
+fn unknown_usemtl_is_tolerated() {
+    let (_d, p) = write(&[
+        (
+            "a.obj",
+            TRI_WITH_MTL.replace("usemtl grey", "usemtl other").as_str(),
+        ),
+        ("m.mtl", "newmtl grey\nKd 1 0 0\n"),
+    ]);
+    let parts = load_obj(&p).unwrap();
+    assert!(parts[0].1.is_none());
+}
+
+#[test]
+fn one_entry_per_material_run() {
+    let (_d, p) = write(&[
+        (
+            "a.obj",
+            "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nusemtl red\nf 1 2 3\nusemtl blue\nf 2 4 3\n",
+        ),
+        ("m.mtl", "newmtl red\nKd 1 0 0\nnewmtl blue\nKd 0 0 1\n"),
+    ]);
+    let parts = load_obj(&p).unwrap();
+    assert_eq!(parts.len(), 2);
+    assert_eq!(parts[0].1.as_ref().unwrap().name, "red");
+    assert_eq!(parts[1].1.as_ref().unwrap().name, "blue");
+    // As a scene: the camera frames the bounds, one headlight, the MTL materials.
+    let s = load(&p).unwrap();
+    assert_eq!(s.materials.len(), 2);
+    assert_eq!(s.objects[1].material, MaterialId(1));
+    assert_eq!(s.camera.look_at, Vec3::new(0.5, 0.5, 0.0));
+    assert_eq!(s.camera.fov_y, 45.0);
+    assert_eq!((s.image.width, s.image.height), (512, 512));
+    assert_eq!(s.lights.len(), 1);
+    assert!(s.lights[0].is_directional());
+    assert_eq!(s.lighting, Lighting::default());
+    assert!(s.camera.validate().is_ok());
+}
+
+#[test]
+fn bare_obj_without_mtl_uses_the_default_material() {
+    let (_d, p) = write(&[(
+        "a.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\no b\nf 1 3 2\n",
+    )]);
+    let s = load_obj_scene(&p).unwrap();
+    assert_eq!(s.materials, vec![Material::default()]);
+    assert!(s.objects.iter().all(|o| o.material == MaterialId(0)));
+}
+
+#[test]
+fn a_toml_material_overrides_the_mtl() {
+    let (d, _) = write(&[
+        ("a.obj", TRI_WITH_MTL),
+        ("m.mtl", "newmtl grey\nKd 0.8\n"),
+        (
+            "s.toml",
+            "[materials.red]\ndiffuse = [1, 0, 0]\n[[objects]]\nmesh = \"a.obj\"\nmaterial = \"red\"\n[[objects]]\nmesh = \"a.obj\"\n",
+        ),
+    ]);
+    let s = load(&d.path().join("s.toml")).unwrap();
+    assert_eq!(s.materials.len(), 2);
+    assert_eq!(s.objects[0].material, MaterialId(0));
+    assert_eq!(s.objects[1].material, MaterialId(1));
+    assert_eq!(s.materials[1].name, "grey");
+    assert_eq!(s.materials[1].diffuse, Vec3::splat(0.8));
+}
