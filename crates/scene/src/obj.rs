@@ -102,13 +102,7 @@ pub(crate) fn parse_obj(
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mtl_error: RefCell<Option<SceneError>> = RefCell::new(None);
     let origins: RefCell<Vec<MtlOrigin>> = RefCell::new(Vec::new());
-    let options = tobj::LoadOptions {
-        single_index: true,
-        triangulate: true,
-        ignore_points: true,
-        ignore_lines: true,
-        ..Default::default()
-    };
+    let options = load_options();
     let loader = |mtl: &Path| -> tobj::MTLLoadResult {
         let file = dir.join(mtl);
         let result = std::fs::read_to_string(&file)
@@ -183,6 +177,18 @@ pub(crate) fn parse_obj(
         return Err(SceneError::new(path, "the OBJ file has no faces"));
     }
     Ok(parts)
+}
+
+/// single_index and triangulate, points and lines ignored. Set field by field: tobj's optional
+/// features (merging, reordering) add fields to `LoadOptions`.
+#[allow(clippy::field_reassign_with_default)]
+fn load_options() -> tobj::LoadOptions {
+    let mut options = tobj::LoadOptions::default();
+    options.single_index = true;
+    options.triangulate = true;
+    options.ignore_points = true;
+    options.ignore_lines = true;
+    options
 }
 
 /// Checks `v` and `f` statements before tobj sees them.
@@ -350,7 +356,9 @@ fn convert_material(m: &tobj::Material) -> Result<Material, (String, String)> {
 
 /// Converts one tobj mesh, checking every index.
 fn convert_mesh(m: &tobj::Mesh) -> Result<Mesh, String> {
-    if m.positions.len() % 3 != 0 || m.indices.len() % 3 != 0 {
+    if !m.positions.chunks_exact(3).remainder().is_empty()
+        || !m.indices.chunks_exact(3).remainder().is_empty()
+    {
         return Err("malformed mesh data from the OBJ reader".into());
     }
     let positions: Vec<Vec3> = m
