@@ -12,6 +12,7 @@
 
 use std::time::Duration;
 
+use glam::Vec3A;
 use obvhs::{
     aabb::Aabb,
     bvh2::{builder::build_bvh2, node::Bvh2Node, Bvh2},
@@ -76,21 +77,15 @@ impl Node {
     /// then treat that slab as unbounded, so an axis-parallel ray on a box face is kept.
     #[inline(always)]
     fn intersect(&self, ray: &PreparedRay, tmax: f32) -> Option<f32> {
-        let o = ray.origin.to_array();
-        let mut t_near = ray.tmin;
-        let mut t_far = f32::INFINITY;
-        for k in 0..3 {
-            let (near, far) = if ray.dir_neg[k] {
-                (self.max[k], self.min[k])
-            } else {
-                (self.min[k], self.max[k])
-            };
-            let tn = (near - o[k]) * ray.inv_dir[k];
-            let tf = (far - o[k]) * ray.inv_dir[k];
-            // `x > acc` / `x < acc` are false for NaN: the accumulator is kept.
-            t_near = if tn > t_near { tn } else { t_near };
-            t_far = if tf < t_far { tf } else { t_far };
-        }
+        let t0 = (Vec3A::from(self.min) - ray.origin_a) * ray.inv_dir_a;
+        let t1 = (Vec3A::from(self.max) - ray.origin_a) * ray.inv_dir_a;
+        let tn = Vec3A::select(ray.dir_neg_a, t1, t0);
+        let tf = Vec3A::select(ray.dir_neg_a, t0, t1);
+        // `x > acc` / `x < acc` are false for NaN: the accumulator is kept.
+        let max_ign = |x: f32, acc: f32| if x > acc { x } else { acc };
+        let min_ign = |x: f32, acc: f32| if x < acc { x } else { acc };
+        let t_near = max_ign(tn.x, max_ign(tn.y, max_ign(tn.z, ray.tmin)));
+        let t_far = min_ign(tf.x, min_ign(tf.y, min_ign(tf.z, f32::INFINITY)));
         let t_far = t_far * SLAB_WIDEN;
         let t_far = if tmax < t_far { tmax } else { t_far };
         (t_near <= t_far).then_some(t_near)

@@ -44,9 +44,30 @@
 //!   if obvhs produces a tree deeper than 64 (possible on degenerate inputs), it is replaced
 //!   by an object-median split whose depth is at most `ceil(log2 n) + 2`.
 //!
-//! # Measurements
+//! # Why our own traversal over obvhs's `Bvh2` (measured)
 //!
-//! (to be filled in)
+//! obvhs's `CwBvh` traversal cannot be made robust from outside: its node test ignores
+//! `tmin` and rejects boxes whose exit distance is below a fixed 1e-4 (a scale-dependent
+//! epsilon: geometry closer than t = 1e-4 is never found), a `-0.0` direction component
+//! makes it miss everything, and its 32-entry stack overwrites silently on deep trees. So
+//! the BVH is obvhs's `Bvh2` (PLOC + reinsertion + leaf collapse), converted to 32-byte
+//! nodes with primitives stored in leaf order, and traversed by our own loop (near child
+//! first, entry distances on the stack so popped subtrees beyond the current hit are skipped).
+//!
+//! Speed, 1 thread, `cargo test --release -p whitted-accel --lib bench -- --ignored
+//! --nocapture` (the `bench` module), 81,920-triangle icosphere, `medium` preset, both
+//! sides using the same watertight triangle test; 2-core AMD EPYC (`nproc` = 2), 2026-12-14,
+//! measured while other builds were running on the machine (load average ~6), so the
+//! figures vary by +-30% between runs; three runs:
+//!
+//! | rays (262,144)        | ours closest | CwBvh closest | ours occluded | CwBvh occluded |
+//! |-----------------------|--------------|---------------|---------------|----------------|
+//! | camera (512x512)      | 1.24-1.78    | 1.28-2.05     | 1.53-2.25     | 1.72-2.81      |
+//! | random (through mesh) | 0.50-0.73    | 0.59-0.84     | 0.67-0.94     | 0.73-1.17      |
+//!
+//! (Mrays/s.) obvhs's 8-wide CwBvh traversal is 5-20% faster on the same runs, but is not
+//! correct for this project (above); ours is within that margin and robust. A faster path, if
+//! needed, is an 8-wide SIMD traversal of our own over the CwBvh nodes.
 
 mod accel;
 mod builder;
@@ -55,6 +76,9 @@ mod error;
 mod ray;
 mod sphere;
 mod triangle;
+
+#[cfg(test)]
+mod bench;
 
 pub use accel::{Accel, BvhStats};
 pub use builder::{AccelBuilder, BuildOptions, BuildPreset};

@@ -1,6 +1,6 @@
 //! Rays, and the per-ray constants the traversal and the primitive tests share.
 
-use glam::Vec3;
+use glam::{BVec3A, Vec3, Vec3A};
 
 /// A ray `origin + t * dir` restricted to `t` in `[tmin, tmax]`.
 ///
@@ -51,18 +51,17 @@ pub(crate) fn positive_zero(v: Vec3) -> Vec3 {
 pub(crate) struct PreparedRay {
     pub origin: Vec3,
     pub dir: Vec3,
+    /// The permutation and shear of Woop et al. as three rows: for `a = v - origin`,
+    /// `shear[0].dot(a) = a[kx] - sx a[kz]`, `shear[1].dot(a) = a[ky] - sy a[kz]`,
+    /// `shear[2].dot(a) = sz a[kz]`. The other entries are exactly 0 and 1, so the dot
+    /// products round exactly like the paper's expressions, identically for every triangle.
+    pub shear: [Vec3A; 3],
+    /// The origin, for the slab test.
+    pub origin_a: Vec3A,
     /// `1 / dir` per axis; `+inf` for zero components (their sign is normalised to `+0`).
-    pub inv_dir: [f32; 3],
+    pub inv_dir_a: Vec3A,
     /// Per axis: is the direction negative, so the slab is entered through its max plane?
-    pub dir_neg: [bool; 3],
-    /// Axis permutation of Woop et al.: `kz` is the dominant direction axis.
-    pub kx: usize,
-    pub ky: usize,
-    pub kz: usize,
-    /// Shear constants of Woop et al.
-    pub sx: f32,
-    pub sy: f32,
-    pub sz: f32,
+    pub dir_neg_a: BVec3A,
     pub tmin: f32,
     /// `min(ray.tmax, f32::MAX)`: a finite bound makes slabs "hit at +inf" miss.
     pub tmax: f32,
@@ -81,8 +80,8 @@ impl PreparedRay {
             && dir != Vec3::ZERO
             && origin.is_finite()
             && ray.tmin <= tmax
-            && ray.tmin == ray.tmin
-            && tmax == tmax;
+            && !ray.tmin.is_nan()
+            && !tmax.is_nan();
         if !valid {
             return None;
         }
@@ -106,14 +105,19 @@ impl PreparedRay {
         Some(PreparedRay {
             origin,
             dir,
-            inv_dir,
-            dir_neg,
-            kx,
-            ky,
-            kz,
-            sx: d[kx] / d[kz],
-            sy: d[ky] / d[kz],
-            sz: 1.0 / d[kz],
+            shear: {
+                let (sx, sy, sz) = (d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
+                let mut rows = [[0.0f32; 3]; 3];
+                rows[0][kx] = 1.0;
+                rows[0][kz] = -sx;
+                rows[1][ky] = 1.0;
+                rows[1][kz] = -sy;
+                rows[2][kz] = sz;
+                rows.map(Vec3A::from)
+            },
+            origin_a: origin.into(),
+            inv_dir_a: Vec3A::from(inv_dir),
+            dir_neg_a: BVec3A::new(dir_neg[0], dir_neg[1], dir_neg[2]),
             tmin: ray.tmin,
             tmax,
         })
@@ -140,7 +144,7 @@ mod tests {
         assert!(PreparedRay::new(&Ray::new(o, Vec3::X, f32::NAN, 1.0)).is_none());
         assert!(PreparedRay::new(&Ray::new(o, Vec3::splat(f32::NAN), 0.0, 1.0)).is_none());
         let p = PreparedRay::new(&Ray::new(o, Vec3::new(-0.0, 0.0, -1.0), 0.0, 1.0)).unwrap();
-        assert_eq!(p.inv_dir[0], f32::INFINITY);
-        assert_eq!(p.kz, 2);
+        assert_eq!(p.inv_dir_a.x, f32::INFINITY);
+        assert_eq!(p.shear[2].z, -1.0);
     }
 }

@@ -12,7 +12,7 @@
 //! f64). The test is two-sided (both signs of the determinant are accepted). No fused
 //! multiply-add is used: contraction would break the sign symmetry.
 
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Vec3, Vec3A};
 
 use crate::ray::PreparedRay;
 
@@ -52,23 +52,19 @@ impl Triangle {
     /// Intersects the ray with the triangle, accepting `t` in `[ray.tmin, tmax]`.
     #[inline(always)]
     pub fn intersect(&self, ray: &PreparedRay, tmax: f32) -> Option<TriangleHit> {
-        let (kx, ky, kz) = (ray.kx, ray.ky, ray.kz);
-        // Translate to the ray origin.
-        let a = (self.v[0] - ray.origin).to_array();
-        let b = (self.v[1] - ray.origin).to_array();
-        let c = (self.v[2] - ray.origin).to_array();
-        // Permute and shear (the z part is only needed for a hit).
-        let ax = a[kx] - ray.sx * a[kz];
-        let ay = a[ky] - ray.sy * a[kz];
-        let bx = b[kx] - ray.sx * b[kz];
-        let by = b[ky] - ray.sy * b[kz];
-        let cx = c[kx] - ray.sx * c[kz];
-        let cy = c[ky] - ray.sy * c[kz];
+        // Translate to the ray origin, permute and shear (rows of `ray.shear`).
+        let [mx, my, mz] = ray.shear;
+        let a = Vec3A::from(self.v[0]) - ray.origin_a;
+        let b = Vec3A::from(self.v[1]) - ray.origin_a;
+        let c = Vec3A::from(self.v[2]) - ray.origin_a;
+        let (ax, ay) = (mx.dot(a), my.dot(a));
+        let (bx, by) = (mx.dot(b), my.dot(b));
+        let (cx, cy) = (mx.dot(c), my.dot(c));
         // Scaled barycentrics: 2-D edge functions.
         let u = cx * by - cy * bx;
         let v = ax * cy - ay * cx;
         let w = bx * ay - by * ax;
-        let (az, bz, cz) = (ray.sz * a[kz], ray.sz * b[kz], ray.sz * c[kz]);
+        let (az, bz, cz) = (mz.dot(a), mz.dot(b), mz.dot(c));
         if u == 0.0 || v == 0.0 || w == 0.0 {
             return edge_case_f64([ax, ay, bx, by, cx, cy], [az, bz, cz], ray.tmin, tmax);
         }
