@@ -35,6 +35,8 @@
 //! assert_eq!(err.to_string(), "bad.toml:2: image.width: must be at least 1, got 0");
 //! ```
 
+#![warn(missing_docs)]
+
 use std::path::Path;
 
 mod camera;
