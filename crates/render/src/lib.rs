@@ -28,6 +28,8 @@
 //! assert_eq!(pixels, fb.color);
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod camera;
 mod error;
 pub mod framebuffer;
