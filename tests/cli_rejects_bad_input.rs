@@ -12,8 +12,15 @@ use std::path::Path;
 /// A valid scene's tail, appended to cases that test something else.
 const SPHERE: &str = "[[objects]]\nsphere = { center = [0, 0, 0], radius = 1 }\n";
 
-/// (name, scene text, extra files, substrings the message must contain).
-fn cases() -> Vec<(&'static str, String, Vec<(&'static str, &'static str)>, Vec<&'static str>)> {
+/// One case: (name, scene text, extra files, substrings the message must contain).
+type Case = (
+    &'static str,
+    String,
+    Vec<(&'static str, &'static str)>,
+    Vec<&'static str>,
+);
+
+fn cases() -> Vec<Case> {
     let s = |text: &str| format!("{text}{SPHERE}");
     vec![
         ("unknown key", s("[camera]\nfovy = 30\n"), vec![], vec![":2", "fovy"]),
@@ -52,16 +59,34 @@ fn check_rejected(dir: &Path, args: &[&str], expect: &[&str], name: &str) {
     full.extend_from_slice(&["-o", keep.to_str().unwrap(), "--quiet"]);
     let out = whitted(dir, &full);
     let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(2), "{name}: exit {:?}, stderr {err}", out.status.code());
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{name}: exit {:?}, stderr {err}",
+        out.status.code()
+    );
     assert_eq!(err.trim().lines().count(), 1, "{name}: not one line: {err}");
     assert!(!err.contains("panicked"), "{name}: {err}");
     for needle in expect {
-        assert!(err.contains(needle), "{name}: {err:?} does not contain {needle:?}");
+        assert!(
+            err.contains(needle),
+            "{name}: {err:?} does not contain {needle:?}"
+        );
     }
-    assert_eq!(std::fs::read(&keep).unwrap(), KEEP, "{name}: the existing output changed");
+    assert_eq!(
+        std::fs::read(&keep).unwrap(),
+        KEEP,
+        "{name}: the existing output changed"
+    );
     // Nothing else appeared next to it (no temporary files left behind).
-    let names: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert!(names.iter().all(|n| !n.to_string_lossy().contains("tmp")), "{name}: leftovers {names:?}");
+    let names: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert!(
+        names.iter().all(|n| !n.to_string_lossy().contains("tmp")),
+        "{name}: leftovers {names:?}"
+    );
 }
 
 #[test]
@@ -118,8 +143,17 @@ fn a_one_number_mtl_colour_does_not_crash() {
     // tobj 4.0.5 panics on `Kd 0.8`; whitted must read it as grey and render.
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("m.mtl"), "newmtl grey\nKd 0.8\nKa 0.1\n").unwrap();
-    std::fs::write(dir.path().join("t.obj"), "mtllib m.mtl\nusemtl grey\nv -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n").unwrap();
-    let out = whitted(dir.path(), &["render", "t.obj", "-o", "t.png", "--size", "16x16", "--quiet"]);
+    std::fs::write(
+        dir.path().join("t.obj"),
+        "mtllib m.mtl\nusemtl grey\nv -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let out = whitted(
+        dir.path(),
+        &[
+            "render", "t.obj", "-o", "t.png", "--size", "16x16", "--quiet",
+        ],
+    );
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(dir.path().join("t.png").exists());
 }

@@ -100,7 +100,15 @@ impl Setup {
     }
 
     fn lit(&self, p: DVec3, n: DVec3) -> DVec3 {
-        clamp01(gl_color(p, n, self.viewer(p), &self.material, &self.lights, DVec3::splat(0.2), |_| true))
+        clamp01(gl_color(
+            p,
+            n,
+            self.viewer(p),
+            &self.material,
+            &self.lights,
+            DVec3::splat(0.2),
+            |_| true,
+        ))
     }
 
     /// For each pixel well inside a triangle: (pixel index, face, u, v).
@@ -111,7 +119,18 @@ impl Setup {
         for j in 0..h {
             for i in 0..w {
                 let o = d(cam.eye);
-                let dir = glu_ray(o, d(cam.look_at), d(cam.up), cam.fov_y as f64, w, h, i as f64 + 0.5, j as f64 + 0.5);
+                let dir = glu_ray(
+                    &Glu {
+                        eye: o,
+                        at: d(cam.look_at),
+                        up: d(cam.up),
+                        fov_y: cam.fov_y as f64,
+                        w,
+                        h,
+                    },
+                    i as f64 + 0.5,
+                    j as f64 + 0.5,
+                );
                 let mut best: Option<(f64, usize, f64, f64)> = None;
                 for (fi, f) in self.faces.iter().enumerate() {
                     let [a, b, c] = f.map(|k| self.positions[k]);
@@ -165,7 +184,12 @@ fn gouraud_is_the_barycentric_blend_of_clamped_vertex_colours() {
     for local_viewer in [false, true] {
         let s = setup(ShadingMode::Gouraud, local_viewer);
         let fb = render(&s.scene);
-        let vertex: Vec<DVec3> = s.positions.iter().zip(&s.normals).map(|(&p, &n)| s.lit(p, n.normalize())).collect();
+        let vertex: Vec<DVec3> = s
+            .positions
+            .iter()
+            .zip(&s.normals)
+            .map(|(&p, &n)| s.lit(p, n.normalize()))
+            .collect();
         let hits = s.interior_hits();
         assert!(hits.len() > 5_000);
         let mut worst = 0.0f64;
@@ -184,6 +208,11 @@ fn phong_mode_differs_from_gouraud_inside_triangles() {
     let g = setup(ShadingMode::Gouraud, false);
     let p = setup(ShadingMode::Phong, false);
     let (fg, fp) = (render(&g.scene), render(&p.scene));
-    let differing = fg.color.iter().zip(&fp.color).filter(|(a, b)| (**a - **b).abs().max_element() > 2.0 / 255.0).count();
+    let differing = fg
+        .color
+        .iter()
+        .zip(&fp.color)
+        .filter(|(a, b)| (**a - **b).abs().max_element() > 2.0 / 255.0)
+        .count();
     assert!(differing > 1_000, "only {differing} pixels differ");
 }

@@ -25,7 +25,18 @@ fn every_pixel_of_the_default_sphere_is_within_one_level_of_the_closed_form() {
     let (mut checked, mut worst, mut silhouette) = (0usize, 0.0f64, 0usize);
     for j in 0..h {
         for i in 0..w {
-            let dir = glu_ray(d(cam.eye), d(cam.look_at), d(cam.up), cam.fov_y as f64, w, h, i as f64 + 0.5, j as f64 + 0.5);
+            let dir = glu_ray(
+                &Glu {
+                    eye: d(cam.eye),
+                    at: d(cam.look_at),
+                    up: d(cam.up),
+                    fov_y: cam.fov_y as f64,
+                    w,
+                    h,
+                },
+                i as f64 + 0.5,
+                j as f64 + 0.5,
+            );
             let got = d(fb.color[(j * w + i) as usize]);
             let want = match ray_sphere(d(cam.eye), dir, DVec3::ZERO, 1.0) {
                 // Rays within a relative 1e-4 of the silhouette may go either way in f32.
@@ -35,7 +46,15 @@ fn every_pixel_of_the_default_sphere_is_within_one_level_of_the_closed_form() {
                 }
                 Some((t, _)) => {
                     let p = d(cam.eye) + t * dir;
-                    clamp01(gl_color(p, p.normalize(), backward, &material, &lights, DVec3::splat(0.2), |_| true))
+                    clamp01(gl_color(
+                        p,
+                        p.normalize(),
+                        backward,
+                        &material,
+                        &lights,
+                        DVec3::splat(0.2),
+                        |_| true,
+                    ))
                 }
                 None => DVec3::ZERO,
             };

@@ -72,7 +72,18 @@ fn floor_pixels_are_dark_exactly_where_the_sphere_blocks_the_light() {
     let (mut floor, mut shadowed, mut wrong, mut edge) = (0, 0, 0, 0);
     for j in 0..h {
         for i in 0..w {
-            let dir = glu_ray(d(cam.eye), d(cam.look_at), d(cam.up), cam.fov_y as f64, w, h, i as f64 + 0.5, j as f64 + 0.5);
+            let dir = glu_ray(
+                &Glu {
+                    eye: d(cam.eye),
+                    at: d(cam.look_at),
+                    up: d(cam.up),
+                    fov_y: cam.fov_y as f64,
+                    w,
+                    h,
+                },
+                i as f64 + 0.5,
+                j as f64 + 0.5,
+            );
             let o = d(cam.eye);
             if ray_sphere(o, dir, center, 0.6).is_some() || dir.y >= 0.0 {
                 continue;
@@ -110,5 +121,8 @@ fn floor_pixels_are_dark_exactly_where_the_sphere_blocks_the_light() {
     assert!(floor > 10_000, "floor pixels {floor}");
     assert!(shadowed > 300, "shadowed pixels {shadowed}");
     assert!(edge < shadowed / 5, "edge pixels {edge}");
-    assert_eq!(wrong, 0, "{wrong} floor pixels disagree with the analytic shadow");
+    assert_eq!(
+        wrong, 0,
+        "{wrong} floor pixels disagree with the analytic shadow"
+    );
 }

@@ -58,7 +58,10 @@ pub fn gl_color(
     let mut c = m.emission + m.ambient * global_ambient;
     for (i, l) in lights.iter().enumerate() {
         let (dir, att) = if l.position[3] == 0.0 {
-            (DVec3::new(l.position[0], l.position[1], l.position[2]).normalize(), 1.0)
+            (
+                DVec3::new(l.position[0], l.position[1], l.position[2]).normalize(),
+                1.0,
+            )
         } else {
             let lp = DVec3::new(l.position[0], l.position[1], l.position[2]) / l.position[3];
             let d = (lp - p).length();
@@ -81,7 +84,11 @@ pub fn gl_color(
             term += m.diffuse * l.diffuse * ndl;
             let h = (dir + to_viewer).normalize();
             let nh = n.dot(h).max(0.0);
-            let f = if m.shininess == 0.0 { 1.0 } else { nh.powf(m.shininess) };
+            let f = if m.shininess == 0.0 {
+                1.0
+            } else {
+                nh.powf(m.shininess)
+            };
             term += m.specular * l.specular * f;
         }
         c += att * spot * term;
@@ -94,17 +101,26 @@ pub fn clamp01(c: DVec3) -> DVec3 {
     c.clamp(DVec3::ZERO, DVec3::ONE)
 }
 
-/// The world-space direction through image point (x, y) (pixels from the top-left corner) of
-/// the camera gluLookAt(eye, at, up) * gluPerspective(fov_y, w/h): the inverse of the
-/// projection the rasterizer applies, evaluated in f64.
-pub fn glu_ray(eye: DVec3, at: DVec3, up: DVec3, fov_y: f64, w: u32, h: u32, x: f64, y: f64) -> DVec3 {
-    let f = (at - eye).normalize();
-    let s = f.cross(up).normalize();
+/// A camera as gluLookAt(eye, at, up) * gluPerspective(fov_y, w/h), in f64.
+pub struct Glu {
+    pub eye: DVec3,
+    pub at: DVec3,
+    pub up: DVec3,
+    pub fov_y: f64,
+    pub w: u32,
+    pub h: u32,
+}
+
+/// The world-space direction through image point (x, y) (pixels from the top-left corner): the
+/// inverse of the projection the rasterizer applies, evaluated in f64.
+pub fn glu_ray(c: &Glu, x: f64, y: f64) -> DVec3 {
+    let f = (c.at - c.eye).normalize();
+    let s = f.cross(c.up).normalize();
     let u = s.cross(f);
-    let t = (fov_y.to_radians() / 2.0).tan();
-    let aspect = w as f64 / h as f64;
-    let ndc_x = 2.0 * x / w as f64 - 1.0;
-    let ndc_y = 1.0 - 2.0 * y / h as f64;
+    let t = (c.fov_y.to_radians() / 2.0).tan();
+    let aspect = c.w as f64 / c.h as f64;
+    let ndc_x = 2.0 * x / c.w as f64 - 1.0;
+    let ndc_y = 1.0 - 2.0 * y / c.h as f64;
     (f + s * (ndc_x * t * aspect) + u * (ndc_y * t)).normalize()
 }
 
@@ -182,8 +198,13 @@ fn parse3<'a>(it: &mut impl Iterator<Item = &'a str>) -> DVec3 {
 /// Renders a scene through the library crates with default options, on all threads.
 pub fn render(scene: &whitted_scene::Scene) -> whitted_render::framebuffer::Framebuffer {
     use std::sync::atomic::AtomicBool;
-    let tracer = whitted_shade::Tracer::new(scene, &whitted_accel::BuildOptions::default()).expect("scene traces");
-    let camera = whitted_render::camera::CameraRays::new(&scene.camera, scene.image.width, scene.image.height);
+    let tracer = whitted_shade::Tracer::new(scene, &whitted_accel::BuildOptions::default())
+        .expect("scene traces");
+    let camera = whitted_render::camera::CameraRays::new(
+        &scene.camera,
+        scene.image.width,
+        scene.image.height,
+    );
     let options = whitted_render::RenderOptions {
         samples: scene.image.samples,
         threads: None,

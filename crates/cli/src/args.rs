@@ -40,7 +40,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub up: Option<[f32; 3]>,
     /// Vertical field of view in degrees.
-    #[arg(long, value_name = "DEG")]
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub fov: Option<f32>,
     /// Shading mode: flat, gouraud or phong.
     #[arg(long, value_name = "MODE", value_parser = ["flat", "gouraud", "phong"])]
@@ -73,7 +73,13 @@ fn parse_size(text: &str) -> Result<(u32, u32), String> {
         s.trim()
             .parse::<u32>()
             .map_err(|_| format!("{s:?} is not a whole number"))
-            .and_then(|v| if v == 0 { Err("sizes must be at least 1".to_string()) } else { Ok(v) })
+            .and_then(|v| {
+                if v == 0 {
+                    Err("sizes must be at least 1".to_string())
+                } else {
+                    Ok(v)
+                }
+            })
     };
     Ok((dim(w)?, dim(h)?))
 }

@@ -12,7 +12,9 @@ fn main() {
     let cli = match args::Cli::try_parse() {
         Ok(cli) => cli,
         Err(error) => match error.kind() {
-            ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => error.exit(),
+            ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => error.exit(),
             _ => {
                 // One line, like every other error; clap's own text adds a usage hint on later lines.
                 let text = error.to_string();

@@ -51,14 +51,24 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     };
     let bar = progress_bar(args.quiet);
     let render_start = Instant::now();
-    let rendered = render(&tracer, &camera, width, height, &options, &cancel, |done, total| {
-        bar.set_length(total);
-        bar.set_position(done.max(bar.position()));
-    });
+    let rendered = render(
+        &tracer,
+        &camera,
+        width,
+        height,
+        &options,
+        &cancel,
+        |done, total| {
+            bar.set_length(total);
+            bar.set_position(done.max(bar.position()));
+        },
+    );
     bar.finish_and_clear();
     let (framebuffer, mut stats) = match rendered {
         Ok(result) => result,
-        Err(RenderError::Cancelled) => return Err(anyhow::anyhow!("interrupted; no image written")).failed(),
+        Err(RenderError::Cancelled) => {
+            return Err(anyhow::anyhow!("interrupted; no image written")).failed()
+        }
         Err(error) => return Err(error).failed(),
     };
     let render_s = render_start.elapsed().as_secs_f64();
@@ -88,7 +98,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
 
 fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> {
     if let Some((w, h)) = args.size {
-        whitted_scene::check_image_size(w, h).map_err(bad_input)?;
+        check_image_size(w, h)?;
         scene.image.width = w;
         scene.image.height = h;
     }
@@ -127,13 +137,27 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     Ok(())
 }
 
+/// The same limits the scene loader enforces on `[image]`, for `--size`.
+fn check_image_size(width: u32, height: u32) -> Result<(), Failure> {
+    const MAX_SIDE: u32 = 65535;
+    const MAX_PIXELS: u64 = 1 << 26;
+    if width > MAX_SIDE || height > MAX_SIDE || width as u64 * height as u64 > MAX_PIXELS {
+        return Err(bad_input(format!(
+            "--size {width}x{height}: image too large (at most {MAX_SIDE} per side and 2^26 pixels)"
+        )));
+    }
+    Ok(())
+}
+
 fn parse_aovs(specs: &[String]) -> Result<Vec<(Aov, PathBuf)>, Failure> {
     specs
         .iter()
         .map(|spec| {
-            let (name, file) = spec
-                .split_once('=')
-                .ok_or_else(|| bad_input(format!("--aov {spec:?}: expected NAME=FILE, e.g. depth=depth.pfm")))?;
+            let (name, file) = spec.split_once('=').ok_or_else(|| {
+                bad_input(format!(
+                    "--aov {spec:?}: expected NAME=FILE, e.g. depth=depth.pfm"
+                ))
+            })?;
             let aov: Aov = name
                 .parse()
                 .map_err(|e| bad_input(format!("--aov {spec:?}: {e}")))?;
@@ -154,7 +178,9 @@ fn progress_bar(quiet: bool) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
-    if let Ok(style) = ProgressStyle::with_template("{spinner} rendering [{bar:40}] {percent}% {elapsed} (eta {eta})") {
+    if let Ok(style) = ProgressStyle::with_template(
+        "{spinner} rendering [{bar:40}] {percent}% {elapsed} (eta {eta})",
+    ) {
         bar.set_style(style.progress_chars("=> "));
     }
     bar
@@ -202,7 +228,12 @@ struct BvhReport {
 }
 
 impl StatsReport {
-    fn new(scene: &Scene, tracer: &Tracer, stats: RayStats, [load_s, build_s, render_s]: [f64; 3]) -> Self {
+    fn new(
+        scene: &Scene,
+        tracer: &Tracer,
+        stats: RayStats,
+        [load_s, build_s, render_s]: [f64; 3],
+    ) -> Self {
         let bvh = tracer.accel().stats();
         StatsReport {
             rays: RaysReport {
@@ -213,7 +244,11 @@ impl StatsReport {
                 refraction: stats.refraction,
                 total: stats.total(),
             },
-            time: TimeReport { load_s, build_s, render_s },
+            time: TimeReport {
+                load_s,
+                build_s,
+                render_s,
+            },
             image: ImageReport {
                 width: scene.image.width,
                 height: scene.image.height,
@@ -237,8 +272,11 @@ fn write_json(path: &Path, report: &StatsReport) -> anyhow::Result<()> {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let mut file = tempfile::NamedTempFile::new_in(dir).with_context(|| format!("{}: cannot create", path.display()))?;
-    std::io::Write::write_all(&mut file, text.as_bytes()).with_context(|| format!("{}: cannot write", path.display()))?;
-    file.persist(path).with_context(|| format!("{}: cannot write", path.display()))?;
+    let mut file = tempfile::NamedTempFile::new_in(dir)
+        .with_context(|| format!("{}: cannot create", path.display()))?;
+    std::io::Write::write_all(&mut file, text.as_bytes())
+        .with_context(|| format!("{}: cannot write", path.display()))?;
+    file.persist(path)
+        .with_context(|| format!("{}: cannot write", path.display()))?;
     Ok(())
 }

@@ -69,7 +69,7 @@ pub(crate) fn default_image() -> ImageSettings {
 /// resolved against its parent directory.
 pub fn parse_toml(text: &str, file: &Path) -> Result<Scene, SceneError> {
     let tree: SpanNode = toml::from_str(text).map_err(|e| {
-        let mut err = SceneError::new(file, e.message().trim());
+        let mut err = SceneError::new(file, one_line(e.message()));
         err.line = e.span().map(|s| line_of(text, s.start));
         err
     })?;
@@ -79,7 +79,7 @@ pub fn parse_toml(text: &str, file: &Path) -> Result<Scene, SceneError> {
         tree: tree.node,
     };
     let raw: RawScene = toml::from_str(text).map_err(|e| {
-        let mut err = SceneError::new(file, e.message().trim());
+        let mut err = SceneError::new(file, one_line(e.message()));
         if let Some(span) = e.span() {
             err.line = Some(line_of(text, span.start));
             err.key = doc.path_at(span.start).map(|p| p.to_string());
@@ -87,6 +87,17 @@ pub fn parse_toml(text: &str, file: &Path) -> Result<Scene, SceneError> {
         err
     })?;
     doc.convert(raw)
+}
+
+/// toml's messages span several lines ("invalid table header\nexpected `.`, `]`"); whitted's
+/// errors are one line each.
+fn one_line(message: &str) -> String {
+    message
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 // ----- the span tree: every key and value with its byte range, for locating errors -----

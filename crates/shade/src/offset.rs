@@ -17,7 +17,10 @@ const INT_SCALE: f32 = 256.0;
 pub fn offset_origin(point: Vec3, normal: Vec3) -> Vec3 {
     let step = |p: f32, n: f32| -> f32 {
         let ulps = (INT_SCALE * n) as i32;
-        let moved = f32::from_bits((p.to_bits() as i32).wrapping_add(if p < 0.0 { -ulps } else { ulps }) as u32);
+        let moved =
+            f32::from_bits(
+                (p.to_bits() as i32).wrapping_add(if p < 0.0 { -ulps } else { ulps }) as u32,
+            );
         if p.abs() < ORIGIN {
             p + FLOAT_SCALE * n
         } else {

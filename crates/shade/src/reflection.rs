@@ -80,10 +80,7 @@ pub fn specular_power(cosine: f32, shininess: f32) -> f32 {
 /// Clamps a colour to [0, 1] and maps NaN to 0, so nothing non-finite leaves the shader.
 #[inline]
 pub fn clamp_color(color: Vec3) -> Vec3 {
-    // f32::clamp propagates NaN; max/min with the NaN on the left return the other operand.
-    Vec3::new(
-        color.x.max(0.0).min(1.0),
-        color.y.max(0.0).min(1.0),
-        color.z.max(0.0).min(1.0),
-    )
+    // f32::clamp propagates NaN, so NaN is replaced first.
+    let finite = |c: f32| if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+    Vec3::new(finite(color.x), finite(color.y), finite(color.z))
 }

@@ -7,7 +7,7 @@ use crate::stats::RayStats;
 use crate::ShadeError;
 use glam::Vec3;
 use whitted_accel::{Accel, AccelBuilder, BuildOptions, Hit, Ray};
-use whitted_scene::{Material, Mesh, Object, Scene, Shape, ShadingMode};
+use whitted_scene::{Material, Mesh, Object, Scene, ShadingMode, Shape};
 
 /// What one eye ray yields: the colour and the AOVs of its primary hit.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -29,7 +29,10 @@ enum ColorCache {
     PerHit,
     /// Clamped colours per vertex (Gouraud) or per face (flat); `back` exists with two-sided
     /// lighting, lit with the negated normal.
-    Cached { front: Vec<Vec3>, back: Option<Vec<Vec3>> },
+    Cached {
+        front: Vec<Vec3>,
+        back: Option<Vec<Vec3>>,
+    },
 }
 
 /// A point on a surface, ready to shade.
@@ -67,7 +70,10 @@ impl<'s> Tracer<'s> {
                 Shape::Mesh(mesh) => builder.add_triangles(&mesh.positions, &mesh.indices),
                 Shape::Sphere(sphere) => builder.add_sphere(sphere.center, sphere.radius),
             };
-            let id = added.map_err(|source| ShadeError::Geometry { object: index, source })?;
+            let id = added.map_err(|source| ShadeError::Geometry {
+                object: index,
+                source,
+            })?;
             debug_assert_eq!(id.0 as usize, index);
         }
         let accel = builder.build(build_options);
@@ -203,7 +209,9 @@ impl<'s> Tracer<'s> {
                         };
                         let [i0, i1, i2] = mesh.indices[hit.prim as usize];
                         let w0 = 1.0 - hit.u - hit.v;
-                        w0 * colors[i0 as usize] + hit.u * colors[i1 as usize] + hit.v * colors[i2 as usize]
+                        w0 * colors[i0 as usize]
+                            + hit.u * colors[i1 as usize]
+                            + hit.v * colors[i2 as usize]
                     }
                 }
             }
@@ -214,14 +222,21 @@ impl<'s> Tracer<'s> {
                     -ray.dir.normalize()
                 };
                 let geometric = surface.geometric;
-                self.local(surface.point, surface.shading, to_viewer, self.material(object), stats, |sample| {
-                    // Leave from the side of the surface the light is on.
-                    if geometric.dot(sample.to_light) >= 0.0 {
-                        geometric
-                    } else {
-                        -geometric
-                    }
-                })
+                self.local(
+                    surface.point,
+                    surface.shading,
+                    to_viewer,
+                    self.material(object),
+                    stats,
+                    |sample| {
+                        // Leave from the side of the surface the light is on.
+                        if geometric.dot(sample.to_light) >= 0.0 {
+                            geometric
+                        } else {
+                            -geometric
+                        }
+                    },
+                )
             }
         }
     }
@@ -250,19 +265,29 @@ impl<'s> Tracer<'s> {
         leave_side: impl Fn(&LightSample) -> Vec3,
     ) -> Vec3 {
         let shadows = self.scene.lighting.shadows;
-        evaluate(point, normal, to_viewer, material, &self.lights, &self.params, |_, sample| {
-            if !shadows {
-                return true;
-            }
-            stats.shadow += 1;
-            let origin = offset_origin(point, leave_side(sample));
-            let tmax = if sample.distance.is_finite() {
-                (sample.distance * SHADOW_TMAX_FRACTION).max(0.0)
-            } else {
-                f32::INFINITY
-            };
-            !self.accel.occluded(&Ray::new(origin, sample.to_light, 0.0, tmax))
-        })
+        evaluate(
+            point,
+            normal,
+            to_viewer,
+            material,
+            &self.lights,
+            &self.params,
+            |_, sample| {
+                if !shadows {
+                    return true;
+                }
+                stats.shadow += 1;
+                let origin = offset_origin(point, leave_side(sample));
+                let tmax = if sample.distance.is_finite() {
+                    (sample.distance * SHADOW_TMAX_FRACTION).max(0.0)
+                } else {
+                    f32::INFINITY
+                };
+                !self
+                    .accel
+                    .occluded(&Ray::new(origin, sample.to_light, 0.0, tmax))
+            },
+        )
     }
 
     fn build_cache(&self, object: &Object, stats: &mut RayStats) -> ColorCache {
@@ -306,7 +331,13 @@ impl<'s> Tracer<'s> {
     }
 
     /// The clamped colour of one vertex, as OpenGL's per-vertex lighting computes it.
-    fn lit_vertex(&self, point: Vec3, normal: Vec3, material: &Material, stats: &mut RayStats) -> Vec3 {
+    fn lit_vertex(
+        &self,
+        point: Vec3,
+        normal: Vec3,
+        material: &Material,
+        stats: &mut RayStats,
+    ) -> Vec3 {
         let to_eye = (self.scene.camera.eye - point).normalize_or(self.backward);
         let to_viewer = self.to_viewer(point, to_eye);
         clamp_color(self.local(point, normal, to_viewer, material, stats, |_| normal))

@@ -31,17 +31,35 @@ fn directional(toward: Vec3) -> Light {
     }
 }
 
-fn eval(material: &Material, lights: &[Light], params: &ModelParams, normal: Vec3, view: Vec3) -> Vec3 {
+fn eval(
+    material: &Material,
+    lights: &[Light],
+    params: &ModelParams,
+    normal: Vec3,
+    view: Vec3,
+) -> Vec3 {
     eval_at(Vec3::ZERO, material, lights, params, normal, view)
 }
 
-fn eval_at(point: Vec3, material: &Material, lights: &[Light], params: &ModelParams, normal: Vec3, view: Vec3) -> Vec3 {
+fn eval_at(
+    point: Vec3,
+    material: &Material,
+    lights: &[Light],
+    params: &ModelParams,
+    normal: Vec3,
+    view: Vec3,
+) -> Vec3 {
     let prepared: Vec<PreparedLight> = lights.iter().map(PreparedLight::new).collect();
-    evaluate(point, normal, view, material, &prepared, params, |_, _| true)
+    evaluate(point, normal, view, material, &prepared, params, |_, _| {
+        true
+    })
 }
 
 fn assert_close(got: Vec3, want: Vec3) {
-    assert!((got - want).abs().max_element() < TOL, "got {got}, want {want}");
+    assert!(
+        (got - want).abs().max_element() < TOL,
+        "got {got}, want {want}"
+    );
 }
 
 /// 60 degrees from +z in the xz plane.
@@ -55,7 +73,16 @@ fn emission_is_added_unlit() {
         emission: Vec3::new(0.1, 0.2, 0.3),
         ..black()
     };
-    assert_close(eval(&m, &[], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z), Vec3::new(0.1, 0.2, 0.3));
+    assert_close(
+        eval(
+            &m,
+            &[],
+            &params(0.0, SpecularModel::Blinn),
+            Vec3::Z,
+            Vec3::Z,
+        ),
+        Vec3::new(0.1, 0.2, 0.3),
+    );
 }
 
 #[test]
@@ -65,7 +92,16 @@ fn global_ambient_scales_material_ambient() {
         ..black()
     };
     // ka * Ia = (0.5, 0.25, 1.0) * 0.2
-    assert_close(eval(&m, &[], &params(0.2, SpecularModel::Blinn), Vec3::Z, Vec3::Z), Vec3::new(0.1, 0.05, 0.2));
+    assert_close(
+        eval(
+            &m,
+            &[],
+            &params(0.2, SpecularModel::Blinn),
+            Vec3::Z,
+            Vec3::Z,
+        ),
+        Vec3::new(0.1, 0.05, 0.2),
+    );
 }
 
 #[test]
@@ -81,7 +117,16 @@ fn light_ambient_survives_when_light_is_behind() {
         ..directional(-Vec3::Z)
     };
     // N.L = -1: only ka * Ia_light = 0.5 * (0.4, 0.2, 0).
-    assert_close(eval(&m, &[light], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z), Vec3::new(0.2, 0.1, 0.0));
+    assert_close(
+        eval(
+            &m,
+            &[light],
+            &params(0.0, SpecularModel::Blinn),
+            Vec3::Z,
+            Vec3::Z,
+        ),
+        Vec3::new(0.2, 0.1, 0.0),
+    );
 }
 
 #[test]
@@ -95,7 +140,16 @@ fn lambert_diffuse_follows_cosine() {
         ..directional(at_60())
     };
     // kd * Id * cos 60 = (0.8, 0.3, 0.4) * 0.5
-    assert_close(eval(&m, &[light], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z), Vec3::new(0.4, 0.15, 0.2));
+    assert_close(
+        eval(
+            &m,
+            &[light],
+            &params(0.0, SpecularModel::Blinn),
+            Vec3::Z,
+            Vec3::Z,
+        ),
+        Vec3::new(0.4, 0.15, 0.2),
+    );
 }
 
 #[test]
@@ -107,7 +161,16 @@ fn blinn_uses_the_halfway_vector() {
     };
     // L at 60 degrees, V = N: H bisects them at 30 degrees, N.H = cos 30.
     let want = 30f64.to_radians().cos().powi(10) as f32;
-    assert_close(eval(&m, &[directional(at_60())], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z), Vec3::splat(want));
+    assert_close(
+        eval(
+            &m,
+            &[directional(at_60())],
+            &params(0.0, SpecularModel::Blinn),
+            Vec3::Z,
+            Vec3::Z,
+        ),
+        Vec3::splat(want),
+    );
 }
 
 #[test]
@@ -119,7 +182,16 @@ fn phong_uses_the_reflected_vector() {
     };
     // R = 2(N.L)N - L is at -60 degrees, R.V = cos 60 = 0.5.
     let want = 0.5f64.powi(10) as f32;
-    assert_close(eval(&m, &[directional(at_60())], &params(0.0, SpecularModel::Phong), Vec3::Z, Vec3::Z), Vec3::splat(want));
+    assert_close(
+        eval(
+            &m,
+            &[directional(at_60())],
+            &params(0.0, SpecularModel::Phong),
+            Vec3::Z,
+            Vec3::Z,
+        ),
+        Vec3::splat(want),
+    );
 }
 
 #[test]
@@ -131,13 +203,39 @@ fn blinn_and_phong_agree_at_the_mirror_direction_and_differ_elsewhere() {
     };
     let l = at_60();
     let mirror = Vec3::new(-l.x, 0.0, l.z);
-    let blinn = eval(&m, &[directional(l)], &params(0.0, SpecularModel::Blinn), Vec3::Z, mirror);
-    let phong = eval(&m, &[directional(l)], &params(0.0, SpecularModel::Phong), Vec3::Z, mirror);
+    let blinn = eval(
+        &m,
+        &[directional(l)],
+        &params(0.0, SpecularModel::Blinn),
+        Vec3::Z,
+        mirror,
+    );
+    let phong = eval(
+        &m,
+        &[directional(l)],
+        &params(0.0, SpecularModel::Phong),
+        Vec3::Z,
+        mirror,
+    );
     assert_close(blinn, Vec3::ONE);
     assert_close(phong, Vec3::ONE);
     // Off the mirror direction Blinn's lobe is wider: (cos 30)^20 against (cos 60)^20.
-    let b = eval(&m, &[directional(l)], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z).x;
-    let p = eval(&m, &[directional(l)], &params(0.0, SpecularModel::Phong), Vec3::Z, Vec3::Z).x;
+    let b = eval(
+        &m,
+        &[directional(l)],
+        &params(0.0, SpecularModel::Blinn),
+        Vec3::Z,
+        Vec3::Z,
+    )
+    .x;
+    let p = eval(
+        &m,
+        &[directional(l)],
+        &params(0.0, SpecularModel::Phong),
+        Vec3::Z,
+        Vec3::Z,
+    )
+    .x;
     assert!(b > p * 1000.0, "blinn {b} phong {p}");
 }
 
@@ -152,9 +250,27 @@ fn no_specular_when_light_is_behind_the_surface() {
     let l = Vec3::new(1.0, 0.0, -0.1).normalize();
     let v = Vec3::new(0.0, 0.0, 1.0);
     assert!(Vec3::Z.dot((l + v).normalize()) > 0.0);
-    assert_close(eval(&m, &[directional(l)], &params(0.0, SpecularModel::Blinn), Vec3::Z, v), Vec3::ZERO);
+    assert_close(
+        eval(
+            &m,
+            &[directional(l)],
+            &params(0.0, SpecularModel::Blinn),
+            Vec3::Z,
+            v,
+        ),
+        Vec3::ZERO,
+    );
     // Exactly N.L = 0 is also dark.
-    assert_close(eval(&m, &[directional(Vec3::X)], &params(0.0, SpecularModel::Blinn), Vec3::Z, v), Vec3::ZERO);
+    assert_close(
+        eval(
+            &m,
+            &[directional(Vec3::X)],
+            &params(0.0, SpecularModel::Blinn),
+            Vec3::Z,
+            v,
+        ),
+        Vec3::ZERO,
+    );
 }
 
 #[test]
@@ -179,7 +295,16 @@ fn positional_light_attenuates_every_term_including_ambient() {
         ..Light::default()
     };
     // d = 2: f = 1 / (1 + 1 + 1) = 1/3; ambient 0.5 + diffuse 1 * cos 0 = 1.5; times f = 0.5.
-    assert_close(eval(&m, &[light], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z), Vec3::splat(0.5));
+    assert_close(
+        eval(
+            &m,
+            &[light],
+            &params(0.0, SpecularModel::Blinn),
+            Vec3::Z,
+            Vec3::Z,
+        ),
+        Vec3::splat(0.5),
+    );
 }
 
 #[test]
@@ -194,7 +319,16 @@ fn homogeneous_position_divides_by_w() {
         ..Light::default()
     };
     // f = 1 / d^2 = 1/4.
-    assert_close(eval(&m, &[light], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z), Vec3::splat(0.25));
+    assert_close(
+        eval(
+            &m,
+            &[light],
+            &params(0.0, SpecularModel::Blinn),
+            Vec3::Z,
+            Vec3::Z,
+        ),
+        Vec3::splat(0.25),
+    );
 }
 
 #[test]
@@ -207,7 +341,16 @@ fn directional_light_ignores_attenuation() {
         attenuation: [0.0, 0.0, 100.0],
         ..directional(Vec3::Z)
     };
-    assert_close(eval(&m, &[light], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z), Vec3::ONE);
+    assert_close(
+        eval(
+            &m,
+            &[light],
+            &params(0.0, SpecularModel::Blinn),
+            Vec3::Z,
+            Vec3::Z,
+        ),
+        Vec3::ONE,
+    );
 }
 
 #[test]
@@ -221,9 +364,22 @@ fn point_light_direction_depends_on_position() {
         ..Light::default()
     };
     // From the origin the light is at 45 degrees: cos 45; from (1, 0, 0) it is straight above.
-    let at_origin = eval(&m, &[light], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z);
+    let at_origin = eval(
+        &m,
+        &[light],
+        &params(0.0, SpecularModel::Blinn),
+        Vec3::Z,
+        Vec3::Z,
+    );
     assert_close(at_origin, Vec3::splat(std::f32::consts::FRAC_1_SQRT_2));
-    let below = eval_at(Vec3::X, &m, &[light], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z);
+    let below = eval_at(
+        Vec3::X,
+        &m,
+        &[light],
+        &params(0.0, SpecularModel::Blinn),
+        Vec3::Z,
+        Vec3::Z,
+    );
     assert_close(below, Vec3::ONE);
 }
 
@@ -247,7 +403,14 @@ fn spot_exponent_raises_the_axis_cosine() {
     };
     // Point (1, 0, 0): seen from the light at 45 degrees off the axis; ambient-only material so
     // the result is exactly the spot factor: cos(45)^4 = 1/4.
-    let got = eval_at(Vec3::X, &m, &[spot(4.0, 60.0)], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z);
+    let got = eval_at(
+        Vec3::X,
+        &m,
+        &[spot(4.0, 60.0)],
+        &params(0.0, SpecularModel::Blinn),
+        Vec3::Z,
+        Vec3::Z,
+    );
     assert_close(got, Vec3::splat(0.25));
 }
 
@@ -259,10 +422,24 @@ fn outside_the_cutoff_the_light_gives_nothing_not_even_ambient() {
         ..black()
     };
     // 45 degrees off axis, cutoff 40: excluded.
-    let got = eval_at(Vec3::X, &m, &[spot(0.0, 40.0)], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z);
+    let got = eval_at(
+        Vec3::X,
+        &m,
+        &[spot(0.0, 40.0)],
+        &params(0.0, SpecularModel::Blinn),
+        Vec3::Z,
+        Vec3::Z,
+    );
     assert_close(got, Vec3::ZERO);
     // Cutoff 50: included, exponent 0 gives factor 1: ambient 1 + diffuse cos 45.
-    let got = eval_at(Vec3::X, &m, &[spot(0.0, 50.0)], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z);
+    let got = eval_at(
+        Vec3::X,
+        &m,
+        &[spot(0.0, 50.0)],
+        &params(0.0, SpecularModel::Blinn),
+        Vec3::Z,
+        Vec3::Z,
+    );
     assert_close(got, Vec3::splat(1.0 + std::f32::consts::FRAC_1_SQRT_2));
 }
 
@@ -273,7 +450,14 @@ fn cutoff_180_is_not_a_spot() {
         ..black()
     };
     // Behind the spot axis entirely, a 180 cutoff still lights it at factor 1, whatever the exponent.
-    let got = eval_at(Vec3::new(0.0, 0.0, 5.0), &m, &[spot(50.0, 180.0)], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z);
+    let got = eval_at(
+        Vec3::new(0.0, 0.0, 5.0),
+        &m,
+        &[spot(50.0, 180.0)],
+        &params(0.0, SpecularModel::Blinn),
+        Vec3::Z,
+        Vec3::Z,
+    );
     assert_close(got, Vec3::ONE);
 }
 
@@ -291,7 +475,16 @@ fn several_lights_add() {
         diffuse: Vec3::new(0.0, 0.5, 0.0),
         ..directional(at_60())
     };
-    assert_close(eval(&m, &[a, b], &params(0.0, SpecularModel::Blinn), Vec3::Z, Vec3::Z), Vec3::new(0.25, 0.25, 0.0));
+    assert_close(
+        eval(
+            &m,
+            &[a, b],
+            &params(0.0, SpecularModel::Blinn),
+            Vec3::Z,
+            Vec3::Z,
+        ),
+        Vec3::new(0.25, 0.25, 0.0),
+    );
 }
 
 #[test]
@@ -309,7 +502,9 @@ fn blocked_light_keeps_only_its_ambient_term() {
     };
     let prepared = [PreparedLight::new(&light)];
     let p = params(0.0, SpecularModel::Blinn);
-    let blocked = evaluate(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, &prepared, &p, |_, _| false);
+    let blocked = evaluate(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, &prepared, &p, |_, _| {
+        false
+    });
     assert_close(blocked, Vec3::splat(0.25));
     let open = evaluate(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, &prepared, &p, |_, _| true);
     assert_close(open, Vec3::splat(2.25));
@@ -317,6 +512,12 @@ fn blocked_light_keeps_only_its_ambient_term() {
 
 #[test]
 fn clamping_bounds_to_unit_range_and_removes_nan() {
-    assert_eq!(clamp_color(Vec3::new(1.5, -0.5, 0.25)), Vec3::new(1.0, 0.0, 0.25));
-    assert_eq!(clamp_color(Vec3::new(f32::NAN, f32::INFINITY, f32::NEG_INFINITY)), Vec3::new(0.0, 1.0, 0.0));
+    assert_eq!(
+        clamp_color(Vec3::new(1.5, -0.5, 0.25)),
+        Vec3::new(1.0, 0.0, 0.25)
+    );
+    assert_eq!(
+        clamp_color(Vec3::new(f32::NAN, f32::INFINITY, f32::NEG_INFINITY)),
+        Vec3::new(0.0, 1.0, 0.0)
+    );
 }
