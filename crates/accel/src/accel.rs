@@ -2,7 +2,14 @@
 
 use glam::Vec3;
 
-use crate::{bvh::Bvh, ray::PreparedRay, sphere::Sphere, triangle::Triangle, GeomId, Hit, Ray};
+use crate::{
+    bvh::{Bvh, CONE, SPHERE},
+    cone::Cone,
+    ray::PreparedRay,
+    sphere::Sphere,
+    triangle::Triangle,
+    GeomId, Hit, Ray,
+};
 
 /// Cold per-triangle data, only read for the final hit.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -17,7 +24,8 @@ pub(crate) struct TriangleInfo {
 pub struct BvhStats {
     /// BVH nodes (inner and leaves).
     pub nodes: usize,
-    /// Primitives stored (triangles without the skipped degenerate ones, plus spheres).
+    /// Primitives stored (triangles without the skipped degenerate ones, plus spheres and
+    /// cones).
     pub primitives: usize,
     /// SAH cost with traversal and intersection costs of 1, relative to the root's area:
     /// `sum_inner A(n)/A(root) + sum_leaf prims(n) * A(n)/A(root)`.
@@ -26,7 +34,18 @@ pub struct BvhStats {
     pub bytes: usize,
 }
 
-/// A BVH over triangles and spheres, answering closest-hit and occlusion queries.
+/// The primitive arrays of an [`Accel`], each in leaf order.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Primitives {
+    pub triangles: Vec<Triangle>,
+    pub triangle_info: Vec<TriangleInfo>,
+    pub spheres: Vec<Sphere>,
+    pub sphere_geom: Vec<GeomId>,
+    pub cones: Vec<Cone>,
+    pub cone_geom: Vec<GeomId>,
+}
+
+/// A BVH over triangles, spheres and open cones, answering closest-hit and occlusion queries.
 ///
 /// Immutable once built; `Send + Sync`, share `&Accel` across threads.
 #[derive(Clone, Debug)]
@@ -36,6 +55,8 @@ pub struct Accel {
     triangle_info: Vec<TriangleInfo>,
     spheres: Vec<Sphere>,
     sphere_geom: Vec<GeomId>,
+    cones: Vec<Cone>,
+    cone_geom: Vec<GeomId>,
 }
 
 #[derive(Clone, Copy)]
@@ -43,22 +64,19 @@ enum Best {
     None,
     Triangle(usize, f32, f32),
     Sphere(usize),
+    Cone(usize),
 }
 
 impl Accel {
-    pub(crate) fn new(
-        bvh: Bvh,
-        triangles: Vec<Triangle>,
-        triangle_info: Vec<TriangleInfo>,
-        spheres: Vec<Sphere>,
-        sphere_geom: Vec<GeomId>,
-    ) -> Accel {
+    pub(crate) fn new(bvh: Bvh, p: Primitives) -> Accel {
         Accel {
             bvh,
-            triangles,
-            triangle_info,
-            spheres,
-            sphere_geom,
+            triangles: p.triangles,
+            triangle_info: p.triangle_info,
+            spheres: p.spheres,
+            sphere_geom: p.sphere_geom,
+            cones: p.cones,
+            cone_geom: p.cone_geom,
         }
     }
 
@@ -70,11 +88,19 @@ impl Accel {
         self.bvh.traverse(&r, |node, tmax| {
             let first = node.index as usize;
             let range = first..first + node.prim_count();
-            if node.is_sphere_leaf() {
+            let kind = node.kind();
+            if kind == SPHERE {
                 for (i, s) in self.spheres[range.clone()].iter().enumerate() {
                     if let Some(t) = s.intersect(&r, *tmax) {
                         *tmax = t;
                         best = Best::Sphere(first + i);
+                    }
+                }
+            } else if kind == CONE {
+                for (i, c) in self.cones[range.clone()].iter().enumerate() {
+                    if let Some(t) = c.intersect(&r, *tmax) {
+                        *tmax = t;
+                        best = Best::Cone(first + i);
                     }
                 }
             } else {
@@ -109,6 +135,17 @@ impl Accel {
                 v: 0.0,
                 ng: self.spheres[i].normal_at(r.origin, r.dir, best_t),
             }),
+            Best::Cone(i) => {
+                let (u, v, ng) = self.cones[i].surface_at(r.origin, r.dir, best_t);
+                Some(Hit {
+                    t: best_t,
+                    geom: self.cone_geom[i],
+                    prim: 0,
+                    u,
+                    v,
+                    ng,
+                })
+            }
         }
     }
 
@@ -121,10 +158,15 @@ impl Accel {
         self.bvh.traverse(&r, |node, tmax| {
             let first = node.index as usize;
             let range = first..first + node.prim_count();
-            hit = if node.is_sphere_leaf() {
+            let kind = node.kind();
+            hit = if kind == SPHERE {
                 self.spheres[range]
                     .iter()
                     .any(|s| s.intersect(&r, *tmax).is_some())
+            } else if kind == CONE {
+                self.cones[range]
+                    .iter()
+                    .any(|c| c.intersect(&r, *tmax).is_some())
             } else {
                 self.triangles[range]
                     .iter()
@@ -144,7 +186,8 @@ impl Accel {
             sah_cost: self.bvh.sah_cost,
             bytes: self.bvh.nodes.len() * size_of::<crate::bvh::Node>()
                 + self.triangles.len() * (size_of::<Triangle>() + size_of::<TriangleInfo>())
-                + self.spheres.len() * (size_of::<Sphere>() + size_of::<GeomId>()),
+                + self.spheres.len() * (size_of::<Sphere>() + size_of::<GeomId>())
+                + self.cones.len() * (size_of::<Cone>() + size_of::<GeomId>()),
         }
     }
 
@@ -158,7 +201,7 @@ impl Accel {
 
     /// Number of primitives stored (degenerate triangles are not counted).
     pub fn primitive_count(&self) -> usize {
-        self.triangles.len() + self.spheres.len()
+        self.triangles.len() + self.spheres.len() + self.cones.len()
     }
 
     /// Depth of the BVH (root = 1); never more than the traversal stack allows.
@@ -203,6 +246,12 @@ mod tests {
                 best = Some(t);
             }
         }
+        for c in &a.cones {
+            if let Some(t) = c.intersect(&r, tmax) {
+                tmax = t;
+                best = Some(t);
+            }
+        }
         best
     }
 
@@ -213,6 +262,10 @@ mod tests {
             let c = Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 10.0;
             if i % 10 == 0 {
                 b.add_sphere(c, 0.3 + rng(&mut s).abs()).unwrap();
+            } else if i % 10 == 5 {
+                let apex = c + Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s));
+                let (r0, r1) = (rng(&mut s).abs(), rng(&mut s).abs() * 0.5);
+                b.add_cone(c, r0 + 0.1, apex, r1).unwrap();
             } else {
                 let p: Vec<Vec3> = (0..3)
                     .map(|_| c + Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)))
@@ -247,8 +300,8 @@ mod tests {
             .force_fallback()
             .build(&BuildOptions::default());
         assert!(a.used_fallback());
-        // ceil(log2(2000 / 4)) + 1 levels, + 1 for a split mixed leaf.
-        assert!(a.depth() <= 11, "depth {}", a.depth());
+        // ceil(log2(2000 / 4)) + 1 levels, + 2 for a mixed leaf split into three kinds.
+        assert!(a.depth() <= 12, "depth {}", a.depth());
         check_against_linear(&a, 7);
     }
 

@@ -6,8 +6,9 @@ use glam::Vec3;
 use obvhs::{aabb::Aabb, BvhBuildParams};
 
 use crate::{
-    accel::{Accel, TriangleInfo},
+    accel::{Accel, Primitives, TriangleInfo},
     bvh,
+    cone::Cone,
     error::AccelError,
     sphere::Sphere,
     triangle::Triangle,
@@ -16,7 +17,7 @@ use crate::{
 
 /// How much effort the BVH build spends; maps to the obvhs `BvhBuildParams` preset of the
 /// same name. obvhs's spatial pre-splits (part of its slow presets) are not used: this crate
-/// builds over primitive boxes of mixed triangles and spheres.
+/// builds over primitive boxes of mixed triangles, spheres and cones.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum BuildPreset {
     /// `BvhBuildParams::fastest_build` (one primitive per leaf, no reinsertion).
@@ -96,7 +97,7 @@ pub struct BuildOptions {
     pub preset: BuildPreset,
 }
 
-/// Collects triangle meshes and spheres, then builds an [`Accel`].
+/// Collects triangle meshes, spheres and open cones, then builds an [`Accel`].
 ///
 /// Each `add_*` call returns the next [`GeomId`] (0, 1, 2, ... in call order).
 #[derive(Clone, Debug, Default)]
@@ -105,12 +106,14 @@ pub struct AccelBuilder {
     triangle_info: Vec<TriangleInfo>,
     spheres: Vec<Sphere>,
     sphere_geom: Vec<GeomId>,
+    cones: Vec<Cone>,
+    cone_geom: Vec<GeomId>,
     geom_count: u32,
     force_fallback: bool,
 }
 
-/// Primitive counts must fit the 31-bit leaf counts and 32-bit indices of the BVH.
-const MAX_PRIMITIVES: usize = (u32::MAX >> 1) as usize;
+/// Primitive counts must fit the 30-bit leaf counts and 32-bit indices of the BVH.
+const MAX_PRIMITIVES: usize = bvh::MAX_PRIMITIVES;
 
 impl AccelBuilder {
     /// An empty builder.
@@ -130,7 +133,7 @@ impl AccelBuilder {
     }
 
     fn check_room(&self, more: usize) -> Result<(), AccelError> {
-        if self.triangles.len() + self.spheres.len() + more > MAX_PRIMITIVES {
+        if self.triangles.len() + self.spheres.len() + self.cones.len() + more > MAX_PRIMITIVES {
             return Err(AccelError::TooManyPrimitives {
                 max: MAX_PRIMITIVES,
             });
@@ -199,6 +202,43 @@ impl AccelBuilder {
         Ok(geom)
     }
 
+    /// Adds an open cone frustum (NFF's `c`: a cylinder when the radii are equal) from
+    /// `base` to `apex`, with no end caps. A radius may be 0 (a pointed cone).
+    ///
+    /// Hits report `prim = 0`, `u` = the axial fraction in `[0, 1]` (0 at `base`, 1 at
+    /// `apex`), `v` = the angle around the axis / 2 pi in `[0, 1)`, and the unit outward
+    /// normal (away from the axis, tilted by the slope), never flipped toward the ray; see
+    /// [`Hit`](crate::Hit) for the reference direction of `v`.
+    ///
+    /// Errors (nothing is added): [`AccelError::InvalidConeRadii`] for a negative, NaN or
+    /// infinite radius or both radii 0; [`AccelError::InvalidConeAxis`] for a non-finite
+    /// `base` or `apex`, `base == apex`, or an axis too short or long to normalise in f32.
+    pub fn add_cone(
+        &mut self,
+        base: Vec3,
+        base_radius: f32,
+        apex: Vec3,
+        apex_radius: f32,
+    ) -> Result<GeomId, AccelError> {
+        let ok = |r: f32| r >= 0.0 && r.is_finite();
+        if !(ok(base_radius) && ok(apex_radius) && (base_radius > 0.0 || apex_radius > 0.0)) {
+            return Err(AccelError::InvalidConeRadii {
+                base_radius,
+                apex_radius,
+            });
+        }
+        let axis_error = AccelError::InvalidConeAxis { base, apex };
+        if !(base.is_finite() && apex.is_finite()) || base == apex {
+            return Err(axis_error);
+        }
+        let cone = Cone::new(base, base_radius, apex, apex_radius).ok_or(axis_error)?;
+        self.check_room(1)?;
+        let geom = self.next_geom()?;
+        self.cones.push(cone);
+        self.cone_geom.push(geom);
+        Ok(geom)
+    }
+
     /// Test hook: always use the median-split fallback builder.
     #[cfg(test)]
     pub(crate) fn force_fallback(mut self) -> Self {
@@ -214,33 +254,28 @@ impl AccelBuilder {
             .iter()
             .map(|t| to_aabb(t.bounds()))
             .chain(self.spheres.iter().map(|s| to_aabb(s.bounds())))
+            .chain(self.cones.iter().map(|c| to_aabb(c.bounds())))
             .collect();
         let built = bvh::build(
             &aabbs,
-            self.triangles.len(),
+            [self.triangles.len(), self.spheres.len()],
             options.preset.params(),
             self.force_fallback,
         );
-        let triangles = built
-            .triangle_order
-            .iter()
-            .map(|&i| self.triangles[i as usize])
-            .collect();
-        let triangle_info = built
-            .triangle_order
-            .iter()
-            .map(|&i| self.triangle_info[i as usize])
-            .collect();
-        let spheres = built
-            .sphere_order
-            .iter()
-            .map(|&i| self.spheres[i as usize])
-            .collect();
-        let sphere_geom = built
-            .sphere_order
-            .iter()
-            .map(|&i| self.sphere_geom[i as usize])
-            .collect();
-        Accel::new(built.bvh, triangles, triangle_info, spheres, sphere_geom)
+        fn pick<T: Copy>(order: &[u32], items: &[T]) -> Vec<T> {
+            order.iter().map(|&i| items[i as usize]).collect()
+        }
+        let [tri, sph, cone] = &built.order;
+        Accel::new(
+            built.bvh,
+            Primitives {
+                triangles: pick(tri, &self.triangles),
+                triangle_info: pick(tri, &self.triangle_info),
+                spheres: pick(sph, &self.spheres),
+                sphere_geom: pick(sph, &self.sphere_geom),
+                cones: pick(cone, &self.cones),
+                cone_geom: pick(cone, &self.cone_geom),
+            },
+        )
     }
 }

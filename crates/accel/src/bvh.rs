@@ -3,9 +3,11 @@
 //!
 //! Node layout (32 bytes, one half cache line): bounds plus two words. Inner node: `meta == 0`
 //! and its children are `nodes[index]` and `nodes[index + 1]`. Leaf: `meta` holds the
-//! primitive count (bit 31 set for a sphere leaf) and `index` the first primitive in the
-//! triangle or sphere array, which are stored in leaf order (no index indirection). obvhs
-//! leaves holding both kinds become an inner node over one triangle leaf and one sphere leaf.
+//! primitive count in its low 30 bits and the primitive kind (triangle, sphere, cone) in its
+//! top two, and `index` the first primitive in the triangle, sphere or cone array, which are
+//! stored in leaf order (no index indirection). obvhs leaves holding several kinds become
+//! one inner node over two single-kind leaves, or for three kinds an inner node over a
+//! triangle leaf and an inner node over a sphere leaf and a cone leaf.
 //!
 //! Children always come after their parent in the array, which makes the depth and the
 //! bounds refit simple forward/backward passes.
@@ -28,7 +30,15 @@ pub(crate) const STACK_SIZE: usize = 64;
 pub(crate) const MAX_DEPTH: usize = STACK_SIZE;
 /// Largest leaf of the median-split fallback.
 const FALLBACK_LEAF_SIZE: usize = 4;
-const SPHERE_LEAF: u32 = 1 << 31;
+/// Bit position of the primitive kind in a leaf's `meta`.
+const KIND_SHIFT: u32 = 30;
+const COUNT_MASK: u32 = (1 << KIND_SHIFT) - 1;
+/// Kinds of primitives, as stored in a leaf's `meta` (and indices of [`Built::order`]).
+pub(crate) const TRIANGLE: u32 = 0;
+pub(crate) const SPHERE: u32 = 1;
+pub(crate) const CONE: u32 = 2;
+/// Most primitives of one leaf or of the whole structure (the count field of `meta`).
+pub(crate) const MAX_PRIMITIVES: usize = COUNT_MASK as usize;
 
 /// pbrt's `gamma(n) = n eps / (1 - n eps)` with `eps = 2^-24`.
 const fn gamma(n: f32) -> f32 {
@@ -54,13 +64,14 @@ impl Node {
     pub fn is_leaf(&self) -> bool {
         self.meta != 0
     }
+    /// The primitive kind of a leaf: [`TRIANGLE`], [`SPHERE`] or [`CONE`].
     #[inline(always)]
-    pub fn is_sphere_leaf(&self) -> bool {
-        self.meta & SPHERE_LEAF != 0
+    pub fn kind(&self) -> u32 {
+        self.meta >> KIND_SHIFT
     }
     #[inline(always)]
     pub fn prim_count(&self) -> usize {
-        (self.meta & !SPHERE_LEAF) as usize
+        (self.meta & COUNT_MASK) as usize
     }
     fn half_area(&self) -> f32 {
         let e = [
@@ -102,37 +113,36 @@ pub(crate) struct Bvh {
     pub used_fallback: bool,
 }
 
-/// Result of [`build`]: the tree and, for each kind, the original primitive index of each
-/// slot in leaf order.
+/// Result of [`build`]: the tree and, for each kind (indexed by [`TRIANGLE`], [`SPHERE`],
+/// [`CONE`]), the index within that kind of the primitive in each slot, in leaf order.
 pub(crate) struct Built {
     pub bvh: Bvh,
-    pub triangle_order: Vec<u32>,
-    pub sphere_order: Vec<u32>,
+    pub order: [Vec<u32>; 3],
 }
 
-/// Builds over `aabbs`, whose first `triangle_count` entries are triangles and the rest spheres.
+/// Builds over `aabbs`: the first `counts[TRIANGLE]` entries are triangles, then
+/// `counts[SPHERE]` spheres, then the cones.
 pub(crate) fn build(
     aabbs: &[Aabb],
-    triangle_count: usize,
+    counts: [usize; 2],
     params: BvhBuildParams,
     force_fallback: bool,
 ) -> Built {
     if aabbs.is_empty() {
         return Built {
             bvh: Bvh::default(),
-            triangle_order: Vec::new(),
-            sphere_order: Vec::new(),
+            order: Default::default(),
         };
     }
     if !force_fallback {
         let bvh2 = build_bvh2(aabbs, params, &mut Duration::default());
-        let built = convert(&bvh2, aabbs, triangle_count);
+        let built = convert(&bvh2, aabbs, counts);
         if built.bvh.depth <= MAX_DEPTH {
             return built;
         }
     }
     let bvh2 = median_split_bvh2(aabbs);
-    let mut built = convert(&bvh2, aabbs, triangle_count);
+    let mut built = convert(&bvh2, aabbs, counts);
     built.bvh.used_fallback = true;
     assert!(built.bvh.depth <= MAX_DEPTH, "median split BVH too deep");
     built
@@ -157,43 +167,50 @@ fn union_of(aabbs: &[Aabb], prims: impl Iterator<Item = u32>) -> Aabb {
 
 /// Converts an obvhs `Bvh2` into our node array, splitting mixed leaves and refitting every
 /// box from the primitive bounds (so containment never depends on the builder).
-fn convert(bvh2: &Bvh2, aabbs: &[Aabb], triangle_count: usize) -> Built {
+fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; 2]) -> Built {
+    let starts = [0, counts[0] as u32, (counts[0] + counts[1]) as u32];
+    let kind_of = |p: u32| {
+        if p >= starts[CONE as usize] {
+            CONE
+        } else if p >= starts[SPHERE as usize] {
+            SPHERE
+        } else {
+            TRIANGLE
+        }
+    };
     let mut nodes = vec![Node::default()];
-    let mut triangle_order = Vec::new();
-    let mut sphere_order = Vec::new();
+    let mut order: [Vec<u32>; 3] = Default::default();
     let mut work = vec![(0usize, 0usize)];
-    let leaf = |prims: &[u32], sphere: bool, tri_order: &mut Vec<u32>, sph_order: &mut Vec<u32>| {
-        let order = if sphere { sph_order } else { tri_order };
-        let first = order.len() as u32;
-        order.extend(
-            prims
-                .iter()
-                .map(|&p| if sphere { p - triangle_count as u32 } else { p }),
-        );
-        let meta = prims.len() as u32 | if sphere { SPHERE_LEAF } else { 0 };
+    // A leaf of `prims`, all of kind `kind`.
+    let leaf = |prims: &[u32], kind: u32, order: &mut [Vec<u32>; 3]| {
+        let o = &mut order[kind as usize];
+        let first = o.len() as u32;
+        o.extend(prims.iter().map(|&p| p - starts[kind as usize]));
+        let meta = prims.len() as u32 | (kind << KIND_SHIFT);
         bounds_node(&union_of(aabbs, prims.iter().copied()), meta, first)
     };
     while let Some((src, dst)) = work.pop() {
         let n: &Bvh2Node = &bvh2.nodes[src];
         if n.is_leaf() {
             let range = n.first_index as usize..(n.first_index + n.prim_count) as usize;
-            let prims = &bvh2.primitive_indices[range];
-            let (tris, sphs): (Vec<u32>, Vec<u32>) =
-                prims.iter().partition(|&&p| (p as usize) < triangle_count);
-            if !tris.is_empty() && !sphs.is_empty() {
-                let c = nodes.len();
-                let a = leaf(&tris, false, &mut triangle_order, &mut sphere_order);
-                let b = leaf(&sphs, true, &mut triangle_order, &mut sphere_order);
-                nodes.push(a);
-                nodes.push(b);
-                nodes[dst] = bounds_node(&Aabb::empty(), 0, c as u32);
-            } else {
-                nodes[dst] = leaf(
-                    prims,
-                    !sphs.is_empty(),
-                    &mut triangle_order,
-                    &mut sphere_order,
-                );
+            let mut groups: [Vec<u32>; 3] = Default::default();
+            for &p in &bvh2.primitive_indices[range] {
+                groups[kind_of(p) as usize].push(p);
+            }
+            let kinds: Vec<u32> = (0..3).filter(|&k| !groups[k as usize].is_empty()).collect();
+            // Single-kind leaves for each kind present, joined by inner nodes.
+            let mut slot = dst;
+            for (i, &k) in kinds.iter().enumerate() {
+                let g = &groups[k as usize];
+                if i + 1 == kinds.len() {
+                    nodes[slot] = leaf(g, k, &mut order);
+                } else {
+                    let c = nodes.len();
+                    nodes.push(leaf(g, k, &mut order));
+                    nodes.push(Node::default());
+                    nodes[slot] = bounds_node(&Aabb::empty(), 0, c as u32);
+                    slot = c + 1;
+                }
             }
         } else {
             let c = nodes.len();
@@ -224,8 +241,7 @@ fn convert(bvh2: &Bvh2, aabbs: &[Aabb], triangle_count: usize) -> Built {
             sah_cost,
             used_fallback: false,
         },
-        triangle_order,
-        sphere_order,
+        order,
     }
 }
 

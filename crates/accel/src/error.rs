@@ -40,6 +40,25 @@ pub enum AccelError {
         /// The rejected centre.
         center: Vec3,
     },
+    /// Cone radii that are negative, NaN or infinite, or both 0.
+    #[error(
+        "cone radii must be finite and >= 0, and not both 0; got base {base_radius}, apex {apex_radius}"
+    )]
+    InvalidConeRadii {
+        /// The rejected base radius.
+        base_radius: f32,
+        /// The rejected apex radius.
+        apex_radius: f32,
+    },
+    /// A cone axis that is not usable: a non-finite end point, `base == apex`, or an axis
+    /// whose length is not a positive finite f32.
+    #[error("cone base {base:?} and apex {apex:?} must be finite and distinct")]
+    InvalidConeAxis {
+        /// The rejected base centre.
+        base: Vec3,
+        /// The rejected apex centre.
+        apex: Vec3,
+    },
     /// More primitives (or geometries) than the 32-bit indices of the BVH can address.
     #[error("too many primitives or geometries: at most {max} are supported")]
     TooManyPrimitives {

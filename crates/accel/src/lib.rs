@@ -1,6 +1,7 @@
 //! Geometry, the BVH and the two ray queries of the whitted ray tracer.
 //!
-//! Triangle meshes and spheres go into an [`AccelBuilder`]; [`AccelBuilder::build`] makes an
+//! Triangle meshes, spheres and open cones/cylinders (NFF's `c` primitive, no end caps:
+//! [`AccelBuilder::add_cone`]) go into an [`AccelBuilder`]; [`AccelBuilder::build`] makes an
 //! [`Accel`] (a BVH built with [obvhs]) that answers [`Accel::closest_hit`] and
 //! [`Accel::occluded`]. The crate knows nothing of materials or lights.
 //!
@@ -28,6 +29,20 @@
 //! let hit = accel.closest_hit(&ray).unwrap();
 //! assert_eq!((hit.geom, hit.t, hit.ng), (ball, 3.0, Vec3::Z));
 //! assert!(!accel.occluded(&Ray::new(ray.origin, ray.dir, 0.0, 2.5)));
+//!
+//! // An open cylinder of radius 2 around the z axis from z = 0 to z = 3: hit from outside
+//! // (outward normal, u = axial fraction, v = angle / 2 pi from +x) and from inside.
+//! let mut builder = AccelBuilder::new();
+//! let tube = builder.add_cone(Vec3::ZERO, 2.0, Vec3::new(0.0, 0.0, 3.0), 2.0).unwrap();
+//! let accel = builder.build(&BuildOptions::default());
+//! let hit = accel
+//!     .closest_hit(&Ray::new(Vec3::new(0.0, 10.0, 1.5), -Vec3::Y, 0.0, f32::INFINITY))
+//!     .unwrap();
+//! assert_eq!((hit.geom, hit.t, hit.ng, hit.u, hit.v), (tube, 8.0, Vec3::Y, 0.5, 0.25));
+//! let hit = accel
+//!     .closest_hit(&Ray::new(Vec3::new(0.0, 0.0, 1.5), -Vec3::Y, 0.0, f32::INFINITY))
+//!     .unwrap();
+//! assert_eq!((hit.t, hit.ng, hit.v), (2.0, -Vec3::Y, 0.75));
 //! # let _ = GeomId(0);
 //! ```
 //!
@@ -36,6 +51,11 @@
 //! - Triangles: the watertight test of Woop, Benthin and Wald (JCGT 2(1), 2013), two-sided,
 //!   with the f64 fallback for edge functions that are exactly 0.
 //! - Spheres: the discriminant and roots of pbrt-v4 / Ray Tracing Gems ch. 7.
+//! - Cones and cylinders: the same root formulation on the quadratic of the infinite cone
+//!   in the cone's local frame, with the discriminant rewritten as sums of 2x2 determinants
+//!   (a Lagrange identity) so it does not cancel, evaluated in f64 from the f32 inputs; a
+//!   ray parallel to a cone's generator (the linear case) is handled by the same roots, a
+//!   ray parallel to a cylinder's axis never hits.
 //! - Traversal (our own, over obvhs's `Bvh2` converted to 32-byte nodes): conservative slab
 //!   test (exit distances widened by `1 + 2 gamma(3)`, as pbrt-v4), `tmin` honoured, no
 //!   scale-dependent epsilon, zero direction components (`inv = +inf`, the `0 * inf = NaN`
@@ -51,7 +71,8 @@
 //! epsilon: geometry closer than t = 1e-4 is never found), a `-0.0` direction component
 //! makes it miss everything, and its 32-entry stack overwrites silently on deep trees. So
 //! the BVH is obvhs's `Bvh2` (PLOC + reinsertion + leaf collapse), converted to 32-byte
-//! nodes with primitives stored in leaf order, and traversed by our own loop (near child
+//! nodes with primitives stored in leaf order (one array per kind, mixed leaves split into
+//! single-kind leaves; no dynamic dispatch), and traversed by our own loop (near child
 //! first, entry distances on the stack so popped subtrees beyond the current hit are skipped).
 //!
 //! Speed, 1 thread, `cargo test --release -p whitted-accel --lib bench -- --ignored
@@ -72,6 +93,7 @@
 mod accel;
 mod builder;
 mod bvh;
+mod cone;
 mod error;
 mod ray;
 mod sphere;
@@ -98,14 +120,22 @@ pub struct Hit {
     pub t: f32,
     /// The geometry hit.
     pub geom: GeomId,
-    /// Triangle index within its mesh's index buffer; 0 for a sphere.
+    /// Triangle index within its mesh's index buffer; 0 for a sphere or a cone.
     pub prim: u32,
-    /// Barycentric weight of `v1`: `p = v0*(1-u-v) + v1*u + v2*v`. 0 for spheres.
+    /// Triangles: barycentric weight of `v1`: `p = v0*(1-u-v) + v1*u + v2*v`. Spheres: 0.
+    /// Cones: the axial fraction in `[0, 1]`, 0 at the base and 1 at the apex.
     pub u: f32,
-    /// Barycentric weight of `v2`. 0 for spheres.
+    /// Triangles: barycentric weight of `v2`. Spheres: 0. Cones: the angle around the axis
+    /// / 2 pi, in `[0, 1)`. With `w` the unit axis (base to apex), the reference direction
+    /// (`v = 0`) is `e1`, the world axis least parallel to `w` (X, then Y, then Z on ties)
+    /// made perpendicular to `w` and normalised; `v` grows towards `e2 = w x e1` (counter-
+    /// clockwise seen from the apex looking at the base). A cylinder along z has `e1 = +x`,
+    /// `e2 = +y`.
     pub v: f32,
-    /// Unit geometric normal. Triangles: `normalize((v1-v0) x (v2-v0))`, not flipped toward
-    /// the ray (the caller decides facing). Spheres: outward `(p - c) / r`.
+    /// Unit geometric normal, never flipped toward the ray (the caller decides facing with
+    /// `dot(dir, ng)`). Triangles: `normalize((v1-v0) x (v2-v0))`. Spheres: outward
+    /// `(p - c) / r`. Cones: outward, away from the axis and tilted by the slope: the
+    /// normalised gradient of `|p - axis point|^2 - r(z)^2`.
     pub ng: Vec3,
 }
 
