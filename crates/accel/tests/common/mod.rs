@@ -179,3 +179,163 @@ pub fn ref_sphere(o: Vec3, d: Vec3, c: Vec3, r: f32) -> (f64, f64, f64) {
     let (t0, t1) = (q / a, cc / q);
     (t0.min(t1), t0.max(t1), margin)
 }
+
+/// One root of the f64 reference ray/cone test (of the infinite double cone or cylinder).
+#[derive(Clone, Copy, Debug)]
+pub struct ConeRoot {
+    /// Ray parameter, Newton-refined on the implicit function.
+    pub t: f64,
+    /// Axial fraction `z / h` of the point (inside the open cone iff in [0, 1]).
+    pub z_frac: f64,
+    /// `|cos|` of the angle between the ray and the surface normal (0 = grazing).
+    pub cos: f64,
+    /// Radius of the cone at the point, relative to the larger radius (0 at an apex).
+    pub s_rel: f64,
+    /// Unit outward normal: the normalised gradient of the implicit function.
+    pub normal: DVec3,
+    /// Angle around the axis / 2 pi in [0, 1), from the documented reference direction.
+    pub v: f64,
+}
+
+/// f64 reference ray/cone on the implicit surface `F(p) = |p - B - z w|^2 - r(z)^2 = 0`,
+/// `z = (p - B) . w`, `r(z) = r0 + (r1 - r0) z / h`, evaluated directly in world space.
+/// Returns the real roots (for any `z`; callers keep `z_frac` in [0, 1]) and whether the ray
+/// is a near-tangent miss (relative discriminant in (-1e-4, 0)).
+pub fn ref_cone(
+    o: Vec3,
+    d: Vec3,
+    base: Vec3,
+    r0: f32,
+    apex: Vec3,
+    r1: f32,
+) -> (Vec<ConeRoot>, bool) {
+    let (o, d, b, a) = (o.as_dvec3(), d.as_dvec3(), base.as_dvec3(), apex.as_dvec3());
+    let (r0, r1) = (r0 as f64, r1 as f64);
+    let h = (a - b).length();
+    let w = (a - b) / h;
+    let k = (r1 - r0) / h;
+    let implicit = |t: f64| {
+        let p = o + t * d - b;
+        let z = p.dot(w);
+        let radial = p - z * w;
+        let r = r0 + k * z;
+        let f = radial.length_squared() - r * r;
+        // dF/dp = 2 radial - 2 r k w.
+        let grad = 2.0 * radial - 2.0 * r * k * w;
+        (f, grad, z, radial, r)
+    };
+    // Quadratic coefficients A t^2 + B t + C, for the initial guesses.
+    let f0 = o - b;
+    let (zf, zd) = (f0.dot(w), d.dot(w));
+    let (rf, rd) = (f0 - zf * w, d - zd * w);
+    let sf = r0 + k * zf;
+    let qa = rd.length_squared() - k * k * zd * zd;
+    let qb = 2.0 * (rf.dot(rd) - k * zd * sf);
+    let qc = rf.length_squared() - sf * sf;
+    let disc = qb * qb - 4.0 * qa * qc;
+    let scale = qb * qb + (4.0 * qa * qc).abs();
+    if disc < 0.0 || scale == 0.0 {
+        return (Vec::new(), scale > 0.0 && disc / scale > -1e-4);
+    }
+    let q = -0.5 * (qb + disc.sqrt().copysign(qb));
+    let mut guesses = vec![];
+    if qa != 0.0 {
+        guesses.push(q / qa);
+    }
+    if q != 0.0 {
+        guesses.push(qc / q);
+    }
+    // Reference direction for v, as documented on `Hit::v`.
+    let aw = w.abs();
+    let axis = if aw.x <= aw.y && aw.x <= aw.z {
+        DVec3::X
+    } else if aw.y <= aw.z {
+        DVec3::Y
+    } else {
+        DVec3::Z
+    };
+    let e1 = (axis - axis.dot(w) * w).normalize();
+    let e2 = w.cross(e1);
+    let roots = guesses
+        .into_iter()
+        .filter(|t| t.is_finite() && t.abs() < 1e12)
+        .map(|mut t| {
+            for _ in 0..4 {
+                let (f, grad, ..) = implicit(t);
+                let df = grad.dot(d);
+                if df != 0.0 {
+                    t -= f / df;
+                }
+            }
+            let (_, grad, z, radial, r) = implicit(t);
+            let normal = grad.normalize();
+            let mut v = radial.dot(e2).atan2(radial.dot(e1)) / std::f64::consts::TAU;
+            if v < 0.0 {
+                v += 1.0;
+            }
+            ConeRoot {
+                t,
+                z_frac: z / h,
+                cos: normal.dot(d.normalize()).abs(),
+                s_rel: r / r0.max(r1),
+                normal,
+                v,
+            }
+        })
+        .collect();
+    (roots, false)
+}
+
+/// What the f64 reference says a single open cone does to a ray over `[tmin, tmax]`:
+/// `Some(Some(root))` a clear hit, `Some(None)` a clear miss, `None` too close to call in
+/// f32 (a root near a rim, near tangency, near the apex or near `tmin` / `tmax`).
+pub fn ref_cone_verdict(
+    o: Vec3,
+    d: Vec3,
+    cone: (Vec3, f32, Vec3, f32),
+    tmin: f32,
+    tmax: f32,
+    band: f64,
+) -> Option<Option<ConeRoot>> {
+    let (base, r0, apex, r1) = cone;
+    let (roots, near_miss) = ref_cone(o, d, base, r0, apex, r1);
+    if near_miss {
+        return None;
+    }
+    let (tmin, tmax) = (tmin as f64, tmax as f64);
+    let scale = d.as_dvec3().length();
+    let mut best: Option<ConeRoot> = None;
+    for r in roots {
+        let near_t = |b: f64| (r.t - b).abs() <= band * (1.0 + b.abs()) / scale.min(1.0);
+        let near_rim = r.z_frac.abs() < band || (r.z_frac - 1.0).abs() < band;
+        let in_z = (0.0..=1.0).contains(&r.z_frac);
+        if near_rim || near_t(tmin) || (tmax.is_finite() && near_t(tmax)) {
+            return None;
+        }
+        if in_z && r.t >= tmin && r.t <= tmax {
+            if r.cos < band * 10.0 || r.s_rel < band * 10.0 {
+                return None;
+            }
+            if best.is_none_or(|b| r.t < b.t) {
+                best = Some(r);
+            }
+        }
+    }
+    Some(best)
+}
+
+/// Unit outward normal of the reference cone's implicit function (`ref_cone`'s `F`) for a
+/// point `p` near the surface and off the axis: the normalised f64 gradient at the surface
+/// point with the same `z` and angle (`p`'s radial offset scaled to `r(z)`), so a point a
+/// little off the surface (an f32-rounded `t`) does not tilt the reference.
+pub fn ref_cone_gradient(p: DVec3, base: Vec3, r0: f32, apex: Vec3, r1: f32) -> DVec3 {
+    let (b, a) = (base.as_dvec3(), apex.as_dvec3());
+    let h = (a - b).length();
+    let w = (a - b) / h;
+    let k = (r1 as f64 - r0 as f64) / h;
+    let q = p - b;
+    let z = q.dot(w);
+    let r = r0 as f64 + k * z;
+    let radial = (q - z * w).normalize() * r;
+    (2.0 * radial - 2.0 * r * k * w).normalize()
+}
