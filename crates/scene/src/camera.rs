@@ -96,8 +96,16 @@ pub fn scene_bounds(scene: &Scene) -> Option<(Vec3, Vec3)> {
                 }
             }
             Shape::Sphere(s) => {
-                min = min.min(s.center - Vec3::splat(s.radius));
-                max = max.max(s.center + Vec3::splat(s.radius));
+                min = min.min(s.center - Vec3::splat(s.radius.abs()));
+                max = max.max(s.center + Vec3::splat(s.radius.abs()));
+                any = true;
+            }
+            Shape::Cone(c) => {
+                // The box of the two end discs' bounding spheres: loose but sufficient for framing.
+                for (p, r) in [(c.base, c.base_radius), (c.apex, c.apex_radius)] {
+                    min = min.min(p - Vec3::splat(r));
+                    max = max.max(p + Vec3::splat(r));
+                }
                 any = true;
             }
         }

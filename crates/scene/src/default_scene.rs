@@ -37,6 +37,7 @@ pub fn default_scene() -> Scene {
             specular: SpecularModel::Blinn,
             shadows: true,
             max_depth: 5,
+            ..Lighting::default()
         },
         lights: vec![Light {
             position: Vec4::new(1.0, 1.0, 1.0, 0.0),

@@ -100,7 +100,30 @@ pub struct Lighting {
     pub shadows: bool,
     /// Ray-tree depth; the eye ray is depth 1. At least 1.
     pub max_depth: u32,
+    /// Shadow rays pass through transparent occluders, filtered by their `transparency`
+    /// (true, the default), or every occluder blocks (false). Opaque occluders always block.
+    pub transparent_shadows: bool,
+    /// Adaptive ray-tree depth (Hall and Greenberg 1983): a reflection or refraction ray is not
+    /// cast when the weight it would carry to the pixel (the product of the kr and kt along its
+    /// path, largest channel) is below this. 0 casts every ray the materials ask for.
+    pub adaptive_threshold: f32,
+    /// How `fresnel = true` materials compute the Fresnel reflectance.
+    pub fresnel: FresnelModel,
 }
+
+/// The Fresnel reflectance formula for `fresnel = true` materials.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FresnelModel {
+    /// The unpolarised dielectric Fresnel equations (the mean of the s and p reflectances).
+    #[default]
+    Exact,
+    /// Schlick's approximation `F0 + (1 - F0)(1 - cos)^5`.
+    Schlick,
+}
+
+/// The default [`Lighting::adaptive_threshold`]: a branch below it cannot change an 8-bit
+/// pixel by more than half a level (for radiance <= 1).
+pub const DEFAULT_ADAPTIVE_THRESHOLD: f32 = 1.0 / 512.0;
 
 impl Default for Lighting {
     fn default() -> Self {
@@ -112,6 +135,9 @@ impl Default for Lighting {
             specular: SpecularModel::Blinn,
             shadows: true,
             max_depth: 5,
+            transparent_shadows: true,
+            adaptive_threshold: DEFAULT_ADAPTIVE_THRESHOLD,
+            fresnel: FresnelModel::Exact,
         }
     }
 }
@@ -184,8 +210,12 @@ pub struct Material {
     pub reflectivity: Vec3,
     /// Transmission weight kt, default 0.
     pub transparency: Vec3,
-    /// Index of refraction, default 1.
+    /// Index of refraction, default 1. The medium outside every object is taken as vacuum
+    /// (1), so a ray entering refracts by 1/ior and a ray leaving by ior/1.
     pub ior: f32,
+    /// Weight reflection and transmission by the Fresnel reflectance F: kr = F * reflectivity,
+    /// kt = (1 - F) * transparency. Default false: the constant kr and kt.
+    pub fresnel: bool,
     /// The raw Wavefront MTL `illum` model (0..=10) when the material came from an MTL file that
     /// gives one; `None` otherwise (TOML materials, the default). Not interpreted yet.
     pub illum: Option<u8>,
@@ -203,6 +233,7 @@ impl Default for Material {
             reflectivity: Vec3::ZERO,
             transparency: Vec3::ZERO,
             ior: 1.0,
+            fresnel: false,
             illum: None,
         }
     }
@@ -225,8 +256,25 @@ pub struct Mesh {
 pub struct Sphere {
     /// Centre.
     pub center: Vec3,
-    /// Radius, > 0.
+    /// Radius, non-zero. Negative (NFF's convention) means only the inside shows: the surface
+    /// faces inward.
     pub radius: f32,
+}
+
+/// An open cone frustum, or a cylinder when the radii are equal: no end caps (NFF's `c`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cone {
+    /// Centre of the base disc.
+    pub base: Vec3,
+    /// Radius at the base, >= 0. NFF's negative radii (only the inside shows) are stored with
+    /// `inside` set and the radii made positive.
+    pub base_radius: f32,
+    /// Centre of the apex disc, != base.
+    pub apex: Vec3,
+    /// Radius at the apex, >= 0; not both radii 0.
+    pub apex_radius: f32,
+    /// Only the inside shows: the surface faces inward.
+    pub inside: bool,
 }
 
 /// The geometry of one object.
@@ -236,6 +284,8 @@ pub enum Shape {
     Mesh(Mesh),
     /// An analytic sphere.
     Sphere(Sphere),
+    /// An open cone or cylinder.
+    Cone(Cone),
 }
 
 /// One shape with one material.

@@ -44,8 +44,8 @@ use serde::Deserialize as DeriveDeserialize;
 use crate::camera::{frame_bounds, headlight, scene_bounds};
 use crate::error::{line_of, SceneError};
 use crate::model::{
-    Camera, Encoding, ImageSettings, Light, Lighting, Material, MaterialId, Object, Scene,
-    ShadingMode, Shape, SpecularModel, Sphere,
+    Camera, Encoding, FresnelModel, ImageSettings, Light, Lighting, Material, MaterialId, Object,
+    Scene, ShadingMode, Shape, SpecularModel, Sphere,
 };
 use crate::transform::Transform;
 
@@ -489,6 +489,9 @@ struct RawLighting {
     specular: Option<String>,
     shadows: Option<bool>,
     max_depth: Option<i64>,
+    transparent_shadows: Option<bool>,
+    adaptive_threshold: Option<f64>,
+    fresnel: Option<String>,
 }
 
 #[derive(DeriveDeserialize)]
@@ -515,6 +518,7 @@ struct RawMaterial {
     reflectivity: Option<Nums>,
     transparency: Option<Nums>,
     ior: Option<f64>,
+    fresnel: Option<bool>,
 }
 
 #[derive(DeriveDeserialize)]
@@ -809,6 +813,24 @@ impl Doc<'_> {
                 d.max_depth,
                 u32::MAX.into(),
             )?,
+            transparent_shadows: l.transparent_shadows.unwrap_or(d.transparent_shadows),
+            adaptive_threshold: {
+                let key = path.key("adaptive_threshold");
+                let t = self.scalar(l.adaptive_threshold, &key, d.adaptive_threshold)?;
+                if !(0.0..=1.0).contains(&t) {
+                    return Err(self.err(&key, format!("must be in [0, 1], got {t}")));
+                }
+                t
+            },
+            fresnel: self.choice(
+                l.fresnel.as_ref(),
+                &path.key("fresnel"),
+                d.fresnel,
+                &[
+                    ("exact", FresnelModel::Exact),
+                    ("schlick", FresnelModel::Schlick),
+                ],
+            )?,
         })
     }
 
@@ -890,6 +912,7 @@ impl Doc<'_> {
             return Err(self.err(&path.key("ior"), format!("must be > 0, got {ior}")));
         }
         Ok(Material {
+            fresnel: m.fresnel.unwrap_or(d.fresnel),
             name: name.to_string(),
             ambient: self.material_color(m.ambient.as_ref(), &path.key("ambient"), d.ambient)?,
             diffuse: self.material_color(m.diffuse.as_ref(), &path.key("diffuse"), d.diffuse)?,

@@ -1,5 +1,6 @@
 //! The shading half of whitted: the OpenGL fixed-function reflection model, the flat, Gouraud
-//! and Phong shading modes, and shadow rays.
+//! and Phong shading modes, shadow rays, and Whitted's recursion (reflection, refraction,
+//! Fresnel, adaptive depth).
 //!
 //! [`Tracer`] owns the scene's BVH (from `whitted-accel`) and answers one question: what colour
 //! does this eye ray see? [`reflection::evaluate`] is the model itself, pure arithmetic, usable
@@ -20,6 +21,7 @@
 
 pub mod light;
 pub mod offset;
+pub mod optics;
 pub mod reflection;
 mod stats;
 mod tracer;

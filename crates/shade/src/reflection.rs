@@ -25,8 +25,9 @@ pub struct ModelParams {
 /// Evaluates the reflection model at one point, unclamped.
 ///
 /// `normal` and `to_viewer` must be unit vectors. `visible(i, sample)` is asked only for lights
-/// with N.L > 0 that can add diffuse or specular light; returning false leaves that light's
-/// ambient term alone, as a blocked light contributes in whitted.
+/// with N.L > 0 that can add diffuse or specular light, and returns the light's transmittance
+/// to the point: 1 where nothing is in the way, 0 where an opaque object blocks it (leaving
+/// only the light's ambient term), a filter colour through transparent occluders.
 #[inline]
 pub fn evaluate(
     point: Vec3,
@@ -35,7 +36,7 @@ pub fn evaluate(
     material: &Material,
     lights: &[PreparedLight],
     params: &ModelParams,
-    mut visible: impl FnMut(usize, &LightSample) -> bool,
+    mut visible: impl FnMut(usize, &LightSample) -> Vec3,
 ) -> Vec3 {
     let mut color = material.emission + material.ambient * params.global_ambient;
     let has_specular = material.specular != Vec3::ZERO;
@@ -45,8 +46,13 @@ pub fn evaluate(
         };
         let mut term = material.ambient * light.ambient;
         let n_dot_l = normal.dot(sample.to_light);
-        if n_dot_l > 0.0 && !light.is_ambient_only() && visible(index, &sample) {
-            term += material.diffuse * light.diffuse * n_dot_l;
+        let through = if n_dot_l > 0.0 && !light.is_ambient_only() {
+            visible(index, &sample)
+        } else {
+            Vec3::ZERO
+        };
+        if through != Vec3::ZERO {
+            let mut direct = material.diffuse * light.diffuse * n_dot_l;
             if has_specular && light.specular != Vec3::ZERO {
                 let cosine = match params.specular {
                     SpecularModel::Blinn => {
@@ -59,8 +65,9 @@ pub fn evaluate(
                     }
                 };
                 let power = specular_power(cosine, material.shininess);
-                term += material.specular * light.specular * power;
+                direct += material.specular * light.specular * power;
             }
+            term += through * direct;
         }
         color += sample.factor * term;
     }

@@ -14,6 +14,9 @@ pub struct RayStats {
     pub reflection: u64,
     /// Refraction rays cast.
     pub refraction: u64,
+    /// Reflection and refraction rays not cast because their weight fell below the adaptive
+    /// depth threshold (Hall and Greenberg 1983).
+    pub adaptive_saved: u64,
 }
 
 impl RayStats {
@@ -25,6 +28,7 @@ impl RayStats {
         self.shadow += other.shadow;
         self.reflection += other.reflection;
         self.refraction += other.refraction;
+        self.adaptive_saved += other.adaptive_saved;
     }
 
     /// All rays cast, of every kind.

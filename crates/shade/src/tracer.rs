@@ -2,6 +2,7 @@
 
 use crate::light::{LightSample, PreparedLight};
 use crate::offset::{offset_origin, SHADOW_TMAX_FRACTION};
+use crate::optics::{fresnel, reflect, refract};
 use crate::reflection::{clamp_color, evaluate, ModelParams};
 use crate::stats::RayStats;
 use crate::ShadeError;
@@ -41,8 +42,12 @@ struct SurfacePoint {
     point: Vec3,
     /// Unit geometric normal, flipped toward the incoming ray.
     geometric: Vec3,
-    /// Unit shading normal (interpolated or exact), flipped for two-sided back faces.
+    /// Unit shading normal (interpolated or exact), flipped for two-sided back faces: the
+    /// normal the reflection model sees.
     shading: Vec3,
+    /// The shading normal turned to the incident side, for mirror and refraction directions.
+    incident: Vec3,
+    /// The ray arrived from the back of the surface (against its outward normal).
     back_face: bool,
 }
 
@@ -59,7 +64,13 @@ pub struct Tracer<'s> {
     backward: Vec3,
     setup_stats: RayStats,
     build_options: BuildOptions,
+    /// Some material transmits: shadow rays must look for transparent occluders.
+    any_transparent: bool,
 }
+
+/// Shadow rays cross at most this many transparent surfaces before the light counts as
+/// blocked, so a pathological stack of glass cannot stall a pixel.
+const MAX_SHADOW_CROSSINGS: u32 = 64;
 
 impl<'s> Tracer<'s> {
     /// Builds the BVH over the scene's objects and precomputes the Gouraud or flat colours.
@@ -68,7 +79,10 @@ impl<'s> Tracer<'s> {
         for (index, object) in scene.objects.iter().enumerate() {
             let added = match &object.shape {
                 Shape::Mesh(mesh) => builder.add_triangles(&mesh.positions, &mesh.indices),
-                Shape::Sphere(sphere) => builder.add_sphere(sphere.center, sphere.radius),
+                Shape::Sphere(sphere) => builder.add_sphere(sphere.center, sphere.radius.abs()),
+                Shape::Cone(cone) => {
+                    builder.add_cone(cone.base, cone.base_radius, cone.apex, cone.apex_radius)
+                }
             };
             let id = added.map_err(|source| ShadeError::Geometry {
                 object: index,
@@ -90,6 +104,7 @@ impl<'s> Tracer<'s> {
             backward: (camera.eye - camera.look_at).normalize_or(Vec3::Z),
             setup_stats: RayStats::default(),
             build_options: *build_options,
+            any_transparent: scene.materials.iter().any(|m| m.transparency != Vec3::ZERO),
         };
         let mut stats = RayStats::default();
         tracer.caches = scene
@@ -121,7 +136,8 @@ impl<'s> Tracer<'s> {
         self.setup_stats
     }
 
-    /// Traces one eye ray.
+    /// Traces one eye ray: `I = I_local + kr I_reflected + kt I_transmitted`, recursively, to
+    /// `max_depth` (the eye ray is depth 1).
     pub fn trace_primary(&self, ray: &Ray, stats: &mut RayStats) -> Sample {
         stats.eye += 1;
         let Some(hit) = self.accel.closest_hit(ray) else {
@@ -133,12 +149,97 @@ impl<'s> Tracer<'s> {
         };
         stats.eye_hits += 1;
         let surface = self.surface(ray, &hit);
-        let color = self.shade(ray, &hit, &surface, true, stats);
+        let color = self.radiance(ray, &hit, &surface, 1, Vec3::ONE, stats);
         Sample {
             color: clamp_color(color),
             depth: hit.t * ray.dir.length(),
             normal: surface.shading,
         }
+    }
+
+    /// The colour a secondary ray brings back: the background where it escapes.
+    fn trace(&self, ray: &Ray, depth: u32, weight: Vec3, stats: &mut RayStats) -> Vec3 {
+        match self.accel.closest_hit(ray) {
+            None => self.scene.image.background,
+            Some(hit) => {
+                let surface = self.surface(ray, &hit);
+                self.radiance(ray, &hit, &surface, depth, weight, stats)
+            }
+        }
+    }
+
+    /// Local shading plus the reflected and transmitted rays at one hit. `weight` is what this
+    /// hit's colour is multiplied by on its way to the pixel (adaptive depth).
+    fn radiance(
+        &self,
+        ray: &Ray,
+        hit: &Hit,
+        surface: &SurfacePoint,
+        depth: u32,
+        weight: Vec3,
+        stats: &mut RayStats,
+    ) -> Vec3 {
+        let primary = depth == 1;
+        let mut color = self.shade(ray, hit, surface, primary, stats);
+        let material = self.material(self.object(hit));
+        let reflects = material.reflectivity != Vec3::ZERO;
+        let transmits = material.transparency != Vec3::ZERO;
+        if depth >= self.scene.lighting.max_depth || !(reflects || transmits) {
+            return color;
+        }
+        let d = ray.dir.normalize();
+        let n = surface.incident;
+        // Inside or outside is decided by the geometric normal; the medium outside is vacuum.
+        let eta = if surface.back_face {
+            material.ior
+        } else {
+            1.0 / material.ior
+        };
+        let transmitted = if transmits { refract(d, n, eta) } else { None };
+        let (mut kr, mut kt) = (material.reflectivity, material.transparency);
+        if material.fresnel {
+            let f = fresnel(self.scene.lighting.fresnel, -d.dot(n), eta);
+            kr *= f;
+            kt *= 1.0 - f;
+        }
+        if transmits && transmitted.is_none() {
+            // Total internal reflection: what would have been transmitted is reflected.
+            kr = material.reflectivity + material.transparency;
+            kt = Vec3::ZERO;
+        }
+        let threshold = self.scene.lighting.adaptive_threshold;
+        let below = |w: Vec3| (weight * w).max_element() < threshold;
+        let geometric = surface.geometric;
+
+        // SPD rule: a reflection ray from every hit on a reflective or transmitting surface.
+        if below(kr) {
+            stats.adaptive_saved += 1;
+        } else {
+            let mut r = reflect(d, n);
+            if r.dot(geometric) <= 0.0 {
+                // An interpolated normal can send the mirror ray into the surface; mirror
+                // about the true surface instead.
+                r = reflect(d, geometric);
+            }
+            stats.reflection += 1;
+            let origin = offset_origin(surface.point, geometric);
+            let child = Ray::new(origin, r, 0.0, f32::INFINITY);
+            color += kr * self.trace(&child, depth + 1, weight * kr, stats);
+        }
+        if let Some(mut t) = transmitted {
+            if below(kt) {
+                stats.adaptive_saved += 1;
+            } else {
+                if t.dot(geometric) >= 0.0 {
+                    t = refract(d, geometric, eta).unwrap_or(d);
+                }
+                stats.refraction += 1;
+                let origin = offset_origin(surface.point, -geometric);
+                let child = Ray::new(origin, t, 0.0, f32::INFINITY);
+                color += kt * self.trace(&child, depth + 1, weight * kt, stats);
+            }
+        }
+        color
     }
 
     fn object(&self, hit: &Hit) -> &'s Object {
@@ -150,7 +251,9 @@ impl<'s> Tracer<'s> {
     }
 
     fn surface(&self, ray: &Ray, hit: &Hit) -> SurfacePoint {
-        let (point, shading) = match &self.object(hit).shape {
+        let object = self.object(hit);
+        let mut outward = hit.ng;
+        let (point, shading) = match &object.shape {
             Shape::Mesh(mesh) => {
                 let [i0, i1, i2] = mesh.indices[hit.prim as usize];
                 let (w1, w2) = (hit.u, hit.v);
@@ -166,21 +269,39 @@ impl<'s> Tracer<'s> {
             Shape::Sphere(sphere) => {
                 let along = ray.origin + hit.t * ray.dir - sphere.center;
                 // Reproject onto the sphere to remove the error of the t computation.
-                let point = sphere.center + along * (sphere.radius / along.length());
-                (point, hit.ng)
+                let point = sphere.center + along * (sphere.radius.abs() / along.length());
+                if sphere.radius < 0.0 {
+                    outward = -outward;
+                }
+                (point, outward)
+            }
+            Shape::Cone(cone) => {
+                if cone.inside {
+                    outward = -outward;
+                }
+                (ray.origin + hit.t * ray.dir, outward)
             }
         };
-        let back_face = ray.dir.dot(hit.ng) > 0.0;
-        let geometric = if back_face { -hit.ng } else { hit.ng };
-        let shading = if back_face && self.scene.lighting.two_sided {
+        let back_face = ray.dir.dot(outward) > 0.0;
+        let geometric = if back_face { -outward } else { outward };
+        // Transmitters are always two-sided: their inside is seen through them.
+        let two_sided =
+            self.scene.lighting.two_sided || self.material(object).transparency != Vec3::ZERO;
+        let shading = if back_face && two_sided {
             -shading
         } else {
             shading
+        };
+        let incident = if shading.dot(geometric) >= 0.0 {
+            shading
+        } else {
+            -shading
         };
         SurfacePoint {
             point,
             geometric,
             shading,
+            incident,
             back_face,
         }
     }
@@ -274,20 +395,53 @@ impl<'s> Tracer<'s> {
             &self.params,
             |_, sample| {
                 if !shadows {
-                    return true;
+                    return Vec3::ONE;
                 }
                 stats.shadow += 1;
                 let origin = offset_origin(point, leave_side(sample));
-                let tmax = if sample.distance.is_finite() {
-                    (sample.distance * SHADOW_TMAX_FRACTION).max(0.0)
-                } else {
-                    f32::INFINITY
-                };
-                !self
-                    .accel
-                    .occluded(&Ray::new(origin, sample.to_light, 0.0, tmax))
+                self.transmittance(origin, sample)
             },
         )
+    }
+
+    /// How much of a light reaches `origin`: 1 unobstructed, 0 behind an opaque object, and
+    /// the product of the `transparency` of every transparent surface crossed otherwise (with
+    /// `transparent_shadows`; without it any occluder blocks).
+    fn transmittance(&self, origin: Vec3, sample: &LightSample) -> Vec3 {
+        let finite = sample.distance.is_finite();
+        let tmax = |from: Vec3| {
+            if finite {
+                let target = origin + sample.to_light * sample.distance;
+                ((target - from).length() * SHADOW_TMAX_FRACTION).max(0.0)
+            } else {
+                f32::INFINITY
+            }
+        };
+        let ray = Ray::new(origin, sample.to_light, 0.0, tmax(origin));
+        if !(self.any_transparent && self.scene.lighting.transparent_shadows) {
+            return if self.accel.occluded(&ray) {
+                Vec3::ZERO
+            } else {
+                Vec3::ONE
+            };
+        }
+        let mut filter = Vec3::ONE;
+        let mut ray = ray;
+        for _ in 0..MAX_SHADOW_CROSSINGS {
+            let Some(hit) = self.accel.closest_hit(&ray) else {
+                return filter;
+            };
+            let kt = self.material(self.object(&hit)).transparency;
+            filter *= kt;
+            if filter.max_element() <= 0.0 {
+                return Vec3::ZERO;
+            }
+            let surface = self.surface(&ray, &hit);
+            // Continue from just beyond the surface.
+            let from = offset_origin(surface.point, -surface.geometric);
+            ray = Ray::new(from, sample.to_light, 0.0, tmax(from));
+        }
+        Vec3::ZERO
     }
 
     fn build_cache(&self, object: &Object, stats: &mut RayStats) -> ColorCache {

@@ -51,7 +51,7 @@ fn eval_at(
 ) -> Vec3 {
     let prepared: Vec<PreparedLight> = lights.iter().map(PreparedLight::new).collect();
     evaluate(point, normal, view, material, &prepared, params, |_, _| {
-        true
+        Vec3::ONE
     })
 }
 
@@ -503,11 +503,19 @@ fn blocked_light_keeps_only_its_ambient_term() {
     let prepared = [PreparedLight::new(&light)];
     let p = params(0.0, SpecularModel::Blinn);
     let blocked = evaluate(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, &prepared, &p, |_, _| {
-        false
+        Vec3::ZERO
     });
     assert_close(blocked, Vec3::splat(0.25));
-    let open = evaluate(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, &prepared, &p, |_, _| true);
+    let open = evaluate(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, &prepared, &p, |_, _| {
+        Vec3::ONE
+    });
     assert_close(open, Vec3::splat(2.25));
+    // Through a transparent occluder the diffuse and specular terms are filtered, the ambient
+    // term is not: 0.25 + 0.5 * (1 + 1).
+    let filtered = evaluate(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, &prepared, &p, |_, _| {
+        Vec3::splat(0.5)
+    });
+    assert_close(filtered, Vec3::splat(1.25));
 }
 
 #[test]
