@@ -199,8 +199,9 @@ pub struct ConeRoot {
 
 /// f64 reference ray/cone on the implicit surface `F(p) = |p - B - z w|^2 - r(z)^2 = 0`,
 /// `z = (p - B) . w`, `r(z) = r0 + (r1 - r0) z / h`, evaluated directly in world space.
-/// Returns the real roots (for any `z`; callers keep `z_frac` in [0, 1]) and whether the ray
-/// is a near-tangent miss (relative discriminant in (-1e-4, 0)).
+/// Returns the real roots (for any `z`; callers keep `z_frac` in [0, 1]) and, for a
+/// near-tangent miss of the infinite surface (relative discriminant in (-1e-4, 0)), the
+/// point of closest approach `t = -B / 2A` as a root with `cos = 0`.
 pub fn ref_cone(
     o: Vec3,
     d: Vec3,
@@ -208,7 +209,7 @@ pub fn ref_cone(
     r0: f32,
     apex: Vec3,
     r1: f32,
-) -> (Vec<ConeRoot>, bool) {
+) -> (Vec<ConeRoot>, Option<ConeRoot>) {
     let (o, d, b, a) = (o.as_dvec3(), d.as_dvec3(), base.as_dvec3(), apex.as_dvec3());
     let (r0, r1) = (r0 as f64, r1 as f64);
     let h = (a - b).length();
@@ -235,7 +236,19 @@ pub fn ref_cone(
     let disc = qb * qb - 4.0 * qa * qc;
     let scale = qb * qb + (4.0 * qa * qc).abs();
     if disc < 0.0 || scale == 0.0 {
-        return (Vec::new(), scale > 0.0 && disc / scale > -1e-4);
+        let near = (scale > 0.0 && disc / scale > -1e-4 && qa != 0.0).then(|| {
+            let t = -qb / (2.0 * qa);
+            let (_, grad, z, _, r) = implicit(t);
+            ConeRoot {
+                t,
+                z_frac: z / h,
+                cos: 0.0,
+                s_rel: r / r0.max(r1),
+                normal: grad.normalize(),
+                v: 0.0,
+            }
+        });
+        return (Vec::new(), near);
     }
     let q = -0.5 * (qb + disc.sqrt().copysign(qb));
     let mut guesses = vec![];
@@ -283,7 +296,7 @@ pub fn ref_cone(
             }
         })
         .collect();
-    (roots, false)
+    (roots, None)
 }
 
 /// What the f64 reference says a single open cone does to a ray over `[tmin, tmax]`:
@@ -299,7 +312,7 @@ pub fn ref_cone_verdict(
 ) -> Option<Option<ConeRoot>> {
     let (base, r0, apex, r1) = cone;
     let (roots, near_miss) = ref_cone(o, d, base, r0, apex, r1);
-    if near_miss {
+    if near_miss.is_some_and(|r| r.z_frac > -band && r.z_frac < 1.0 + band) {
         return None;
     }
     let (tmin, tmax) = (tmin as f64, tmax as f64);
