@@ -220,7 +220,8 @@ fn rays_parallel_to_a_generator_linear_case() {
     }
 }
 
-/// A rotation of (0, 0, 1) to `axis`, for the checks of `v`'s reference direction.
+/// Runs `rays` against one cone and the f64 reference; returns (clear hits, clear misses,
+/// too close to call). `world_tol`: compare t as a world-space distance (far from origin).
 fn check_against_reference(
     cone: (Vec3, f32, Vec3, f32),
     rays: impl Iterator<Item = Ray>,
