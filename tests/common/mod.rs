@@ -208,6 +208,7 @@ pub fn render(scene: &whitted_scene::Scene) -> whitted_render::framebuffer::Fram
     let options = whitted_render::RenderOptions {
         samples: scene.image.samples,
         threads: None,
+        ..Default::default()
     };
     let (fb, _stats) = whitted_render::render(
         &tracer,

@@ -15,14 +15,14 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render a scene (TOML or OBJ; the embedded Red Book lit sphere when none is given).
+    /// Render a scene (TOML, OBJ or NFF; the embedded Red Book lit sphere when none is given).
     Render(RenderArgs),
 }
 
 /// `whitted render`.
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// Scene file: .toml or .obj. Without it, the embedded default scene is rendered.
+    /// Scene file: .toml, .obj or .nff. Without it, the embedded default scene is rendered.
     pub scene: Option<PathBuf>,
     /// Output image: .png, .ppm (8-bit), .pfm or .exr (32-bit float, linear).
     #[arg(short, long, default_value = "whitted.png")]
@@ -51,6 +51,17 @@ pub struct RenderArgs {
     /// Turn shadow rays off.
     #[arg(long)]
     pub no_shadows: bool,
+    /// Ray-tree depth (the eye ray is depth 1).
+    #[arg(long, value_name = "N")]
+    pub max_depth: Option<u32>,
+    /// Light back faces with the negated normal (OpenGL's GL_LIGHT_MODEL_TWO_SIDE); the SPD
+    /// teapot needs it.
+    #[arg(long)]
+    pub two_sided: bool,
+    /// The SPD testing procedure: 512x512 from 513x513 corner rays, depth 5, no adaptive
+    /// depth cutoff.
+    #[arg(long, conflicts_with_all = ["size", "spp", "max_depth"])]
+    pub spd: bool,
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,

@@ -48,6 +48,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let options = RenderOptions {
         samples: scene.image.samples,
         threads: args.threads,
+        corners: args.spd,
     };
     let bar = progress_bar(args.quiet);
     let render_start = Instant::now();
@@ -134,7 +135,45 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     if args.no_shadows {
         scene.lighting.shadows = false;
     }
+    if let Some(depth) = args.max_depth {
+        if depth == 0 {
+            return Err(bad_input(
+                "--max-depth must be at least 1 (the eye ray is depth 1)",
+            ));
+        }
+        scene.lighting.max_depth = depth;
+    }
+    if args.two_sided {
+        scene.lighting.two_sided = true;
+    }
+    if args.spd {
+        let from_nff = args
+            .scene
+            .as_ref()
+            .and_then(|p| p.extension())
+            .is_some_and(|e| e.eq_ignore_ascii_case("nff"));
+        apply_spd_rules(scene, from_nff);
+    }
     Ok(())
+}
+
+/// The SPD testing procedure (Haines, SPD Readme): 512 x 512 pixels from 513 x 513 eye rays at
+/// the pixel corners, each pixel the mean of its four corners; depth 5 with the eye ray at
+/// depth 1; every reflection and refraction ray the materials ask for (no adaptive cutoff).
+fn apply_spd_rules(scene: &mut Scene, from_nff: bool) {
+    if from_nff {
+        // The NFF loader widened the file's view angle (which runs between the centres of the
+        // edge pixels) to an edge-to-edge fov for pixel-centre rays. Under corner sampling the
+        // outermost rays lie on the image edges, so the edge-to-edge fov is the angle itself.
+        let rows = scene.image.height.max(2) as f32;
+        let half = (scene.camera.fov_y.to_radians() / 2.0).tan() * (rows - 1.0) / rows;
+        scene.camera.fov_y = 2.0 * half.atan().to_degrees();
+    }
+    scene.image.width = 512;
+    scene.image.height = 512;
+    scene.image.samples = 1;
+    scene.lighting.max_depth = 5;
+    scene.lighting.adaptive_threshold = 0.0;
 }
 
 /// The same limits the scene loader enforces on `[image]`, for `--size`.
@@ -202,6 +241,8 @@ struct RaysReport {
     shadow: u64,
     reflection: u64,
     refraction: u64,
+    /// Secondary rays not cast because of the adaptive depth threshold.
+    adaptive_saved: u64,
     total: u64,
 }
 
@@ -242,6 +283,7 @@ impl StatsReport {
                 shadow: stats.shadow,
                 reflection: stats.reflection,
                 refraction: stats.refraction,
+                adaptive_saved: stats.adaptive_saved,
                 total: stats.total(),
             },
             time: TimeReport {

@@ -18,6 +18,9 @@ pub struct RenderOptions {
     /// Worker threads: `None` uses rayon's global pool (all cores); `Some(n)` builds a local
     /// pool of `n` threads for this render (`Some(0)` lets rayon choose, as for `None`).
     pub threads: Option<usize>,
+    /// The SPD's sampling instead of `samples`: eye rays through the (W+1) x (H+1) pixel
+    /// corners, each pixel the mean of its four corners (Haines, SPD Readme, rule 1).
+    pub corners: bool,
 }
 
 impl Default for RenderOptions {
@@ -25,6 +28,7 @@ impl Default for RenderOptions {
         RenderOptions {
             samples: 1,
             threads: None,
+            corners: false,
         }
     }
 }
@@ -58,8 +62,13 @@ pub fn render<F: Fn(u64, u64) + Sync>(
         return Err(RenderError::NoSamples);
     }
     let mut fb = Framebuffer::new(width, height)?;
-    let run =
-        |fb: &mut Framebuffer| render_rows(tracer, camera, fb, options.samples, cancel, &progress);
+    let run = |fb: &mut Framebuffer| {
+        if options.corners {
+            render_corners(tracer, camera, fb, cancel, &progress)
+        } else {
+            render_rows(tracer, camera, fb, options.samples, cancel, &progress)
+        }
+    };
     let stats = match options.threads {
         None => run(&mut fb)?,
         Some(threads) => rayon::ThreadPoolBuilder::new()
@@ -117,4 +126,62 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
         a.add(&b);
         Ok(a)
     })
+}
+
+/// SPD sampling: one eye ray per pixel corner, shared by the four pixels that meet there.
+/// Depth and normal AOVs come from each pixel's top-left corner.
+fn render_corners<F: Fn(u64, u64) + Sync>(
+    tracer: &Tracer,
+    camera: &CameraRays,
+    fb: &mut Framebuffer,
+    cancel: &AtomicBool,
+    progress: &F,
+) -> Result<RayStats, RenderError> {
+    let (w, h) = (fb.width as usize, fb.height as usize);
+    let cw = w + 1;
+    let total = (h + 1) as u64;
+    let done = AtomicU64::new(0);
+    let mut corners: Vec<whitted_shade::Sample> = Vec::new();
+    corners
+        .try_reserve_exact(cw * (h + 1))
+        .map_err(|_| RenderError::TooLarge {
+            width: fb.width,
+            height: fb.height,
+            bytes: (cw * (h + 1) * std::mem::size_of::<whitted_shade::Sample>()) as u64,
+        })?;
+    corners.resize(cw * (h + 1), whitted_shade::Sample::default());
+    let stats = corners
+        .par_chunks_mut(cw)
+        .enumerate()
+        .map(|(y, row)| {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(RenderError::Cancelled);
+            }
+            let mut stats = RayStats::default();
+            for (x, slot) in row.iter_mut().enumerate() {
+                *slot = tracer.trace_primary(&camera.ray(x as f32, y as f32), &mut stats);
+            }
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            Ok(stats)
+        })
+        .try_reduce(RayStats::default, |mut a, b| {
+            a.add(&b);
+            Ok(a)
+        })?;
+    fb.color
+        .par_chunks_mut(w)
+        .zip(fb.depth.par_chunks_mut(w))
+        .zip(fb.normal.par_chunks_mut(w))
+        .enumerate()
+        .for_each(|(y, ((color, depth), normal))| {
+            let top = &corners[y * cw..(y + 1) * cw];
+            let bottom = &corners[(y + 1) * cw..(y + 2) * cw];
+            for x in 0..w {
+                let sum = top[x].color + top[x + 1].color + bottom[x].color + bottom[x + 1].color;
+                color[x] = sum * 0.25;
+                depth[x] = top[x].depth;
+                normal[x] = top[x].normal;
+            }
+        });
+    Ok(stats)
 }

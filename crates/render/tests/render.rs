@@ -73,7 +73,11 @@ fn run(
     let tracer = Tracer::new(scene, &BuildOptions::default()).unwrap();
     let (w, h) = (scene.image.width, scene.image.height);
     let camera = CameraRays::new(&scene.camera, w, h);
-    let options = RenderOptions { samples, threads };
+    let options = RenderOptions {
+        samples,
+        threads,
+        ..RenderOptions::default()
+    };
     render(
         &tracer,
         &camera,
@@ -168,6 +172,7 @@ fn progress_once_per_row() {
     let options = RenderOptions {
         samples: 1,
         threads: Some(2),
+        ..Default::default()
     };
     render(
         &tracer,
@@ -217,6 +222,7 @@ fn cancel_midway_stops_early() {
     let options = RenderOptions {
         samples: 1,
         threads: Some(1),
+        ..Default::default()
     };
     let r = render(&tracer, &camera, w, h, &options, &cancel, |done, _| {
         rows.fetch_add(1, Ordering::Relaxed);
