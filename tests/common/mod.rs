@@ -227,3 +227,106 @@ pub fn render(scene: &whitted_scene::Scene) -> whitted_render::framebuffer::Fram
 pub fn d(v: glam::Vec3) -> DVec3 {
     v.as_dvec3()
 }
+
+/// A rectangle mesh with corners `c`, `c + a`, `c + a + b`, `c + b`, front side along `a x b`.
+pub fn quad(c: glam::Vec3, a: glam::Vec3, b: glam::Vec3) -> whitted_scene::Mesh {
+    let n = a.cross(b).normalize();
+    whitted_scene::Mesh {
+        positions: vec![c, c + a, c + a + b, c + b],
+        normals: vec![n; 4],
+        indices: vec![[0, 1, 2], [0, 2, 3]],
+    }
+}
+
+/// A scene with no lights, black background, the camera given, and no objects yet.
+pub fn empty_scene(
+    eye: glam::Vec3,
+    look_at: glam::Vec3,
+    fov_y: f32,
+    w: u32,
+    h: u32,
+) -> whitted_scene::Scene {
+    use whitted_scene::*;
+    Scene {
+        camera: Camera {
+            eye,
+            look_at,
+            up: glam::Vec3::Y,
+            fov_y,
+        },
+        image: ImageSettings {
+            width: w,
+            height: h,
+            background: glam::Vec3::ZERO,
+            encoding: Encoding::Linear,
+            samples: 1,
+        },
+        lighting: Lighting {
+            ambient: glam::Vec3::ZERO,
+            ..Lighting::default()
+        },
+        lights: Vec::new(),
+        materials: Vec::new(),
+        objects: Vec::new(),
+    }
+}
+
+/// Adds a material and an object using it.
+pub fn add(
+    scene: &mut whitted_scene::Scene,
+    shape: whitted_scene::Shape,
+    material: whitted_scene::Material,
+) {
+    let id = whitted_scene::MaterialId(scene.materials.len() as u32);
+    scene.materials.push(material);
+    scene.objects.push(whitted_scene::Object {
+        shape,
+        material: id,
+    });
+}
+
+/// A material that only emits `color`: its pixels show exactly `color`.
+pub fn emitter(color: glam::Vec3) -> whitted_scene::Material {
+    whitted_scene::Material {
+        ambient: glam::Vec3::ZERO,
+        diffuse: glam::Vec3::ZERO,
+        emission: color,
+        ..whitted_scene::Material::default()
+    }
+}
+
+/// A material with no local shading at all (black unless it reflects or transmits).
+pub fn dark() -> whitted_scene::Material {
+    emitter(glam::Vec3::ZERO)
+}
+
+/// Renders through the library and returns the ray counts as well.
+pub fn render_with_stats(
+    scene: &whitted_scene::Scene,
+) -> (
+    whitted_render::framebuffer::Framebuffer,
+    whitted_shade::RayStats,
+) {
+    use std::sync::atomic::AtomicBool;
+    let tracer = whitted_shade::Tracer::new(scene, &whitted_accel::BuildOptions::default())
+        .expect("scene traces");
+    let camera = whitted_render::camera::CameraRays::new(
+        &scene.camera,
+        scene.image.width,
+        scene.image.height,
+    );
+    let options = whitted_render::RenderOptions {
+        samples: scene.image.samples,
+        ..Default::default()
+    };
+    whitted_render::render(
+        &tracer,
+        &camera,
+        scene.image.width,
+        scene.image.height,
+        &options,
+        &AtomicBool::new(false),
+        |_, _| {},
+    )
+    .expect("render succeeds")
+}
