@@ -17,6 +17,10 @@ pub struct Cli {
 pub enum Command {
     /// Render a scene (TOML, OBJ or NFF; the embedded Red Book lit sphere when none is given).
     Render(RenderArgs),
+    /// Compare a scene rendered two ways (rasterizer-equivalent vs ray traced), or two images.
+    Compare(crate::compare_cmd::CompareArgs),
+    /// Benchmarks: BVH traversal, and run time against error.
+    Bench(crate::bench_cmd::BenchArgs),
 }
 
 /// `whitted render`.

@@ -2,6 +2,8 @@
 //! the library crates; this crate only wires them to a terminal.
 
 mod args;
+mod bench_cmd;
+mod compare_cmd;
 mod failure;
 mod render_cmd;
 
@@ -26,6 +28,8 @@ fn main() {
     };
     let result = match cli.command {
         args::Command::Render(args) => render_cmd::run(&args),
+        args::Command::Compare(args) => compare_cmd::run(&args),
+        args::Command::Bench(args) => bench_cmd::run(&args),
     };
     if let Err(failure) = result {
         eprintln!("whitted: error: {failure}");
