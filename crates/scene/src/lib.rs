@@ -2,8 +2,9 @@
 //!
 //! A [`Scene`] is everything a render needs, in world space and already validated: a camera,
 //! image settings, OpenGL's lighting-model switches, lights, materials and objects (triangle
-//! meshes and analytic spheres). Scenes come from TOML scene files ([`parse_toml`], documented in
-//! [`toml_format`]), bare Wavefront OBJ files ([`load_obj_scene`]) or the built-in Red Book
+//! meshes, analytic spheres and cones). Scenes come from TOML scene files ([`parse_toml`],
+//! documented in [`toml_format`]), bare Wavefront OBJ files ([`load_obj_scene`]), NFF files of the
+//! Standard Procedural Databases ([`load_nff`], documented in [`nff`]) or the built-in Red Book
 //! sphere ([`default_scene`]); [`load`] picks the loader by file extension.
 //!
 //! Every loader reports problems as a [`SceneError`] naming the file, the line and the key.
@@ -43,8 +44,10 @@ mod camera;
 mod default_scene;
 mod error;
 pub mod model;
+pub mod nff;
 mod normals;
 mod obj;
+pub mod polygon;
 pub mod toml_format;
 pub mod transform;
 
@@ -52,14 +55,16 @@ pub use camera::{frame_bounds, headlight, scene_bounds};
 pub use default_scene::default_scene;
 pub use error::SceneError;
 pub use model::*;
+pub use nff::{load_nff, nff_fov_y, parse_nff, parse_nff_counted, NffCounts};
 pub use normals::compute_vertex_normals;
 pub use obj::{load_obj, load_obj_scene};
+pub use polygon::{newell_normal, triangulate_polygon};
 pub use toml_format::parse_toml;
 pub use transform::Transform;
 
 /// Loads a scene, choosing the format by the file's extension (case-insensitive):
-/// `.toml` is a TOML scene ([`parse_toml`]), `.obj` a bare OBJ ([`load_obj_scene`]). Any other
-/// extension is an error naming it.
+/// `.toml` is a TOML scene ([`parse_toml`]), `.obj` a bare OBJ ([`load_obj_scene`]), `.nff` an
+/// NFF scene ([`load_nff`]). Any other extension is an error naming it.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
     let ext = path
         .extension()
@@ -73,13 +78,14 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
             parse_toml(&text, path)
         }
         "obj" => load_obj_scene(path),
+        "nff" => load_nff(path),
         "" => Err(SceneError::new(
             path,
-            "no file extension: expected .toml or .obj",
+            "no file extension: expected .toml, .obj or .nff",
         )),
         other => Err(SceneError::new(
             path,
-            format!("unsupported scene format '.{other}': expected .toml or .obj"),
+            format!("unsupported scene format '.{other}': expected .toml, .obj or .nff"),
         )),
     }
 }
