@@ -217,7 +217,8 @@ pub struct Material {
     /// kt = (1 - F) * transparency. Default false: the constant kr and kt.
     pub fresnel: bool,
     /// The raw Wavefront MTL `illum` model (0..=10) when the material came from an MTL file that
-    /// gives one; `None` otherwise (TOML materials, the default). Not interpreted yet.
+    /// gives one; `None` otherwise (TOML materials, the default). The OBJ loader has already
+    /// applied it to the other fields (the table is in the `obj` module's documentation).
     pub illum: Option<u8>,
 }
 

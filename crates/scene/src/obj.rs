@@ -21,9 +21,37 @@
 //! `usemtl` with a name no MTL defines is tolerated (that part gets no MTL material). The MTL
 //! fields map as `Ka` ambient, `Kd` diffuse, `Ks` specular, `Ke` emission, `Ns` shininess
 //! (kept as written, MTL's 0..1000 range is not rescaled), `Ni` ior (a value <= 0, written by
-//! some exporters, means 1), transparency = `1 - d` as grey, with `d = 1 - Tr` when only `Tr` is
-//! given, and `illum` stored raw in [`Material::illum`]. Absent fields keep
+//! some exporters, means 1), `d` dissolve (with `d = 1 - Tr` when only `Tr` is given), and
+//! `illum` (stored raw in [`Material::illum`] and interpreted as below). Absent fields keep
 //! [`Material::default`]'s OpenGL values.
+//!
+//! # Illumination models (`illum`)
+//!
+//! whitted always ray traces and has no texture or reflection maps, so each Wavefront model maps
+//! onto the nearest combination of its terms. In the table, "as 2" means the material exactly as
+//! read (Ka, Kd, Ks, Ns, Ke), with no mirror (`reflectivity` 0) and opaque.
+//!
+//! | illum | Wavefront meaning | mapping |
+//! |---|---|---|
+//! | 0 | colour on, ambient off | constant Kd: `emission = Kd`, ambient = diffuse = specular = 0 |
+//! | 1 | ambient + Lambert | as 2 with `specular = 0` |
+//! | 2 | + Blinn highlight (Ks, Ns) | as read |
+//! | 3 | + ray-traced reflection | as 2 with `reflectivity = Ks` |
+//! | 4 | glass | `transparency = 1 - d`, `reflectivity = Ks`, highlights kept, `ior = Ni` |
+//! | 5 | reflection with Fresnel | `reflectivity = Ks`, `fresnel = true` |
+//! | 6 | refraction and reflection, no Fresnel | `reflectivity = Ks`, `transparency = 1 - d`, `ior = Ni` |
+//! | 7 | refraction and reflection with Fresnel | as 6 with `fresnel = true` |
+//! | 8 | reflection map only, no ray tracing | as 2 (whitted has no maps) |
+//! | 9 | glass without ray tracing | `transparency = 1 - d`, `ior = 1` (no bending), `reflectivity = 0` |
+//! | 10 | shadows onto invisible surfaces | as 2 (no shadow-only surfaces in whitted) |
+//! | absent | | as 2 with `transparency = 1 - d` (what most exporters mean by `d`) |
+//!
+//! For illum 0-3, 5, 8 and 10 the material is opaque (`transparency = 0`): there `d` is
+//! Wavefront's *dissolve*, a blend with what lies behind that does not bend or filter light,
+//! which whitted does not implement; only the glass models (4, 6, 7, 9) and an absent illum turn
+//! `1 - d` into transmission. `Ni` is kept as the ior everywhere except 9, but only matters
+//! where something is transmitted. An `illum` that is not an integer in 0..=10 is an error
+//! naming the MTL file and line.
 
 use std::cell::RefCell;
 use std::io::Cursor;
@@ -284,6 +312,24 @@ fn preprocess_mtl(text: &str, file: &Path) -> Result<(String, Vec<(String, usize
                     n => return err(format!("{k}: expected 1 or 3 numbers, got {n}")),
                 }
             }
+            Some("illum") => {
+                let value = words.next();
+                match value.and_then(|v| v.parse::<u8>().ok()) {
+                    Some(n) if n <= 10 => {}
+                    _ => {
+                        return Err(SceneError::new(
+                            file,
+                            format!(
+                                "illum: expected an illumination model 0..=10, got '{}'",
+                                value.unwrap_or("")
+                            ),
+                        )
+                        .at_line(i + 1)
+                        .with_key("illum"))
+                    }
+                }
+                out.push_str(line);
+            }
             Some("newmtl") => {
                 let name = line.trim_start()["newmtl".len()..].trim().to_string();
                 names.push((name, i + 1));
@@ -351,7 +397,38 @@ fn convert_material(m: &tobj::Material) -> Result<Material, (String, String)> {
         }
         out.transparency = Vec3::splat(1.0 - d);
     }
+    apply_illum(&mut out);
     Ok(out)
+}
+
+/// Applies the `illum` model (see the module documentation) to a material read as given, whose
+/// `transparency` holds `1 - d`.
+fn apply_illum(m: &mut Material) {
+    let Some(illum) = m.illum else { return };
+    let ks = m.specular;
+    let opaque = !matches!(illum, 4 | 6 | 7 | 9);
+    if opaque {
+        m.transparency = Vec3::ZERO;
+    }
+    match illum {
+        0 => {
+            m.emission = m.diffuse;
+            m.ambient = Vec3::ZERO;
+            m.diffuse = Vec3::ZERO;
+            m.specular = Vec3::ZERO;
+        }
+        1 => m.specular = Vec3::ZERO,
+        3 | 4 | 6 => m.reflectivity = ks,
+        5 | 7 => {
+            m.reflectivity = ks;
+            m.fresnel = true;
+        }
+        9 => {
+            m.ior = 1.0;
+            m.reflectivity = Vec3::ZERO;
+        }
+        _ => {} // 2, 8, 10: as read
+    }
 }
 
 /// Converts one tobj mesh, checking every index.

@@ -253,3 +253,166 @@ fn a_toml_material_overrides_the_mtl() {
     assert_eq!(s.materials[1].name, "grey");
     assert_eq!(s.materials[1].diffuse, Vec3::splat(0.8));
 }
+
+// ---- illum models 0..=10: each against the table in the obj module's documentation ----
+
+/// Ka, Kd, Ks, Ke, Ns, Ni and d (0.25) all distinct, plus `illum` when given.
+fn illum(n: Option<&str>) -> Result<Material, SceneError> {
+    let line = n.map_or(String::new(), |n| format!("illum {n}\n"));
+    mtl(&format!(
+        "newmtl grey\nKa 0.1 0.2 0.3\nKd 0.4 0.5 0.6\nKs 0.7 0.8 0.9\nKe 0.01 0.02 0.03\nNs 50\nNi 1.4\nd 0.25\n{line}"
+    ))
+}
+
+const KA: Vec3 = Vec3::new(0.1, 0.2, 0.3);
+const KD: Vec3 = Vec3::new(0.4, 0.5, 0.6);
+const KS: Vec3 = Vec3::new(0.7, 0.8, 0.9);
+const KE: Vec3 = Vec3::new(0.01, 0.02, 0.03);
+
+/// The material as read, opaque, no mirror, no Fresnel: "as 2".
+fn as_read(illum: Option<u8>) -> Material {
+    Material {
+        name: "grey".into(),
+        ambient: KA,
+        diffuse: KD,
+        specular: KS,
+        emission: KE,
+        shininess: 50.0,
+        reflectivity: Vec3::ZERO,
+        transparency: Vec3::ZERO,
+        ior: 1.4,
+        fresnel: false,
+        illum,
+    }
+}
+
+fn illum_n(n: u8) -> Material {
+    illum(Some(&n.to_string())).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn illum_0_is_constant_kd() {
+    let expected = Material {
+        ambient: Vec3::ZERO,
+        diffuse: Vec3::ZERO,
+        specular: Vec3::ZERO,
+        emission: KD,
+        ..as_read(Some(0))
+    };
+    assert_eq!(illum_n(0), expected);
+}
+
+#[test]
+fn illum_1_has_no_highlight() {
+    let expected = Material {
+        specular: Vec3::ZERO,
+        ..as_read(Some(1))
+    };
+    assert_eq!(illum_n(1), expected);
+}
+
+#[test]
+fn illum_2_is_as_read_and_opaque() {
+    assert_eq!(illum_n(2), as_read(Some(2)));
+}
+
+#[test]
+fn illum_3_reflects_ks() {
+    let expected = Material {
+        reflectivity: KS,
+        ..as_read(Some(3))
+    };
+    assert_eq!(illum_n(3), expected);
+}
+
+#[test]
+fn illum_4_is_glass_with_highlights_and_reflection() {
+    let m = illum_n(4);
+    assert_eq!(m.reflectivity, KS);
+    assert_eq!(m.specular, KS);
+    assert!(close(m.transparency, Vec3::splat(0.75)));
+    assert_eq!(m.ior, 1.4);
+    assert!(!m.fresnel);
+    assert_eq!((m.ambient, m.diffuse, m.emission), (KA, KD, KE));
+}
+
+#[test]
+fn illum_5_reflects_with_fresnel() {
+    let expected = Material {
+        reflectivity: KS,
+        fresnel: true,
+        ..as_read(Some(5))
+    };
+    assert_eq!(illum_n(5), expected);
+}
+
+#[test]
+fn illum_6_refracts_and_reflects_without_fresnel() {
+    let m = illum_n(6);
+    assert_eq!(m.reflectivity, KS);
+    assert!(close(m.transparency, Vec3::splat(0.75)));
+    assert_eq!(m.ior, 1.4);
+    assert!(!m.fresnel);
+    assert_eq!(
+        (m.ambient, m.diffuse, m.specular, m.emission),
+        (KA, KD, KS, KE)
+    );
+}
+
+#[test]
+fn illum_7_refracts_and_reflects_with_fresnel() {
+    let m = illum_n(7);
+    assert_eq!(m.reflectivity, KS);
+    assert!(close(m.transparency, Vec3::splat(0.75)));
+    assert_eq!(m.ior, 1.4);
+    assert!(m.fresnel);
+    assert_eq!(
+        (m.ambient, m.diffuse, m.specular, m.emission),
+        (KA, KD, KS, KE)
+    );
+}
+
+#[test]
+fn illum_8_is_as_2() {
+    assert_eq!(illum_n(8), as_read(Some(8)));
+}
+
+#[test]
+fn illum_9_is_glass_without_bending_or_mirror() {
+    let m = illum_n(9);
+    assert!(close(m.transparency, Vec3::splat(0.75)));
+    assert_eq!(m.ior, 1.0);
+    assert_eq!(m.reflectivity, Vec3::ZERO);
+    assert!(!m.fresnel);
+    assert_eq!(
+        (m.ambient, m.diffuse, m.specular, m.emission),
+        (KA, KD, KS, KE)
+    );
+}
+
+#[test]
+fn illum_10_is_as_2() {
+    assert_eq!(illum_n(10), as_read(Some(10)));
+}
+
+#[test]
+fn illum_absent_keeps_one_minus_d() {
+    let m = illum(None).unwrap();
+    let expected = Material {
+        transparency: m.transparency,
+        ..as_read(None)
+    };
+    assert_eq!(m, expected);
+    assert!(close(m.transparency, Vec3::splat(0.75)));
+}
+
+#[test]
+fn illum_above_10_is_an_error_naming_the_mtl_line() {
+    for bad in ["11", "255", "300", "-1", "2.5", ""] {
+        let err = illum(Some(bad)).unwrap_err();
+        assert!(err.file.ends_with("m.mtl"), "{bad}: {err}");
+        assert_eq!(err.line, Some(9), "{bad}: {err}");
+        assert_eq!(err.key.as_deref(), Some("illum"));
+        assert!(err.message.contains("0..=10"), "{err}");
+    }
+}
