@@ -46,8 +46,8 @@ pub struct RenderArgs {
     /// Vertical field of view in degrees.
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub fov: Option<f32>,
-    /// Shading mode: flat, gouraud or phong.
-    #[arg(long, value_name = "MODE", value_parser = ["flat", "gouraud", "phong"])]
+    /// Shading mode: flat (facet normal), flat_provoking (GL_FLAT), gouraud or phong.
+    #[arg(long, value_name = "MODE", value_parser = ["flat", "flat_provoking", "gouraud", "phong"])]
     pub shading: Option<String>,
     /// Samples per pixel.
     #[arg(long, value_name = "N")]

@@ -122,6 +122,7 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
     if let Some(mode) = &args.shading {
         scene.lighting.shading = match mode.as_str() {
             "flat" => ShadingMode::Flat,
+            "flat_provoking" => ShadingMode::FlatProvoking,
             "gouraud" => ShadingMode::Gouraud,
             _ => ShadingMode::Phong,
         };

@@ -64,8 +64,12 @@ pub struct ImageSettings {
 /// How the reflection model is evaluated across a surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum ShadingMode {
-    /// One colour per triangle, from the facet normal, at the triangle's third vertex.
+    /// One colour per triangle, from the facet normal, at the triangle's third vertex (the
+    /// lecture's flat shading).
     Flat,
+    /// OpenGL's GL_FLAT: one colour per triangle, lit at its provoking (third) vertex with that
+    /// vertex's own normal. Equal to `Flat` where the vertex normals are the facet normals.
+    FlatProvoking,
     /// The model at the three vertices, clamped, blended with the hit's barycentrics.
     Gouraud,
     /// The normal interpolated and renormalised, the model evaluated at the hit.
@@ -216,6 +220,9 @@ pub struct Material {
     /// Weight reflection and transmission by the Fresnel reflectance F: kr = F * reflectivity,
     /// kt = (1 - F) * transparency. Default false: the constant kr and kt.
     pub fresnel: bool,
+    /// OpenGL's GL_BACK material, used for back faces under two-sided lighting; `None`: the
+    /// back is lit with the front's reflectances, as after `glMaterial(GL_FRONT_AND_BACK, ...)`.
+    pub back: Option<FaceMaterial>,
     /// The raw Wavefront MTL `illum` model (0..=10) when the material came from an MTL file that
     /// gives one; `None` otherwise (TOML materials, the default). The OBJ loader has already
     /// applied it to the other fields (the table is in the `obj` module's documentation).
@@ -235,7 +242,46 @@ impl Default for Material {
             transparency: Vec3::ZERO,
             ior: 1.0,
             fresnel: false,
+            back: None,
             illum: None,
+        }
+    }
+}
+
+/// The reflectances OpenGL keeps per face: the GL_FRONT or GL_BACK half of glMaterial's state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FaceMaterial {
+    /// Ambient reflectance.
+    pub ambient: Vec3,
+    /// Diffuse reflectance.
+    pub diffuse: Vec3,
+    /// Specular reflectance.
+    pub specular: Vec3,
+    /// Emission.
+    pub emission: Vec3,
+    /// Specular exponent, >= 0.
+    pub shininess: f32,
+}
+
+impl Material {
+    /// The front face's reflectances.
+    #[inline]
+    pub fn front_face(&self) -> FaceMaterial {
+        FaceMaterial {
+            ambient: self.ambient,
+            diffuse: self.diffuse,
+            specular: self.specular,
+            emission: self.emission,
+            shininess: self.shininess,
+        }
+    }
+
+    /// The reflectances lighting a face: the back material for a back face when there is one.
+    #[inline]
+    pub fn face(&self, back_face: bool) -> FaceMaterial {
+        match self.back {
+            Some(back) if back_face => back,
+            _ => self.front_face(),
         }
     }
 }

@@ -524,6 +524,7 @@ impl<'a> Parser<'a> {
             ior: if t > 0.0 { ior } else { 1.0 },
             fresnel: false,
             illum: None,
+            back: None,
         })
     }
 
@@ -649,6 +650,7 @@ fn default_material() -> Material {
         ior: 1.0,
         fresnel: false,
         illum: None,
+        back: None,
     }
 }
 

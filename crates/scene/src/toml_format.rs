@@ -44,8 +44,8 @@ use serde::Deserialize as DeriveDeserialize;
 use crate::camera::{frame_bounds, headlight, scene_bounds};
 use crate::error::{line_of, SceneError};
 use crate::model::{
-    Camera, Encoding, FresnelModel, ImageSettings, Light, Lighting, Material, MaterialId, Object,
-    Scene, ShadingMode, Shape, SpecularModel, Sphere,
+    Camera, Encoding, FaceMaterial, FresnelModel, ImageSettings, Light, Lighting, Material,
+    MaterialId, Object, Scene, ShadingMode, Shape, SpecularModel, Sphere,
 };
 use crate::transform::Transform;
 
@@ -519,6 +519,18 @@ struct RawMaterial {
     transparency: Option<Nums>,
     ior: Option<f64>,
     fresnel: Option<bool>,
+    back: Option<RawFace>,
+}
+
+/// `[materials.NAME.back]`: OpenGL's GL_BACK material.
+#[derive(DeriveDeserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFace {
+    ambient: Option<Nums>,
+    diffuse: Option<Nums>,
+    specular: Option<Nums>,
+    emission: Option<Nums>,
+    shininess: Option<f64>,
 }
 
 #[derive(DeriveDeserialize)]
@@ -795,6 +807,7 @@ impl Doc<'_> {
                     ("phong", ShadingMode::Phong),
                     ("gouraud", ShadingMode::Gouraud),
                     ("flat", ShadingMode::Flat),
+                    ("flat_provoking", ShadingMode::FlatProvoking),
                 ],
             )?,
             specular: self.choice(
@@ -911,7 +924,7 @@ impl Doc<'_> {
         if ior <= 0.0 {
             return Err(self.err(&path.key("ior"), format!("must be > 0, got {ior}")));
         }
-        Ok(Material {
+        let mut material = Material {
             fresnel: m.fresnel.unwrap_or(d.fresnel),
             name: name.to_string(),
             ambient: self.material_color(m.ambient.as_ref(), &path.key("ambient"), d.ambient)?,
@@ -939,6 +952,50 @@ impl Doc<'_> {
             )?,
             ior,
             illum: None,
+            back: None,
+        };
+        if let Some(b) = &m.back {
+            material.back = Some(self.back_face(b, &path.key("back"), &material.front_face())?);
+        }
+        Ok(material)
+    }
+
+    /// The back material: each key defaults to the front material's value.
+    fn back_face(
+        &self,
+        b: &RawFace,
+        path: &KeyPath,
+        front: &FaceMaterial,
+    ) -> Result<FaceMaterial, SceneError> {
+        let shininess = self.scalar(b.shininess, &path.key("shininess"), front.shininess)?;
+        if shininess < 0.0 {
+            return Err(self.err(
+                &path.key("shininess"),
+                format!("must be >= 0, got {shininess}"),
+            ));
+        }
+        Ok(FaceMaterial {
+            ambient: self.material_color(
+                b.ambient.as_ref(),
+                &path.key("ambient"),
+                front.ambient,
+            )?,
+            diffuse: self.material_color(
+                b.diffuse.as_ref(),
+                &path.key("diffuse"),
+                front.diffuse,
+            )?,
+            specular: self.material_color(
+                b.specular.as_ref(),
+                &path.key("specular"),
+                front.specular,
+            )?,
+            emission: self.material_color(
+                b.emission.as_ref(),
+                &path.key("emission"),
+                front.emission,
+            )?,
+            shininess,
         })
     }
 

@@ -283,6 +283,7 @@ fn as_read(illum: Option<u8>) -> Material {
         ior: 1.4,
         fresnel: false,
         illum,
+        back: None,
     }
 }
 

@@ -11,7 +11,7 @@
 
 use crate::light::{LightSample, PreparedLight};
 use glam::Vec3;
-use whitted_scene::{Material, SpecularModel};
+use whitted_scene::{FaceMaterial, SpecularModel};
 
 /// The lighting-model switches the reflection model reads.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -33,7 +33,7 @@ pub fn evaluate(
     point: Vec3,
     normal: Vec3,
     to_viewer: Vec3,
-    material: &Material,
+    material: &FaceMaterial,
     lights: &[PreparedLight],
     params: &ModelParams,
     mut visible: impl FnMut(usize, &LightSample) -> Vec3,

@@ -8,7 +8,7 @@ use crate::stats::RayStats;
 use crate::ShadeError;
 use glam::Vec3;
 use whitted_accel::{Accel, AccelBuilder, BuildOptions, Hit, Ray};
-use whitted_scene::{Material, Mesh, Object, Scene, ShadingMode, Shape};
+use whitted_scene::{FaceMaterial, Material, Mesh, Object, Scene, ShadingMode, Shape};
 
 /// What one eye ray yields: the colour and the AOVs of its primary hit.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -49,6 +49,8 @@ struct SurfacePoint {
     incident: Vec3,
     /// The ray arrived from the back of the surface (against its outward normal).
     back_face: bool,
+    /// A back face under two-sided lighting: lit with the negated normal and the back material.
+    back_lit: bool,
 }
 
 /// Traces rays through one scene.
@@ -284,9 +286,7 @@ impl<'s> Tracer<'s> {
         };
         let back_face = ray.dir.dot(outward) > 0.0;
         let geometric = if back_face { -outward } else { outward };
-        // Transmitters are always two-sided: their inside is seen through them.
-        let two_sided =
-            self.scene.lighting.two_sided || self.material(object).transparency != Vec3::ZERO;
+        let two_sided = self.two_sided(object);
         let shading = if back_face && two_sided {
             -shading
         } else {
@@ -303,6 +303,7 @@ impl<'s> Tracer<'s> {
             shading,
             incident,
             back_face,
+            back_lit: back_face && two_sided,
         }
     }
 
@@ -319,11 +320,11 @@ impl<'s> Tracer<'s> {
         match &self.caches[hit.geom.0 as usize] {
             ColorCache::Cached { front, back } => {
                 let colors = match back {
-                    Some(back) if surface.back_face => back,
+                    Some(back) if surface.back_lit => back,
                     _ => front,
                 };
                 match self.scene.lighting.shading {
-                    ShadingMode::Flat => colors[hit.prim as usize],
+                    ShadingMode::Flat | ShadingMode::FlatProvoking => colors[hit.prim as usize],
                     _ => {
                         let Shape::Mesh(mesh) = &object.shape else {
                             unreachable!("colour caches exist only for meshes")
@@ -347,7 +348,7 @@ impl<'s> Tracer<'s> {
                     surface.point,
                     surface.shading,
                     to_viewer,
-                    self.material(object),
+                    &self.material(object).face(surface.back_lit),
                     stats,
                     |sample| {
                         // Leave from the side of the surface the light is on.
@@ -381,7 +382,7 @@ impl<'s> Tracer<'s> {
         point: Vec3,
         normal: Vec3,
         to_viewer: Vec3,
-        material: &Material,
+        material: &FaceMaterial,
         stats: &mut RayStats,
         leave_side: impl Fn(&LightSample) -> Vec3,
     ) -> Vec3 {
@@ -444,43 +445,53 @@ impl<'s> Tracer<'s> {
         Vec3::ZERO
     }
 
+    /// Transmitters are always two-sided: their inside is seen through them.
+    fn two_sided(&self, object: &Object) -> bool {
+        self.scene.lighting.two_sided || self.material(object).transparency != Vec3::ZERO
+    }
+
     fn build_cache(&self, object: &Object, stats: &mut RayStats) -> ColorCache {
         let Shape::Mesh(mesh) = &object.shape else {
             return ColorCache::PerHit;
         };
         let material = self.material(object);
-        let two_sided = self.scene.lighting.two_sided;
-        match self.scene.lighting.shading {
-            ShadingMode::Phong => ColorCache::PerHit,
-            ShadingMode::Gouraud => {
-                let side = |sign: f32, stats: &mut RayStats| -> Vec<Vec3> {
-                    mesh.positions
-                        .iter()
-                        .zip(&mesh.normals)
-                        .map(|(&p, &n)| self.lit_vertex(p, sign * n, material, stats))
-                        .collect()
-                };
-                ColorCache::Cached {
-                    front: side(1.0, stats),
-                    back: two_sided.then(|| side(-1.0, stats)),
-                }
+        let two_sided = self.two_sided(object);
+        // One colour per vertex (Gouraud) or per face (flat), for the front and, with two-sided
+        // lighting, for the back (the back material, the negated normal).
+        let colors = |back: bool, stats: &mut RayStats| -> Vec<Vec3> {
+            let face = material.face(back);
+            let sign = if back { -1.0 } else { 1.0 };
+            match self.scene.lighting.shading {
+                ShadingMode::Gouraud | ShadingMode::Phong => mesh
+                    .positions
+                    .iter()
+                    .zip(&mesh.normals)
+                    .map(|(&p, &n)| self.lit_vertex(p, sign * n, &face, stats))
+                    .collect(),
+                ShadingMode::Flat => mesh
+                    .indices
+                    .iter()
+                    .map(|&tri| {
+                        let third = mesh.positions[tri[2] as usize];
+                        self.lit_vertex(third, sign * facet_normal(mesh, tri), &face, stats)
+                    })
+                    .collect(),
+                ShadingMode::FlatProvoking => mesh
+                    .indices
+                    .iter()
+                    .map(|&[_, _, third]| {
+                        let (p, n) = (mesh.positions[third as usize], mesh.normals[third as usize]);
+                        self.lit_vertex(p, sign * n, &face, stats)
+                    })
+                    .collect(),
             }
-            ShadingMode::Flat => {
-                let side = |sign: f32, stats: &mut RayStats| -> Vec<Vec3> {
-                    mesh.indices
-                        .iter()
-                        .map(|&tri| {
-                            let normal = facet_normal(mesh, tri);
-                            let third = mesh.positions[tri[2] as usize];
-                            self.lit_vertex(third, sign * normal, material, stats)
-                        })
-                        .collect()
-                };
-                ColorCache::Cached {
-                    front: side(1.0, stats),
-                    back: two_sided.then(|| side(-1.0, stats)),
-                }
-            }
+        };
+        if self.scene.lighting.shading == ShadingMode::Phong {
+            return ColorCache::PerHit;
+        }
+        ColorCache::Cached {
+            front: colors(false, stats),
+            back: two_sided.then(|| colors(true, stats)),
         }
     }
 
@@ -489,7 +500,7 @@ impl<'s> Tracer<'s> {
         &self,
         point: Vec3,
         normal: Vec3,
-        material: &Material,
+        material: &FaceMaterial,
         stats: &mut RayStats,
     ) -> Vec3 {
         let to_eye = (self.scene.camera.eye - point).normalize_or(self.backward);

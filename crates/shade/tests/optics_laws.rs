@@ -11,7 +11,11 @@ fn incident_directions() -> Vec<Vec3> {
         for j in 0..12 {
             let theta = (i as f32 + 0.5) / 40.0 * std::f32::consts::FRAC_PI_2 * 0.999;
             let phi = j as f32 / 12.0 * std::f32::consts::TAU;
-            out.push(Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), -theta.cos()));
+            out.push(Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.sin() * phi.sin(),
+                -theta.cos(),
+            ));
         }
     }
     out
@@ -26,13 +30,21 @@ fn refraction_obeys_snell_and_stays_in_the_plane_of_incidence() {
             let sin_i = dd.cross(nn).length();
             let critical = eta as f64 * sin_i > 1.0;
             match refract(d, n, eta) {
-                None => assert!(critical || (eta as f64 * sin_i - 1.0).abs() < 1e-5, "eta {eta} d {d}: TIR below critical"),
+                None => assert!(
+                    critical || (eta as f64 * sin_i - 1.0).abs() < 1e-5,
+                    "eta {eta} d {d}: TIR below critical"
+                ),
                 Some(t) => {
                     assert!(!critical || (eta as f64 * sin_i - 1.0).abs() < 1e-5);
                     let t = t.as_dvec3();
                     // n1 sin(i) = n2 sin(t), with eta = n1 / n2.
                     let sin_t = t.cross(nn).length();
-                    assert!((eta as f64 * sin_i - sin_t).abs() < 2e-6, "eta {eta}: {} vs {}", eta as f64 * sin_i, sin_t);
+                    assert!(
+                        (eta as f64 * sin_i - sin_t).abs() < 2e-6,
+                        "eta {eta}: {} vs {}",
+                        eta as f64 * sin_i,
+                        sin_t
+                    );
                     // Through the surface, in the plane spanned by d and n.
                     assert!(t.z < 0.0);
                     assert!(t.dot(dd.cross(nn)).abs() < 1e-6);
@@ -91,7 +103,10 @@ fn fresnel_matches_the_f64_equations_at_every_angle_and_vanishes_for_p_at_brewst
             let theta = (k as f64).to_radians();
             let got = fresnel_dielectric(theta.cos() as f32, (n1 / n2) as f32) as f64;
             let want = fresnel_f64(theta, n1, n2);
-            assert!((got - want).abs() < 2e-5, "n {n1}->{n2} at {k} deg: {got} vs {want}");
+            assert!(
+                (got - want).abs() < 2e-5,
+                "n {n1}->{n2} at {k} deg: {got} vs {want}"
+            );
         }
         // At Brewster's angle tan(theta) = n2 / n1 the p reflectance is 0, so F = rs^2 / 2.
         let brewster = (n2 / n1 as f64).atan();

@@ -50,9 +50,15 @@ fn eval_at(
     view: Vec3,
 ) -> Vec3 {
     let prepared: Vec<PreparedLight> = lights.iter().map(PreparedLight::new).collect();
-    evaluate(point, normal, view, material, &prepared, params, |_, _| {
-        Vec3::ONE
-    })
+    evaluate(
+        point,
+        normal,
+        view,
+        &material.front_face(),
+        &prepared,
+        params,
+        |_, _| Vec3::ONE,
+    )
 }
 
 fn assert_close(got: Vec3, want: Vec3) {
@@ -502,19 +508,37 @@ fn blocked_light_keeps_only_its_ambient_term() {
     };
     let prepared = [PreparedLight::new(&light)];
     let p = params(0.0, SpecularModel::Blinn);
-    let blocked = evaluate(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, &prepared, &p, |_, _| {
-        Vec3::ZERO
-    });
+    let blocked = evaluate(
+        Vec3::ZERO,
+        Vec3::Z,
+        Vec3::Z,
+        &m.front_face(),
+        &prepared,
+        &p,
+        |_, _| Vec3::ZERO,
+    );
     assert_close(blocked, Vec3::splat(0.25));
-    let open = evaluate(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, &prepared, &p, |_, _| {
-        Vec3::ONE
-    });
+    let open = evaluate(
+        Vec3::ZERO,
+        Vec3::Z,
+        Vec3::Z,
+        &m.front_face(),
+        &prepared,
+        &p,
+        |_, _| Vec3::ONE,
+    );
     assert_close(open, Vec3::splat(2.25));
     // Through a transparent occluder the diffuse and specular terms are filtered, the ambient
     // term is not: 0.25 + 0.5 * (1 + 1).
-    let filtered = evaluate(Vec3::ZERO, Vec3::Z, Vec3::Z, &m, &prepared, &p, |_, _| {
-        Vec3::splat(0.5)
-    });
+    let filtered = evaluate(
+        Vec3::ZERO,
+        Vec3::Z,
+        Vec3::Z,
+        &m.front_face(),
+        &prepared,
+        &p,
+        |_, _| Vec3::splat(0.5),
+    );
     assert_close(filtered, Vec3::splat(1.25));
 }
 
