@@ -5,6 +5,8 @@
 //! * [`render()`]: traces every pixel in parallel (rayon) into a [`Framebuffer`], bit-identical
 //!   for any thread count, with progress and cancellation.
 //! * [`framebuffer`]: the colour image plus depth and normal AOVs.
+//! * [`compare`]: error metrics (RMSE, PSNR, SSIM, FLIP) and the side-by-side picture of
+//!   two renders with their difference heatmap.
 //! * [`output`]: atomic PNG / PPM / PFM / EXR writing, and reading images back.
 //!
 //! # Example
@@ -31,6 +33,7 @@
 #![warn(missing_docs)]
 
 pub mod camera;
+pub mod compare;
 mod error;
 pub mod framebuffer;
 pub mod output;
