@@ -1,18 +1,415 @@
 //! `whitted compare`: one scene rendered two ways, or two images, with error metrics.
+//!
+//! * `whitted compare SCENE [--modes A,B] [--size WxH] [--threads N] [-o FILE] [--json] [-q]`
+//!   renders SCENE in mode A (default `gl`: Gouraud, no shadows, depth 1, as OpenGL's
+//!   fixed-function pipeline) and mode B (default `rt`: Phong, shadows, the scene's depth, as a
+//!   Whitted ray tracer). The mode syntax is [`Mode`]'s.
+//! * `whitted compare IMG1 IMG2 [-o FILE] [--json]` compares two image files (.png, .ppm,
+//!   .pfm, .exr) of the same size; IMG1 is the reference.
+//!
+//! Either way it writes one 8-bit picture (`-o`, default `compare.png`; .png or .ppm): A, B and
+//! the difference heatmap side by side over a caption band (see `whitted_render::compare`), and
+//! prints the metrics on stdout, as text or, with `--json`, as one JSON object.
 
-use crate::failure::{bad_input, Failure};
+use crate::failure::{bad_input, Classify, Failure};
 use clap::Args;
-use std::path::PathBuf;
+use glam::Vec3;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::Serialize;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use whitted_accel::BuildOptions;
+use whitted_render::compare::{self, ImageRef, Metrics, Mode};
+use whitted_render::output::{self, ImageFormat};
+use whitted_render::{camera::CameraRays, render, RenderError, RenderOptions};
+use whitted_scene::{Encoding, Scene};
+use whitted_shade::Tracer;
 
 /// `whitted compare SCENE | IMG1 IMG2`.
 #[derive(Debug, Args)]
 pub struct CompareArgs {
-    /// A scene, or two images.
-    #[arg(num_args = 1..=2, required = true)]
+    /// A scene (.toml, .obj, .nff) to render two ways, or two images (.png, .ppm, .pfm, .exr)
+    /// of the same size, the first being the reference.
+    #[arg(num_args = 1..=2, required = true, value_name = "SCENE | IMG1 IMG2")]
     pub inputs: Vec<PathBuf>,
+    /// The picture: A, B and their difference heatmap side by side (.png or .ppm).
+    #[arg(short, long, default_value = "compare.png")]
+    pub output: PathBuf,
+    /// Print the metrics as one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// The two render modes A,B: each gl, rt, scene or a +-joined list of flat,
+    /// flat_provoking, gouraud, phong, shadows, noshadows, depth=N (e.g. phong+noshadows,rt).
+    /// Default gl,rt. Scene only.
+    #[arg(long, value_name = "A,B")]
+    pub modes: Option<String>,
+    /// Image size of each render, WIDTHxHEIGHT. Scene only.
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
+    /// Worker threads (default: all cores). Scene only.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// No progress bar and no "wrote" line.
+    #[arg(short, long)]
+    pub quiet: bool,
 }
 
 /// Runs `whitted compare`.
 pub fn run(args: &CompareArgs) -> Result<(), Failure> {
-    Err(bad_input(format!("compare is not implemented yet ({} inputs)", args.inputs.len())))
+    check_output(args)?;
+    let compared = match args.inputs.as_slice() {
+        [scene] => compare_scene(args, scene)?,
+        [a, b] => compare_images(args, a, b)?,
+        _ => return Err(bad_input("expected a scene, or two images")),
+    };
+    let Compared {
+        width,
+        height,
+        a,
+        b,
+        sides,
+    } = compared;
+    let (ia, ib) = (
+        ImageRef {
+            width,
+            height,
+            pixels: &a,
+        },
+        ImageRef {
+            width,
+            height,
+            pixels: &b,
+        },
+    );
+    let metrics = Metrics::compute(&ia, &ib).bad_input()?;
+    let picture =
+        compare::composite(&ia, &ib, [&sides[0].label, &sides[1].label], &metrics).failed()?;
+    output::write_color(&args.output, &picture, Encoding::Linear).failed()?;
+
+    let report = Report::new(&args.output, width, height, sides, &metrics);
+    if args.json {
+        let text = serde_json::to_string_pretty(&report).failed()?;
+        println!("{text}");
+    } else {
+        print!("{}", report.text());
+    }
+    if !args.quiet {
+        eprintln!(
+            "whitted: wrote {} ({}x{})",
+            args.output.display(),
+            picture.width,
+            picture.height
+        );
+    }
+    Ok(())
+}
+
+/// Two images of display values, and what they are.
+struct Compared {
+    width: u32,
+    height: u32,
+    a: Vec<Vec3>,
+    b: Vec<Vec3>,
+    sides: [Side; 2],
+}
+
+/// One side of the comparison, as reported.
+#[derive(Serialize)]
+struct Side {
+    /// The mode as written, or the file name.
+    label: String,
+    /// The image file, in image mode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    path: Option<String>,
+    /// The resolved settings, in scene mode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    shading: Option<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    shadows: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_depth: Option<u32>,
+}
+
+/// The output must be an 8-bit format, in an existing directory, and not one of the inputs.
+fn check_output(args: &CompareArgs) -> Result<(), Failure> {
+    let path = &args.output;
+    match ImageFormat::from_path(path).bad_input()? {
+        ImageFormat::Png | ImageFormat::Ppm => {}
+        _ => {
+            return Err(bad_input(format!(
+                "{}: the comparison picture is an 8-bit image: use .png or .ppm",
+                path.display()
+            )))
+        }
+    }
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Err(bad_input(format!(
+            "{}: no such directory {}",
+            path.display(),
+            dir.display()
+        )));
+    }
+    if path.is_dir() {
+        return Err(bad_input(format!("{}: is a directory", path.display())));
+    }
+    if let Ok(out) = path.canonicalize() {
+        for input in &args.inputs {
+            if input.canonicalize().is_ok_and(|i| i == out) {
+                return Err(bad_input(format!(
+                    "{}: the output would overwrite an input",
+                    path.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn compare_images(args: &CompareArgs, a: &Path, b: &Path) -> Result<Compared, Failure> {
+    let scene_only = [
+        ("--modes", args.modes.is_some()),
+        ("--size", args.size.is_some()),
+        ("--threads", args.threads.is_some()),
+    ];
+    if let Some((flag, _)) = scene_only.iter().find(|(_, given)| *given) {
+        return Err(bad_input(format!(
+            "{flag} applies to a scene, not to two images"
+        )));
+    }
+    let (aw, ah, pa) = output::read_image(a).bad_input()?;
+    let (bw, bh, pb) = output::read_image(b).bad_input()?;
+    if (aw, ah) != (bw, bh) {
+        return Err(bad_input(format!(
+            "{} is {aw}x{ah} but {} is {bw}x{bh}: images must have the same size",
+            a.display(),
+            b.display()
+        )));
+    }
+    let side = |p: &Path| Side {
+        label: p.file_name().map_or_else(
+            || p.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        ),
+        path: Some(p.display().to_string()),
+        shading: None,
+        shadows: None,
+        max_depth: None,
+    };
+    Ok(Compared {
+        width: aw,
+        height: ah,
+        a: pa,
+        b: pb,
+        sides: [side(a), side(b)],
+    })
+}
+
+fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
+    let mut scene = whitted_scene::load(path).bad_input()?;
+    let (mode_a, mode_b) = Mode::parse_pair(args.modes.as_deref().unwrap_or("gl,rt"))
+        .map_err(|e| bad_input(format!("--modes: {e}")))?;
+    if let Some(text) = &args.size {
+        let (w, h) = parse_size(text).map_err(|e| bad_input(format!("--size: {e}")))?;
+        scene.image.width = w;
+        scene.image.height = h;
+    }
+    if args.threads == Some(0) {
+        return Err(bad_input("--threads must be at least 1"));
+    }
+    let cancel = Arc::new(AtomicBool::new(false));
+    {
+        let cancel = Arc::clone(&cancel);
+        // Best effort, as in `whitted render`: the atomic write still protects the output.
+        let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::SeqCst));
+    }
+    let mut images = Vec::with_capacity(2);
+    let mut sides = Vec::with_capacity(2);
+    for mode in [&mode_a, &mode_b] {
+        let mut variant = scene.clone();
+        mode.apply(&mut variant.lighting);
+        images.push(render_mode(args, &variant, &mode.name, &cancel)?);
+        sides.push(Side {
+            label: format!("{} ({})", mode.name, compare::describe(&variant.lighting)),
+            path: None,
+            shading: Some(compare::shading_name(variant.lighting.shading)),
+            shadows: Some(variant.lighting.shadows),
+            max_depth: Some(variant.lighting.max_depth),
+        });
+    }
+    let b = images.pop().unwrap_or_default();
+    let a = images.pop().unwrap_or_default();
+    let [sa, sb]: [Side; 2] = sides
+        .try_into()
+        .map_err(|_| anyhow::anyhow!("internal: two sides expected"))
+        .failed()?;
+    Ok(Compared {
+        width: scene.image.width,
+        height: scene.image.height,
+        a,
+        b,
+        sides: [sa, sb],
+    })
+}
+
+/// Renders one variant and returns its display values: each channel clamped to [0, 1] and
+/// encoded with the scene's encoding, as an 8-bit file would hold it before rounding.
+fn render_mode(
+    args: &CompareArgs,
+    scene: &Scene,
+    name: &str,
+    cancel: &AtomicBool,
+) -> Result<Vec<Vec3>, Failure> {
+    let tracer = Tracer::new(scene, &BuildOptions::default()).bad_input()?;
+    let (width, height) = (scene.image.width, scene.image.height);
+    let camera = CameraRays::new(&scene.camera, width, height);
+    let options = RenderOptions {
+        samples: scene.image.samples,
+        threads: args.threads,
+        corners: false,
+    };
+    let bar = progress_bar(args.quiet, name);
+    let rendered = render(
+        &tracer,
+        &camera,
+        width,
+        height,
+        &options,
+        cancel,
+        |done, total| {
+            bar.set_length(total);
+            bar.set_position(done.max(bar.position()));
+        },
+    );
+    bar.finish_and_clear();
+    let framebuffer = match rendered {
+        Ok((fb, _)) => fb,
+        Err(RenderError::Cancelled) => {
+            return Err(anyhow::anyhow!("interrupted; no image written")).failed()
+        }
+        Err(error) => return Err(error).failed(),
+    };
+    let encode = |v: f32| -> f32 {
+        let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+        match scene.image.encoding {
+            Encoding::Linear => v,
+            Encoding::Srgb => output::srgb_oetf(f64::from(v)) as f32,
+        }
+    };
+    Ok(framebuffer
+        .color
+        .iter()
+        .map(|c| Vec3::new(encode(c.x), encode(c.y), encode(c.z)))
+        .collect())
+}
+
+/// WIDTHxHEIGHT, each side 1 to 65535 and at most 2^26 pixels (the scene loader's limits).
+fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    const MAX_SIDE: u32 = 65535;
+    const MAX_PIXELS: u64 = 1 << 26;
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {text:?}"))?;
+    let dim = |s: &str| match s.trim().parse::<u32>() {
+        Ok(0) => Err("sizes must be at least 1".to_string()),
+        Ok(v) => Ok(v),
+        Err(_) => Err(format!("{s:?} is not a whole number")),
+    };
+    let (w, h) = (dim(w)?, dim(h)?);
+    if w > MAX_SIDE || h > MAX_SIDE || u64::from(w) * u64::from(h) > MAX_PIXELS {
+        return Err(format!(
+            "{w}x{h}: image too large (at most {MAX_SIDE} per side and 2^26 pixels)"
+        ));
+    }
+    Ok((w, h))
+}
+
+fn progress_bar(quiet: bool, name: &str) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template(&format!(
+        "{{spinner}} rendering {name} [{{bar:40}}] {{percent}}% {{elapsed}} (eta {{eta}})"
+    )) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// What `--json` prints.
+#[derive(Serialize)]
+struct Report {
+    a: Side,
+    b: Side,
+    width: u32,
+    height: u32,
+    rmse: f64,
+    /// `null` when the images are identical (infinite PSNR).
+    psnr_db: Option<f64>,
+    ssim: f64,
+    ssim_window: &'static str,
+    flip: f64,
+    max_difference: f64,
+    fraction_above_1_255: f64,
+    fraction_above_8_255: f64,
+    /// The value at the top of the heatmap's colour scale (its bottom is 0).
+    heatmap_max: f64,
+    output: String,
+}
+
+impl Report {
+    fn new(output: &Path, width: u32, height: u32, sides: [Side; 2], m: &Metrics) -> Report {
+        let [a, b] = sides;
+        Report {
+            a,
+            b,
+            width,
+            height,
+            rmse: m.rmse,
+            psnr_db: m.psnr_db.is_finite().then_some(m.psnr_db),
+            ssim: m.ssim,
+            ssim_window: "gaussian 11x11 sigma 1.5",
+            flip: m.flip,
+            max_difference: m.max_difference,
+            fraction_above_1_255: m.fraction_above_1,
+            fraction_above_8_255: m.fraction_above_8,
+            heatmap_max: compare::heat_scale(m),
+            output: output.display().to_string(),
+        }
+    }
+
+    fn text(&self) -> String {
+        let psnr = self
+            .psnr_db
+            .map_or_else(|| "inf (identical)".to_string(), |p| format!("{p:.3} dB"));
+        format!(
+            "A          {}\n\
+             B          {}\n\
+             size       {}x{}\n\
+             RMSE       {:.6}\n\
+             PSNR       {psnr}\n\
+             SSIM       {:.6} (mean, luminance, {} window)\n\
+             FLIP       {:.6} (mean LDR-FLIP, A as reference)\n\
+             max diff   {:.6}\n\
+             > 1/255    {:.3}% of pixels\n\
+             > 8/255    {:.3}% of pixels\n",
+            self.a.label,
+            self.b.label,
+            self.width,
+            self.height,
+            self.rmse,
+            self.ssim,
+            self.ssim_window,
+            self.flip,
+            self.max_difference,
+            100.0 * self.fraction_above_1_255,
+            100.0 * self.fraction_above_8_255,
+        )
+    }
 }
