@@ -113,6 +113,10 @@ pub struct Lighting {
     pub adaptive_threshold: f32,
     /// How `fresnel = true` materials compute the Fresnel reflectance.
     pub fresnel: FresnelModel,
+    /// In Phong mode, shadow rays leave from the smooth surface the vertex normals imply
+    /// (Hanika 2021), which removes the blocky shadow terminator of coarse meshes. Default
+    /// true; it never affects the OpenGL-equivalent modes (flat and Gouraud).
+    pub shadow_terminator: bool,
 }
 
 /// The Fresnel reflectance formula for `fresnel = true` materials.
@@ -142,6 +146,7 @@ impl Default for Lighting {
             transparent_shadows: true,
             adaptive_threshold: DEFAULT_ADAPTIVE_THRESHOLD,
             fresnel: FresnelModel::Exact,
+            shadow_terminator: true,
         }
     }
 }

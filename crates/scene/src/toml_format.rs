@@ -492,6 +492,7 @@ struct RawLighting {
     transparent_shadows: Option<bool>,
     adaptive_threshold: Option<f64>,
     fresnel: Option<String>,
+    shadow_terminator: Option<bool>,
 }
 
 #[derive(DeriveDeserialize)]
@@ -827,6 +828,7 @@ impl Doc<'_> {
                 u32::MAX.into(),
             )?,
             transparent_shadows: l.transparent_shadows.unwrap_or(d.transparent_shadows),
+            shadow_terminator: l.shadow_terminator.unwrap_or(d.shadow_terminator),
             adaptive_threshold: {
                 let key = path.key("adaptive_threshold");
                 let t = self.scalar(l.adaptive_threshold, &key, d.adaptive_threshold)?;

@@ -1,36 +1,53 @@
-//! Spawning secondary rays without self-intersection.
+//! Spawning secondary rays without self-intersection, at any scale.
 //!
-//! Wächter and Binder, "A Fast and Robust Method for Avoiding Self-Intersection", Ray Tracing
-//! Gems ch. 6 (2019): move the (recomputed) hit point along the geometric normal by a fixed
-//! number of ULPs of each coordinate, which scales with the point's magnitude instead of with a
-//! scene-dependent epsilon. Near the origin, where ULPs vanish, a tiny absolute step is used.
+//! Every hit point carries a conservative bound on its floating-point error (pbrt-v4,
+//! Pharr, Jakob and Humphreys, "Physically Based Rendering", 4th ed., section 6.8): for a point
+//! interpolated from a triangle's vertices with barycentrics b, `gamma(7) * sum |b_i p_i|`;
+//! for a point reprojected onto a sphere, `gamma(5) * |p|`. A spawned ray starts from the
+//! point pushed along the geometric normal, on the side it leaves from, by the bound projected
+//! onto the normal, then rounded one more float away. The bound is relative to the point's own
+//! coordinates, so there is no epsilon tied to the scene's scale: the same scene scaled by 1e-4
+//! or 1e5 offsets by the same number of ULPs.
 
 use glam::Vec3;
 
-const ORIGIN: f32 = 1.0 / 32.0;
-const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-const INT_SCALE: f32 = 256.0;
-
-/// Moves `point` off the surface along `normal` (unit, pointing to the side the new ray leaves
-/// from).
+/// `gamma(n) = n eps / (1 - n eps)` with `eps = 2^-24`, the bound on the relative error of `n`
+/// successive f32 operations (Higham, "Accuracy and Stability of Numerical Algorithms", 3.1).
 #[inline]
-pub fn offset_origin(point: Vec3, normal: Vec3) -> Vec3 {
-    let step = |p: f32, n: f32| -> f32 {
-        let ulps = (INT_SCALE * n) as i32;
-        let moved =
-            f32::from_bits(
-                (p.to_bits() as i32).wrapping_add(if p < 0.0 { -ulps } else { ulps }) as u32,
-            );
-        if p.abs() < ORIGIN {
-            p + FLOAT_SCALE * n
+pub const fn gamma(n: u32) -> f32 {
+    let ne = n as f32 * (f32::EPSILON * 0.5);
+    ne / (1.0 - ne)
+}
+
+/// The error bound of a point interpolated from three vertices.
+#[inline]
+pub fn interpolation_error(weights: [f32; 3], vertices: [Vec3; 3]) -> Vec3 {
+    gamma(7) * (weights[0] * vertices[0]).abs()
+        + gamma(7) * (weights[1] * vertices[1]).abs()
+        + gamma(7) * (weights[2] * vertices[2]).abs()
+}
+
+/// Moves `point` (with error bound `error`) off its surface along `normal`, a unit vector
+/// pointing to the side the new ray leaves from. The result lies strictly on that side of the
+/// true surface.
+#[inline]
+pub fn offset_origin(point: Vec3, error: Vec3, normal: Vec3) -> Vec3 {
+    let distance = normal.abs().dot(error);
+    let offset = distance * normal;
+    let moved = point + offset;
+    let away = |p: f32, o: f32| {
+        if o > 0.0 {
+            p.next_up()
+        } else if o < 0.0 {
+            p.next_down()
         } else {
-            moved
+            p
         }
     };
     Vec3::new(
-        step(point.x, normal.x),
-        step(point.y, normal.y),
-        step(point.z, normal.z),
+        away(moved.x, offset.x),
+        away(moved.y, offset.y),
+        away(moved.z, offset.z),
     )
 }
 

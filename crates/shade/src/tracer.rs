@@ -1,7 +1,7 @@
 //! The tracer: the scene's BVH, its prepared lights and shading caches, and the per-ray work.
 
 use crate::light::{LightSample, PreparedLight};
-use crate::offset::{offset_origin, SHADOW_TMAX_FRACTION};
+use crate::offset::{gamma, interpolation_error, offset_origin, SHADOW_TMAX_FRACTION};
 use crate::optics::{fresnel, reflect, refract};
 use crate::reflection::{clamp_color, evaluate, ModelParams};
 use crate::stats::RayStats;
@@ -40,6 +40,11 @@ enum ColorCache {
 #[derive(Clone, Copy, Debug)]
 struct SurfacePoint {
     point: Vec3,
+    /// Conservative bound on the floating-point error of `point`, per axis.
+    error: Vec3,
+    /// Where shadow rays leave from: `point`, or with the shadow-terminator fix the point
+    /// lifted onto the smooth surface the vertex normals imply.
+    shadow_point: Vec3,
     /// Unit geometric normal, flipped toward the incoming ray.
     geometric: Vec3,
     /// Unit shading normal (interpolated or exact), flipped for two-sided back faces: the
@@ -224,7 +229,7 @@ impl<'s> Tracer<'s> {
                 r = reflect(d, geometric);
             }
             stats.reflection += 1;
-            let origin = offset_origin(surface.point, geometric);
+            let origin = offset_origin(surface.point, surface.error, geometric);
             let child = Ray::new(origin, r, 0.0, f32::INFINITY);
             color += kr * self.trace(&child, depth + 1, weight * kr, stats);
         }
@@ -236,7 +241,7 @@ impl<'s> Tracer<'s> {
                     t = refract(d, geometric, eta).unwrap_or(d);
                 }
                 stats.refraction += 1;
-                let origin = offset_origin(surface.point, -geometric);
+                let origin = offset_origin(surface.point, surface.error, -geometric);
                 let child = Ray::new(origin, t, 0.0, f32::INFINITY);
                 color += kt * self.trace(&child, depth + 1, weight * kt, stats);
             }
@@ -255,43 +260,67 @@ impl<'s> Tracer<'s> {
     fn surface(&self, ray: &Ray, hit: &Hit) -> SurfacePoint {
         let object = self.object(hit);
         let mut outward = hit.ng;
-        let (point, shading) = match &object.shape {
+        let smooth = self.scene.lighting.shading == ShadingMode::Phong;
+        let (point, error, shading, shadow_point) = match &object.shape {
             Shape::Mesh(mesh) => {
                 let [i0, i1, i2] = mesh.indices[hit.prim as usize];
-                let (w1, w2) = (hit.u, hit.v);
-                let w0 = 1.0 - w1 - w2;
-                let p = |i: u32| mesh.positions[i as usize];
-                let n = |i: u32| mesh.normals[i as usize];
-                // Recomputed from the barycentrics rather than origin + t*dir: it lies on the
-                // triangle to within a few ULPs whatever the ray's length.
-                let point = w0 * p(i0) + w1 * p(i1) + w2 * p(i2);
-                let shading = (w0 * n(i0) + w1 * n(i1) + w2 * n(i2)).normalize_or(hit.ng);
-                (point, shading)
+                let weights = [1.0 - hit.u - hit.v, hit.u, hit.v];
+                let vertices = [i0, i1, i2].map(|i| mesh.positions[i as usize]);
+                let normals = [i0, i1, i2].map(|i| mesh.normals[i as usize]);
+                // Recomputed from the barycentrics rather than origin + t*dir: its error is
+                // bounded by the vertices alone, whatever the ray's length.
+                let point =
+                    weights[0] * vertices[0] + weights[1] * vertices[1] + weights[2] * vertices[2];
+                let shading =
+                    (weights[0] * normals[0] + weights[1] * normals[1] + weights[2] * normals[2])
+                        .normalize_or(hit.ng);
+                let shadow_point = if smooth && self.scene.lighting.shadow_terminator {
+                    terminator_point(point, weights, vertices, normals)
+                } else {
+                    point
+                };
+                (
+                    point,
+                    interpolation_error(weights, vertices),
+                    shading,
+                    shadow_point,
+                )
             }
             Shape::Sphere(sphere) => {
                 let along = ray.origin + hit.t * ray.dir - sphere.center;
-                // Reproject onto the sphere to remove the error of the t computation.
+                // Reprojected onto the sphere, the point's error no longer depends on t.
                 let point = sphere.center + along * (sphere.radius.abs() / along.length());
                 if sphere.radius < 0.0 {
                     outward = -outward;
                 }
-                (point, outward)
+                let error = gamma(5) * (point.abs() + sphere.center.abs());
+                (point, error, outward, point)
             }
             Shape::Cone(cone) => {
                 if cone.inside {
                     outward = -outward;
                 }
-                (ray.origin + hit.t * ray.dir, outward)
+                let (point, error) = reproject_onto_cone(cone, ray.origin + hit.t * ray.dir);
+                (point, error, outward, point)
             }
         };
         let back_face = ray.dir.dot(outward) > 0.0;
         let geometric = if back_face { -outward } else { outward };
         let two_sided = self.two_sided(object);
-        let shading = if back_face && two_sided {
+        let mut shading = if back_face && two_sided {
             -shading
         } else {
             shading
         };
+        if smooth {
+            // An interpolated normal can face away from the viewer near silhouettes; tilt it
+            // back into the viewer's hemisphere so it never shades a visible point black.
+            let to_viewer = -ray.dir.normalize();
+            let facing = shading.dot(to_viewer);
+            if facing < 0.0 && shading.dot(geometric) > 0.0 {
+                shading = (shading - (facing - 1e-2) * to_viewer).normalize_or(geometric);
+            }
+        }
         let incident = if shading.dot(geometric) >= 0.0 {
             shading
         } else {
@@ -299,6 +328,8 @@ impl<'s> Tracer<'s> {
         };
         SurfacePoint {
             point,
+            error,
+            shadow_point,
             geometric,
             shading,
             incident,
@@ -346,6 +377,8 @@ impl<'s> Tracer<'s> {
                 let geometric = surface.geometric;
                 self.local(
                     surface.point,
+                    surface.shadow_point,
+                    surface.error,
                     surface.shading,
                     to_viewer,
                     &self.material(object).face(surface.back_lit),
@@ -377,9 +410,12 @@ impl<'s> Tracer<'s> {
 
     /// The reflection model with shadow rays. `leave_side` picks the normal the shadow ray's
     /// origin is pushed along.
+    #[allow(clippy::too_many_arguments)]
     fn local(
         &self,
         point: Vec3,
+        shadow_point: Vec3,
+        error: Vec3,
         normal: Vec3,
         to_viewer: Vec3,
         material: &FaceMaterial,
@@ -399,7 +435,7 @@ impl<'s> Tracer<'s> {
                     return Vec3::ONE;
                 }
                 stats.shadow += 1;
-                let origin = offset_origin(point, leave_side(sample));
+                let origin = offset_origin(shadow_point, error, leave_side(sample));
                 self.transmittance(origin, sample)
             },
         )
@@ -439,7 +475,7 @@ impl<'s> Tracer<'s> {
             }
             let surface = self.surface(&ray, &hit);
             // Continue from just beyond the surface.
-            let from = offset_origin(surface.point, -surface.geometric);
+            let from = offset_origin(surface.point, surface.error, -surface.geometric);
             ray = Ray::new(from, sample.to_light, 0.0, tmax(from));
         }
         Vec3::ZERO
@@ -456,6 +492,13 @@ impl<'s> Tracer<'s> {
         };
         let material = self.material(object);
         let two_sided = self.two_sided(object);
+        // A vertex is exact, but the triangles around it pass through it: shadow rays from it
+        // leave by the error bound of a point interpolated anywhere on this mesh.
+        let extent = mesh
+            .positions
+            .iter()
+            .fold(Vec3::ZERO, |m, p| m.max(p.abs()));
+        let error = gamma(7) * extent;
         // One colour per vertex (Gouraud) or per face (flat), for the front and, with two-sided
         // lighting, for the back (the back material, the negated normal).
         let colors = |back: bool, stats: &mut RayStats| -> Vec<Vec3> {
@@ -466,14 +509,14 @@ impl<'s> Tracer<'s> {
                     .positions
                     .iter()
                     .zip(&mesh.normals)
-                    .map(|(&p, &n)| self.lit_vertex(p, sign * n, &face, stats))
+                    .map(|(&p, &n)| self.lit_vertex(p, error, sign * n, &face, stats))
                     .collect(),
                 ShadingMode::Flat => mesh
                     .indices
                     .iter()
                     .map(|&tri| {
                         let third = mesh.positions[tri[2] as usize];
-                        self.lit_vertex(third, sign * facet_normal(mesh, tri), &face, stats)
+                        self.lit_vertex(third, error, sign * facet_normal(mesh, tri), &face, stats)
                     })
                     .collect(),
                 ShadingMode::FlatProvoking => mesh
@@ -481,7 +524,7 @@ impl<'s> Tracer<'s> {
                     .iter()
                     .map(|&[_, _, third]| {
                         let (p, n) = (mesh.positions[third as usize], mesh.normals[third as usize]);
-                        self.lit_vertex(p, sign * n, &face, stats)
+                        self.lit_vertex(p, error, sign * n, &face, stats)
                     })
                     .collect(),
             }
@@ -499,13 +542,23 @@ impl<'s> Tracer<'s> {
     fn lit_vertex(
         &self,
         point: Vec3,
+        error: Vec3,
         normal: Vec3,
         material: &FaceMaterial,
         stats: &mut RayStats,
     ) -> Vec3 {
         let to_eye = (self.scene.camera.eye - point).normalize_or(self.backward);
         let to_viewer = self.to_viewer(point, to_eye);
-        clamp_color(self.local(point, normal, to_viewer, material, stats, |_| normal))
+        clamp_color(self.local(
+            point,
+            point,
+            error,
+            normal,
+            to_viewer,
+            material,
+            stats,
+            |_| normal,
+        ))
     }
 }
 
@@ -513,4 +566,42 @@ impl<'s> Tracer<'s> {
 fn facet_normal(mesh: &Mesh, [a, b, c]: [u32; 3]) -> Vec3 {
     let p = |i: u32| mesh.positions[i as usize];
     (p(b) - p(a)).cross(p(c) - p(a)).normalize_or(Vec3::Z)
+}
+
+/// Hanika, "Hacking the Shadow Terminator", Ray Tracing Gems II ch. 4 (2021): lift a point of a
+/// flat triangle onto the smooth surface its vertex normals imply, by projecting it onto each
+/// vertex's tangent plane where it lies below it and blending the projections with the
+/// barycentrics. Shadow rays from there no longer hit the neighbouring facets of a coarse mesh.
+fn terminator_point(
+    point: Vec3,
+    weights: [f32; 3],
+    vertices: [Vec3; 3],
+    normals: [Vec3; 3],
+) -> Vec3 {
+    let mut lifted = Vec3::ZERO;
+    for i in 0..3 {
+        let below = (point - vertices[i]).dot(normals[i]).min(0.0);
+        lifted += weights[i] * (point - below * normals[i]);
+    }
+    lifted
+}
+
+/// Moves a cone hit radially onto the cone at its height, so its error no longer depends on
+/// the ray's t; returns the point and its error bound.
+fn reproject_onto_cone(cone: &whitted_scene::Cone, point: Vec3) -> (Vec3, Vec3) {
+    let axis = cone.apex - cone.base;
+    let length = axis.length();
+    let a = axis / length;
+    let local = point - cone.base;
+    let h = local.dot(a);
+    let radial = local - h * a;
+    let r = cone.base_radius + (cone.apex_radius - cone.base_radius) * (h / length).clamp(0.0, 1.0);
+    let distance = radial.length();
+    let projected = if distance > 0.0 {
+        cone.base + h * a + radial * (r / distance)
+    } else {
+        point
+    };
+    let error = gamma(7) * (cone.base.abs() + (h * a).abs() + radial.abs() + projected.abs());
+    (projected, error)
 }
