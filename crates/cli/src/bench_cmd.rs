@@ -1,16 +1,589 @@
-//! `whitted bench`: BVH traversal throughput, and run time against error.
+//! `whitted bench`: BVH traversal throughput (and, behind the `embree` feature, the same rays
+//! through Embree 3 side by side).
+//!
+//! `whitted bench traversal SCENE --light X,Y,Z` loads a scene (any file
+//! [`whitted_scene::load`] accepts; a bare .obj is framed as the loader frames it), builds the
+//! BVH (median build time over `--repeat` builds), generates every ray into a `Vec` first, then
+//! times only the queries, in parallel on a rayon pool of `--threads` workers:
+//!
+//! - primary: one closest-hit ray through every pixel centre (the render camera's rays);
+//! - shadow: from each primary hit point `p` toward the point light, direction
+//!   `normalize(light - p)`, `tmin = 1e-4 dist`, `tmax = dist (1 - 1e-4)`, an occlusion query;
+//! - incoherent (`--incoherent`): from each primary hit point a uniformly random direction
+//!   (SplitMix64 seeded with the pixel index), `tmin = 1e-4 t_primary`, `tmax = inf`, both a
+//!   closest-hit and an occlusion query.
+//!
+//! Every timed pass runs `--repeat` times; the median is reported.
 
-use crate::failure::{bad_input, Failure};
-use clap::Args;
+use crate::failure::{bad_input, Classify, Failure};
+use clap::{Args, Subcommand};
+use glam::Vec3;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::str::FromStr;
+use std::time::Instant;
+use whitted_accel::{Accel, AccelBuilder, BuildOptions, BuildPreset, Ray};
+use whitted_render::camera::CameraRays;
+use whitted_scene::{Scene, Shape};
+
+#[cfg(feature = "embree")]
+mod embree;
 
 /// `whitted bench ...`.
 #[derive(Debug, Args)]
 pub struct BenchArgs {
     /// Which benchmark.
-    pub which: String,
+    #[command(subcommand)]
+    pub which: Benchmark,
+}
+
+/// The benchmarks.
+#[derive(Debug, Subcommand)]
+pub enum Benchmark {
+    /// BVH build and traversal throughput: primary, shadow and (optionally) incoherent rays.
+    Traversal(TraversalArgs),
+}
+
+/// `whitted bench traversal`.
+#[derive(Debug, Args)]
+pub struct TraversalArgs {
+    /// Mesh or scene file: .obj, .toml or .nff.
+    pub scene: PathBuf,
+    /// Image size, WIDTHxHEIGHT (one primary ray per pixel centre).
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Camera position.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub eye: Option<[f32; 3]>,
+    /// The point the camera looks at.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub look_at: Option<[f32; 3]>,
+    /// The camera's up vector.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub up: Option<[f32; 3]>,
+    /// Vertical field of view in degrees.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub fov: Option<f32>,
+    /// The point light shadow rays go to.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub light: [f32; 3],
+    /// How many times each build and each pass runs (the median is reported).
+    #[arg(long, value_name = "N", default_value_t = 5)]
+    pub repeat: usize,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// BVH build preset: fastest, very_fast, fast, medium, slow or very_slow.
+    #[arg(long, value_name = "PRESET", default_value = "medium")]
+    pub build: String,
+    /// Also trace incoherent rays: random directions from the primary hits.
+    #[arg(long)]
+    pub incoherent: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Also send the same rays through Embree 3 (rtcIntersect1 / rtcOccluded1) on the same
+    /// threads and report our throughput over Embree's.
+    #[cfg(feature = "embree")]
+    #[arg(long)]
+    pub embree: bool,
 }
 
 /// Runs `whitted bench`.
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
-    Err(bad_input(format!("unknown benchmark {:?}", args.which)))
+    match &args.which {
+        Benchmark::Traversal(t) => traversal(t),
+    }
+}
+
+/// The `--json` document (and the source of the text report).
+#[derive(Debug, Serialize)]
+struct Report {
+    scene: String,
+    machine: String,
+    threads: usize,
+    preset: &'static str,
+    repeats: usize,
+    width: u32,
+    height: u32,
+    triangles: usize,
+    primitives: usize,
+    build_s: f64,
+    sah_cost: f32,
+    nodes: usize,
+    bytes_per_triangle: f64,
+    primary_rays: usize,
+    primary_hits: usize,
+    primary_s: f64,
+    primary_mrays: f64,
+    /// Median CPU seconds of the primary pass (all threads).
+    primary_cpu_s: f64,
+    /// Million primary rays per CPU-second: steadier than `primary_mrays` on a loaded machine.
+    primary_mrays_per_cpu_s: f64,
+    shadow_rays: usize,
+    shadow_blocked: usize,
+    shadow_s: f64,
+    shadow_mrays: f64,
+    shadow_cpu_s: f64,
+    shadow_mrays_per_cpu_s: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    incoherent: Option<IncoherentReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    embree: Option<EmbreeReport>,
+}
+
+#[derive(Debug, Serialize)]
+struct IncoherentReport {
+    rays: usize,
+    hits: usize,
+    closest_mrays: f64,
+    occluded: usize,
+    occluded_mrays: f64,
+}
+
+/// Embree's figures on the same rays, and ours over theirs.
+#[derive(Debug, Serialize)]
+#[cfg_attr(not(feature = "embree"), allow(dead_code))]
+struct EmbreeReport {
+    build_s: f64,
+    primary_hits: usize,
+    primary_mrays: f64,
+    shadow_blocked: usize,
+    shadow_mrays: f64,
+    /// Ours over Embree's (> 1: we are faster), from the wall-clock medians.
+    primary_ratio: f64,
+    shadow_ratio: f64,
+    /// The same from the CPU-time medians (steadier on a loaded machine).
+    primary_ratio_cpu: f64,
+    shadow_ratio_cpu: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    incoherent_closest_ratio: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    incoherent_occluded_ratio: Option<f64>,
+    /// Whether every hit/blocked count equals ours.
+    counts_agree: bool,
+}
+
+fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
+    let preset = BuildPreset::from_str(&args.build).map_err(|_| {
+        bad_input(format!(
+            "--build {:?}: expected one of fastest, very_fast, fast, medium, slow, very_slow",
+            args.build
+        ))
+    })?;
+    if args.repeat == 0 {
+        return Err(bad_input("--repeat must be at least 1"));
+    }
+    if args.threads == Some(0) {
+        return Err(bad_input("--threads must be at least 1"));
+    }
+    let mut scene = whitted_scene::load(&args.scene).bad_input()?;
+    apply_camera(&mut scene, args)?;
+    let light = Vec3::from(args.light);
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = args.threads {
+        pool = pool.num_threads(n);
+    }
+    let pool = pool.build().failed()?;
+    let threads = pool.current_num_threads();
+
+    // Build (median of the repeats; the last one is kept).
+    let mut build_times = Vec::with_capacity(args.repeat);
+    let mut accel = None;
+    for _ in 0..args.repeat {
+        let builder = accel_builder(&scene)?;
+        drop(accel.take());
+        let start = Instant::now();
+        let built = builder.build(&BuildOptions { preset });
+        build_times.push(start.elapsed().as_secs_f64());
+        accel = Some(built);
+    }
+    let accel = accel.expect("at least one build");
+    let build_s = median(&mut build_times);
+    let stats = accel.stats();
+    let triangles: usize = scene
+        .objects
+        .iter()
+        .map(|o| match &o.shape {
+            Shape::Mesh(m) => m.indices.len(),
+            _ => 0,
+        })
+        .sum();
+
+    // Rays, all generated before any timing.
+    let (width, height) = (scene.image.width, scene.image.height);
+    let primary = primary_rays(&scene, width, height);
+    let mut hits = vec![f32::NAN; primary.len()];
+    let (primary_s, primary_cpu_s) = timed_cpu(args.repeat, || {
+        pool.install(|| closest_pass(&accel, &primary, &mut hits))
+    });
+    let primary_hits = hits.iter().filter(|t| !t.is_nan()).count();
+    let shadow = shadow_rays(&primary, &hits, light);
+    let mut blocked = vec![false; shadow.len()];
+    let (shadow_s, shadow_cpu_s) = timed_cpu(args.repeat, || {
+        pool.install(|| occluded_pass(&accel, &shadow, &mut blocked))
+    });
+    let shadow_blocked = blocked.iter().filter(|&&b| b).count();
+
+    let incoherent_rays = args.incoherent.then(|| incoherent_rays(&primary, &hits));
+    let incoherent = incoherent_rays.as_ref().map(|rays| {
+        let mut t = vec![f32::NAN; rays.len()];
+        let closest_s = timed(args.repeat, || {
+            pool.install(|| closest_pass(&accel, rays, &mut t))
+        });
+        let mut b = vec![false; rays.len()];
+        let occluded_s = timed(args.repeat, || {
+            pool.install(|| occluded_pass(&accel, rays, &mut b))
+        });
+        (
+            IncoherentReport {
+                rays: rays.len(),
+                hits: t.iter().filter(|t| !t.is_nan()).count(),
+                closest_mrays: mrays(rays.len(), closest_s),
+                occluded: b.iter().filter(|&&b| b).count(),
+                occluded_mrays: mrays(rays.len(), occluded_s),
+            },
+            closest_s,
+            occluded_s,
+        )
+    });
+
+    let mut report = Report {
+        scene: args.scene.display().to_string(),
+        machine: machine(),
+        threads,
+        preset: preset.name(),
+        repeats: args.repeat,
+        width,
+        height,
+        triangles,
+        primitives: stats.primitives,
+        build_s,
+        sah_cost: stats.sah_cost,
+        nodes: stats.nodes,
+        bytes_per_triangle: if stats.primitives > 0 {
+            stats.bytes as f64 / stats.primitives as f64
+        } else {
+            0.0
+        },
+        primary_rays: primary.len(),
+        primary_hits,
+        primary_s,
+        primary_mrays: mrays(primary.len(), primary_s),
+        primary_cpu_s,
+        primary_mrays_per_cpu_s: mrays(primary.len(), primary_cpu_s),
+        shadow_rays: shadow.len(),
+        shadow_blocked,
+        shadow_s,
+        shadow_mrays: mrays(shadow.len(), shadow_s),
+        shadow_cpu_s,
+        shadow_mrays_per_cpu_s: mrays(shadow.len(), shadow_cpu_s),
+        incoherent: None,
+        embree: None,
+    };
+    #[cfg(feature = "embree")]
+    if args.embree {
+        let sets = embree::RaySets {
+            primary: &primary,
+            shadow: &shadow,
+            incoherent: incoherent_rays.as_deref(),
+        };
+        let ours = embree::Ours {
+            primary_s,
+            shadow_s,
+            primary_cpu_s,
+            shadow_cpu_s,
+            primary_hits,
+            shadow_blocked,
+            incoherent: incoherent
+                .as_ref()
+                .map(|(r, c, o)| (*c, *o, r.hits, r.occluded)),
+        };
+        report.embree = Some(embree::compare(&scene, &pool, args.repeat, &sets, &ours)?);
+    }
+    let _ = &incoherent_rays;
+    report.incoherent = incoherent.map(|(r, _, _)| r);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report).failed()?);
+    } else {
+        print_text(&report);
+    }
+    Ok(())
+}
+
+fn apply_camera(scene: &mut Scene, args: &TraversalArgs) -> Result<(), Failure> {
+    if let Some((w, h)) = args.size {
+        if w as u64 * h as u64 > 1 << 26 {
+            return Err(bad_input(format!("--size {w}x{h}: at most 2^26 pixels")));
+        }
+        scene.image.width = w;
+        scene.image.height = h;
+    }
+    let camera = &mut scene.camera;
+    if let Some(v) = args.eye {
+        camera.eye = Vec3::from(v);
+    }
+    if let Some(v) = args.look_at {
+        camera.look_at = Vec3::from(v);
+    }
+    if let Some(v) = args.up {
+        camera.up = Vec3::from(v);
+    }
+    if let Some(fov) = args.fov {
+        camera.fov_y = fov;
+    }
+    camera
+        .validate()
+        .map_err(|message| bad_input(format!("camera: {message}")))
+}
+
+/// The same geometry a [`whitted_shade::Tracer`] builds over, one `add_*` per object.
+fn accel_builder(scene: &Scene) -> Result<AccelBuilder, Failure> {
+    let mut builder = AccelBuilder::new();
+    for (index, object) in scene.objects.iter().enumerate() {
+        match &object.shape {
+            Shape::Mesh(mesh) => builder.add_triangles(&mesh.positions, &mesh.indices),
+            Shape::Sphere(s) => builder.add_sphere(s.center, s.radius.abs()),
+            Shape::Cone(c) => builder.add_cone(c.base, c.base_radius, c.apex, c.apex_radius),
+        }
+        .map_err(|e| bad_input(format!("object {index}: {e}")))?;
+    }
+    Ok(builder)
+}
+
+/// One ray through every pixel centre, row by row from the top.
+fn primary_rays(scene: &Scene, width: u32, height: u32) -> Vec<Ray> {
+    let camera = CameraRays::new(&scene.camera, width, height);
+    let mut rays = Vec::with_capacity(width as usize * height as usize);
+    for y in 0..height {
+        for x in 0..width {
+            rays.push(camera.ray(x as f32 + 0.5, y as f32 + 0.5));
+        }
+    }
+    rays
+}
+
+/// One occlusion ray from each primary hit toward the light (see the module doc).
+pub(crate) fn shadow_rays(primary: &[Ray], hits: &[f32], light: Vec3) -> Vec<Ray> {
+    primary
+        .iter()
+        .zip(hits)
+        .filter(|(_, t)| !t.is_nan())
+        .filter_map(|(ray, &t)| {
+            let p = ray.at(t);
+            let to = light - p;
+            let dist = to.length();
+            (dist > 0.0 && dist.is_finite())
+                .then(|| Ray::new(p, to / dist, 1e-4 * dist, dist * (1.0 - 1e-4)))
+        })
+        .collect()
+}
+
+/// From each primary hit a random direction, uniform on the sphere (deterministic).
+fn incoherent_rays(primary: &[Ray], hits: &[f32]) -> Vec<Ray> {
+    primary
+        .iter()
+        .zip(hits)
+        .enumerate()
+        .filter(|(_, (_, t))| !t.is_nan())
+        .map(|(i, (ray, &t))| {
+            let mut s = i as u64 ^ 0x5EED_0FBE_EF00;
+            let z = 2.0 * unit(&mut s) - 1.0;
+            let phi = std::f32::consts::TAU * unit(&mut s);
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let dir = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+            Ray::new(ray.at(t), dir, 1e-4 * t, f32::INFINITY)
+        })
+        .collect()
+}
+
+/// SplitMix64, as a float in [0, 1).
+fn unit(state: &mut u64) -> f32 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+}
+
+/// Rays per rayon task: small enough to balance, large enough to amortise the scheduling.
+const CHUNK: usize = 1024;
+
+/// Closest hit of every ray; `out[i]` is the hit distance or NaN.
+fn closest_pass(accel: &Accel, rays: &[Ray], out: &mut [f32]) {
+    rays.par_chunks(CHUNK)
+        .zip(out.par_chunks_mut(CHUNK))
+        .for_each(|(rays, out)| {
+            for (ray, o) in rays.iter().zip(out) {
+                *o = accel.closest_hit(ray).map_or(f32::NAN, |h| h.t);
+            }
+        });
+}
+
+fn occluded_pass(accel: &Accel, rays: &[Ray], out: &mut [bool]) {
+    rays.par_chunks(CHUNK)
+        .zip(out.par_chunks_mut(CHUNK))
+        .for_each(|(rays, out)| {
+            for (ray, o) in rays.iter().zip(out) {
+                *o = accel.occluded(ray);
+            }
+        });
+}
+
+/// Median wall-clock seconds of `repeat` runs of `pass`.
+pub(crate) fn timed(repeat: usize, pass: impl FnMut()) -> f64 {
+    timed_cpu(repeat, pass).0
+}
+
+/// Median wall-clock seconds and median CPU seconds (all threads of the process, from
+/// `/proc/self/task/*/schedstat`; 0 where that is unavailable) of `repeat` runs of `pass`.
+/// CPU time does not count the time other processes hold the cores, so on a loaded machine
+/// it is the steadier figure.
+pub(crate) fn timed_cpu(repeat: usize, mut pass: impl FnMut()) -> (f64, f64) {
+    let (mut wall, mut cpu) = (Vec::new(), Vec::new());
+    for _ in 0..repeat {
+        let c0 = process_cpu_ns();
+        let start = Instant::now();
+        pass();
+        wall.push(start.elapsed().as_secs_f64());
+        let c1 = process_cpu_ns();
+        cpu.push(
+            c0.zip(c1)
+                .map_or(0.0, |(a, b)| b.saturating_sub(a) as f64 * 1e-9),
+        );
+    }
+    (median(&mut wall), median(&mut cpu))
+}
+
+/// Nanoseconds on CPU of every thread of this process so far (Linux schedstat).
+fn process_cpu_ns() -> Option<u64> {
+    let mut total = 0u64;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let text = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
+        total += text.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(total)
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+pub(crate) fn mrays(rays: usize, seconds: f64) -> f64 {
+    if seconds > 0.0 {
+        rays as f64 / seconds / 1e6
+    } else {
+        0.0
+    }
+}
+
+/// The CPU model and core count, from /proc/cpuinfo where it exists.
+fn machine() -> String {
+    let model = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|text| {
+            text.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_owned())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_owned());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    format!("{model}, {cores} cores")
+}
+
+fn print_text(r: &Report) {
+    println!(
+        "{} ({}x{}), {}, {} threads",
+        r.scene, r.width, r.height, r.machine, r.threads
+    );
+    println!(
+        "build ({}): {:.3} ms median of {}, SAH cost {:.2}, {} nodes, {:.1} bytes/primitive, {} primitives ({} triangles)",
+        r.preset,
+        r.build_s * 1e3,
+        r.repeats,
+        r.sah_cost,
+        r.nodes,
+        r.bytes_per_triangle,
+        r.primitives,
+        r.triangles
+    );
+    println!(
+        "primary:  {:>9} rays, {:>9} hits,    {:8.3} Mrays/s ({:.3} per CPU-second)",
+        r.primary_rays, r.primary_hits, r.primary_mrays, r.primary_mrays_per_cpu_s
+    );
+    println!(
+        "shadow:   {:>9} rays, {:>9} blocked, {:8.3} Mrays/s ({:.3} per CPU-second)",
+        r.shadow_rays, r.shadow_blocked, r.shadow_mrays, r.shadow_mrays_per_cpu_s
+    );
+    if let Some(i) = &r.incoherent {
+        println!(
+            "incoherent closest:  {:>9} rays, {:>9} hits,    {:8.3} Mrays/s",
+            i.rays, i.hits, i.closest_mrays
+        );
+        println!(
+            "incoherent occluded: {:>9} rays, {:>9} blocked, {:8.3} Mrays/s",
+            i.rays, i.occluded, i.occluded_mrays
+        );
+    }
+    if let Some(e) = &r.embree {
+        println!(
+            "embree: build {:.3} ms; primary {:.3} Mrays/s ({} hits), shadow {:.3} Mrays/s ({} blocked)",
+            e.build_s * 1e3,
+            e.primary_mrays,
+            e.primary_hits,
+            e.shadow_mrays,
+            e.shadow_blocked
+        );
+        println!(
+            "ours/embree: primary {:.3}x, shadow {:.3}x (CPU time: {:.3}x, {:.3}x){}{}; counts {}",
+            e.primary_ratio,
+            e.shadow_ratio,
+            e.primary_ratio_cpu,
+            e.shadow_ratio_cpu,
+            e.incoherent_closest_ratio
+                .map_or(String::new(), |x| format!(", incoherent closest {x:.3}x")),
+            e.incoherent_occluded_ratio
+                .map_or(String::new(), |x| format!(", incoherent occluded {x:.3}x")),
+            if e.counts_agree { "agree" } else { "DIFFER" }
+        );
+    }
+}
+
+fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {text:?}"))?;
+    let dim = |s: &str| match s.trim().parse::<u32>() {
+        Ok(0) => Err("sizes must be at least 1".to_string()),
+        Ok(v) => Ok(v),
+        Err(_) => Err(format!("{s:?} is not a whole number")),
+    };
+    Ok((dim(w)?, dim(h)?))
+}
+
+fn parse_vec3(text: &str) -> Result<[f32; 3], String> {
+    let parts: Vec<&str> = text.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("expected three numbers X,Y,Z, got {text:?}"));
+    }
+    let mut out = [0.0; 3];
+    for (slot, part) in out.iter_mut().zip(parts) {
+        let value: f32 = part
+            .trim()
+            .parse()
+            .map_err(|_| format!("{part:?} is not a number"))?;
+        if !value.is_finite() {
+            return Err(format!("{part:?} is not finite"));
+        }
+        *slot = value;
+    }
+    Ok(out)
 }

@@ -1,0 +1,312 @@
+//! The same rays through Embree 3 (Debian's `libembree-dev`, 3.13), for `whitted bench
+//! traversal --embree` (cargo feature `embree`). A minimal hand-written FFI: only what a
+//! triangle scene and single-ray queries need. Nothing here reaches the library crates.
+//!
+//! Embree gets every triangle mesh as one `RTC_GEOMETRY_TYPE_TRIANGLE` geometry with its
+//! default scene flags and build quality (medium); spheres and cones are not sent, so the
+//! comparison refuses scenes that have them.
+
+use super::{mrays, timed, timed_cpu, EmbreeReport};
+use crate::failure::{bad_input, Failure};
+use rayon::prelude::*;
+use std::ffi::c_void;
+use std::time::Instant;
+use whitted_accel::Ray;
+use whitted_scene::{Scene, Shape};
+
+#[allow(non_camel_case_types)]
+type RTCDevice = *mut c_void;
+#[allow(non_camel_case_types)]
+type RTCScene = *mut c_void;
+#[allow(non_camel_case_types)]
+type RTCGeometry = *mut c_void;
+
+const RTC_GEOMETRY_TYPE_TRIANGLE: u32 = 0;
+const RTC_BUFFER_TYPE_INDEX: u32 = 0;
+const RTC_BUFFER_TYPE_VERTEX: u32 = 1;
+const RTC_FORMAT_UINT3: u32 = 0x5003;
+const RTC_FORMAT_FLOAT3: u32 = 0x9003;
+const RTC_INVALID_GEOMETRY_ID: u32 = u32::MAX;
+const RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT: u32 = 0;
+
+/// `struct RTCRay` (Embree 3).
+#[repr(C, align(16))]
+#[derive(Clone, Copy)]
+struct RTCRay {
+    org: [f32; 3],
+    tnear: f32,
+    dir: [f32; 3],
+    time: f32,
+    tfar: f32,
+    mask: u32,
+    id: u32,
+    flags: u32,
+}
+
+/// `struct RTCHit` with `RTC_MAX_INSTANCE_LEVEL_COUNT == 1` (Debian's build).
+#[repr(C, align(16))]
+#[derive(Clone, Copy)]
+struct RTCHit {
+    ng: [f32; 3],
+    u: f32,
+    v: f32,
+    prim_id: u32,
+    geom_id: u32,
+    inst_id: [u32; 1],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy)]
+struct RTCRayHit {
+    ray: RTCRay,
+    hit: RTCHit,
+}
+
+/// `struct RTCIntersectContext` with one instance level and `RTC_MIN_WIDTH == 0`.
+#[repr(C)]
+struct RTCIntersectContext {
+    flags: u32,
+    filter: *const c_void,
+    inst_id: [u32; 1],
+}
+
+#[link(name = "embree3")]
+extern "C" {
+    fn rtcNewDevice(config: *const std::ffi::c_char) -> RTCDevice;
+    fn rtcReleaseDevice(device: RTCDevice);
+    fn rtcGetDeviceError(device: RTCDevice) -> u32;
+    fn rtcNewScene(device: RTCDevice) -> RTCScene;
+    fn rtcReleaseScene(scene: RTCScene);
+    fn rtcNewGeometry(device: RTCDevice, kind: u32) -> RTCGeometry;
+    fn rtcReleaseGeometry(geometry: RTCGeometry);
+    fn rtcSetNewGeometryBuffer(
+        geometry: RTCGeometry,
+        kind: u32,
+        slot: u32,
+        format: u32,
+        byte_stride: usize,
+        item_count: usize,
+    ) -> *mut c_void;
+    fn rtcCommitGeometry(geometry: RTCGeometry);
+    fn rtcAttachGeometry(scene: RTCScene, geometry: RTCGeometry) -> u32;
+    fn rtcCommitScene(scene: RTCScene);
+    fn rtcIntersect1(scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *mut RTCRayHit);
+    fn rtcOccluded1(scene: RTCScene, context: *mut RTCIntersectContext, ray: *mut RTCRay);
+}
+
+/// The header's inline `rtcInitIntersectContext`.
+fn context() -> RTCIntersectContext {
+    RTCIntersectContext {
+        flags: RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT,
+        filter: std::ptr::null(),
+        inst_id: [RTC_INVALID_GEOMETRY_ID],
+    }
+}
+
+/// A committed Embree scene; released on drop.
+struct Device {
+    device: RTCDevice,
+    scene: RTCScene,
+}
+
+// Embree scenes are safe to query from many threads once committed.
+unsafe impl Send for Device {}
+unsafe impl Sync for Device {}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        // SAFETY: both handles came from rtcNew* and are released once.
+        unsafe {
+            rtcReleaseScene(self.scene);
+            rtcReleaseDevice(self.device);
+        }
+    }
+}
+
+impl Device {
+    fn build(scene: &Scene, threads: usize) -> Result<Device, Failure> {
+        let config = std::ffi::CString::new(format!("threads={threads}")).expect("no NUL");
+        // SAFETY: plain Embree 3 API calls with valid arguments; buffers are written within
+        // the sizes Embree allocated for them.
+        unsafe {
+            let device = rtcNewDevice(config.as_ptr());
+            if device.is_null() {
+                return Err(Failure {
+                    kind: crate::failure::Kind::Failed,
+                    error: anyhow::anyhow!("embree: rtcNewDevice failed"),
+                });
+            }
+            let rtc_scene = rtcNewScene(device);
+            let this = Device {
+                device,
+                scene: rtc_scene,
+            };
+            for object in &scene.objects {
+                let Shape::Mesh(mesh) = &object.shape else {
+                    return Err(bad_input(
+                        "--embree: only triangle meshes are compared (the scene has spheres or cones)",
+                    ));
+                };
+                let geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+                let v = rtcSetNewGeometryBuffer(
+                    geom,
+                    RTC_BUFFER_TYPE_VERTEX,
+                    0,
+                    RTC_FORMAT_FLOAT3,
+                    12,
+                    mesh.positions.len(),
+                ) as *mut f32;
+                for (i, p) in mesh.positions.iter().enumerate() {
+                    v.add(3 * i).write(p.x);
+                    v.add(3 * i + 1).write(p.y);
+                    v.add(3 * i + 2).write(p.z);
+                }
+                let ix = rtcSetNewGeometryBuffer(
+                    geom,
+                    RTC_BUFFER_TYPE_INDEX,
+                    0,
+                    RTC_FORMAT_UINT3,
+                    12,
+                    mesh.indices.len(),
+                ) as *mut u32;
+                for (i, t) in mesh.indices.iter().enumerate() {
+                    for (k, &index) in t.iter().enumerate() {
+                        ix.add(3 * i + k).write(index);
+                    }
+                }
+                rtcCommitGeometry(geom);
+                rtcAttachGeometry(rtc_scene, geom);
+                rtcReleaseGeometry(geom);
+            }
+            rtcCommitScene(rtc_scene);
+            let error = rtcGetDeviceError(device);
+            if error != 0 {
+                return Err(Failure {
+                    kind: crate::failure::Kind::Failed,
+                    error: anyhow::anyhow!("embree: device error {error}"),
+                });
+            }
+            Ok(this)
+        }
+    }
+
+    fn rtc_ray(r: &Ray) -> RTCRay {
+        RTCRay {
+            org: r.origin.to_array(),
+            tnear: r.tmin,
+            dir: r.dir.to_array(),
+            time: 0.0,
+            tfar: r.tmax,
+            mask: u32::MAX,
+            id: 0,
+            flags: 0,
+        }
+    }
+
+    fn closest(&self, rays: &[Ray], out: &mut [bool]) {
+        rays.par_chunks(super::CHUNK)
+            .zip(out.par_chunks_mut(super::CHUNK))
+            .for_each(|(rays, out)| {
+                let mut ctx = context();
+                for (r, o) in rays.iter().zip(out) {
+                    let mut rh = RTCRayHit {
+                        ray: Self::rtc_ray(r),
+                        hit: RTCHit {
+                            ng: [0.0; 3],
+                            u: 0.0,
+                            v: 0.0,
+                            prim_id: RTC_INVALID_GEOMETRY_ID,
+                            geom_id: RTC_INVALID_GEOMETRY_ID,
+                            inst_id: [RTC_INVALID_GEOMETRY_ID],
+                        },
+                    };
+                    // SAFETY: committed scene, valid context and ray/hit.
+                    unsafe { rtcIntersect1(self.scene, &mut ctx, &mut rh) };
+                    *o = rh.hit.geom_id != RTC_INVALID_GEOMETRY_ID;
+                }
+            });
+    }
+
+    fn occluded(&self, rays: &[Ray], out: &mut [bool]) {
+        rays.par_chunks(super::CHUNK)
+            .zip(out.par_chunks_mut(super::CHUNK))
+            .for_each(|(rays, out)| {
+                let mut ctx = context();
+                for (r, o) in rays.iter().zip(out) {
+                    let mut ray = Self::rtc_ray(r);
+                    // SAFETY: committed scene, valid context and ray.
+                    unsafe { rtcOccluded1(self.scene, &mut ctx, &mut ray) };
+                    *o = ray.tfar == f32::NEG_INFINITY;
+                }
+            });
+    }
+}
+
+/// The rays the benchmark traced.
+pub(crate) struct RaySets<'a> {
+    pub primary: &'a [Ray],
+    pub shadow: &'a [Ray],
+    pub incoherent: Option<&'a [Ray]>,
+}
+
+/// Our medians and counts on those rays.
+pub(crate) struct Ours {
+    pub primary_s: f64,
+    pub shadow_s: f64,
+    pub primary_cpu_s: f64,
+    pub shadow_cpu_s: f64,
+    pub primary_hits: usize,
+    pub shadow_blocked: usize,
+    /// Closest and occluded seconds, hits and blocked count of the incoherent rays.
+    pub incoherent: Option<(f64, f64, usize, usize)>,
+}
+
+/// Builds the Embree scene and times the same rays on the same pool.
+pub(crate) fn compare(
+    scene: &Scene,
+    pool: &rayon::ThreadPool,
+    repeat: usize,
+    rays: &RaySets,
+    ours: &Ours,
+) -> Result<EmbreeReport, Failure> {
+    let start = Instant::now();
+    let device = Device::build(scene, pool.current_num_threads())?;
+    let build_s = start.elapsed().as_secs_f64();
+    let count = |v: &[bool]| v.iter().filter(|&&b| b).count();
+
+    let mut hit = vec![false; rays.primary.len()];
+    let (primary_s, primary_cpu_s) = timed_cpu(repeat, || {
+        pool.install(|| device.closest(rays.primary, &mut hit))
+    });
+    let primary_hits = count(&hit);
+    let mut blocked = vec![false; rays.shadow.len()];
+    let (shadow_s, shadow_cpu_s) = timed_cpu(repeat, || {
+        pool.install(|| device.occluded(rays.shadow, &mut blocked))
+    });
+    let shadow_blocked = count(&blocked);
+    let mut agree = primary_hits == ours.primary_hits && shadow_blocked == ours.shadow_blocked;
+    let mut incoherent = (None, None);
+    if let (Some(inc), Some((c_s, o_s, hits, occ))) = (rays.incoherent, ours.incoherent) {
+        let mut h = vec![false; inc.len()];
+        let e_c = timed(repeat, || pool.install(|| device.closest(inc, &mut h)));
+        let e_hits = count(&h);
+        let e_o = timed(repeat, || pool.install(|| device.occluded(inc, &mut h)));
+        let e_occ = count(&h);
+        agree &= e_hits == hits && e_occ == occ;
+        incoherent = (Some(e_c / c_s), Some(e_o / o_s));
+    }
+    Ok(EmbreeReport {
+        build_s,
+        primary_hits,
+        primary_mrays: mrays(rays.primary.len(), primary_s),
+        shadow_blocked,
+        shadow_mrays: mrays(rays.shadow.len(), shadow_s),
+        primary_ratio: primary_s / ours.primary_s,
+        shadow_ratio: shadow_s / ours.shadow_s,
+        primary_ratio_cpu: primary_cpu_s / ours.primary_cpu_s,
+        shadow_ratio_cpu: shadow_cpu_s / ours.shadow_cpu_s,
+        incoherent_closest_ratio: incoherent.0,
+        incoherent_occluded_ratio: incoherent.1,
+        counts_agree: agree,
+    })
+}
