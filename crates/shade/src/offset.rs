@@ -33,21 +33,23 @@ pub fn interpolation_error(weights: [f32; 3], vertices: [Vec3; 3]) -> Vec3 {
 #[inline]
 pub fn offset_origin(point: Vec3, error: Vec3, normal: Vec3) -> Vec3 {
     let distance = normal.abs().dot(error);
-    let offset = distance * normal;
-    let moved = point + offset;
-    let away = |p: f32, o: f32| {
-        if o > 0.0 {
+    let moved = point + distance * normal;
+    // One more float away along every axis the normal leaves by: this rounds the addition
+    // outward and, where the bound is 0 (a point computed exactly, such as a vertex or a
+    // point on an axis-aligned plane), still puts the origin strictly off the surface.
+    let away = |p: f32, n: f32| {
+        if n > 0.0 {
             p.next_up()
-        } else if o < 0.0 {
+        } else if n < 0.0 {
             p.next_down()
         } else {
             p
         }
     };
     Vec3::new(
-        away(moved.x, offset.x),
-        away(moved.y, offset.y),
-        away(moved.z, offset.z),
+        away(moved.x, normal.x),
+        away(moved.y, normal.y),
+        away(moved.z, normal.z),
     )
 }
 
