@@ -24,6 +24,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         None => whitted_scene::default_scene(),
     };
     apply_overrides(&mut scene, args)?;
+    scene.recenter_on_eye();
     // Check every output path before the (possibly long) render, so a typo costs nothing.
     let format = ImageFormat::from_path(&args.output).bad_input()?;
     let aovs = parse_aovs(&args.aov)?;

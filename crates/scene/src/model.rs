@@ -348,3 +348,38 @@ pub struct Object {
     /// Its material.
     pub material: MaterialId,
 }
+
+impl Scene {
+    /// Moves the whole scene (geometry, positional lights, camera) by `-camera.eye`, so the
+    /// eye sits at the origin, and returns the offset applied.
+    ///
+    /// f32 has 24 bits: 1e6 units from the origin its spacing is 0.0625. Rendering in
+    /// camera-relative coordinates keeps full precision where the camera looks, so a scene far
+    /// from the origin renders like the same scene near it. Distances, normals and every
+    /// shading quantity are unchanged by the translation.
+    pub fn recenter_on_eye(&mut self) -> Vec3 {
+        let offset = -self.camera.eye;
+        if offset == Vec3::ZERO {
+            return offset;
+        }
+        self.camera.eye += offset;
+        self.camera.look_at += offset;
+        for light in &mut self.lights {
+            if light.position.w != 0.0 {
+                let p = light.position.truncate() / light.position.w + offset;
+                light.position = p.extend(1.0);
+            }
+        }
+        for object in &mut self.objects {
+            match &mut object.shape {
+                Shape::Mesh(mesh) => mesh.positions.iter_mut().for_each(|p| *p += offset),
+                Shape::Sphere(sphere) => sphere.center += offset,
+                Shape::Cone(cone) => {
+                    cone.base += offset;
+                    cone.apex += offset;
+                }
+            }
+        }
+        offset
+    }
+}
