@@ -39,6 +39,13 @@ pub fn evaluate(
     mut visible: impl FnMut(usize, &LightSample) -> Vec3,
 ) -> Vec3 {
     let mut color = material.emission + material.ambient * params.global_ambient;
+    if material.ambient == Vec3::ZERO
+        && material.diffuse == Vec3::ZERO
+        && material.specular == Vec3::ZERO
+    {
+        // Nothing any light could add: no light loop, no shadow rays.
+        return color;
+    }
     let has_specular = material.specular != Vec3::ZERO;
     for (index, light) in lights.iter().enumerate() {
         let Some(sample) = light.sample(point) else {
@@ -46,7 +53,11 @@ pub fn evaluate(
         };
         let mut term = material.ambient * light.ambient;
         let n_dot_l = normal.dot(sample.to_light);
-        let through = if n_dot_l > 0.0 && !light.is_ambient_only() {
+        // A shadow ray only where the light could add diffuse or specular light to this
+        // material: never for an ambient-only light or a purely ambient/emissive material.
+        let direct_possible = (material.diffuse * light.diffuse) != Vec3::ZERO
+            || (material.specular * light.specular) != Vec3::ZERO;
+        let through = if n_dot_l > 0.0 && direct_possible {
             visible(index, &sample)
         } else {
             Vec3::ZERO

@@ -553,3 +553,54 @@ fn clamping_bounds_to_unit_range_and_removes_nan() {
         Vec3::new(0.0, 1.0, 0.0)
     );
 }
+
+#[test]
+fn visibility_is_asked_only_where_a_light_can_add_direct_light() {
+    // Counting the visibility queries is counting shadow rays.
+    let light = PreparedLight::new(&directional(Vec3::Z));
+    let ambient_light = PreparedLight::new(&Light {
+        diffuse: Vec3::ZERO,
+        specular: Vec3::ZERO,
+        ambient: Vec3::ONE,
+        ..directional(Vec3::Z)
+    });
+    let p = params(0.2, SpecularModel::Blinn);
+    let count = |m: &Material, lights: &[PreparedLight], normal: Vec3| {
+        let mut asked = 0;
+        evaluate(
+            Vec3::ZERO,
+            normal,
+            Vec3::Z,
+            &m.front_face(),
+            lights,
+            &p,
+            |_, _| {
+                asked += 1;
+                Vec3::ONE
+            },
+        );
+        asked
+    };
+    let lit = Material::default();
+    assert_eq!(count(&lit, &[light], Vec3::Z), 1);
+    // Facing away, an ambient-only light, or a material that only has ambient and emission.
+    assert_eq!(count(&lit, &[light], -Vec3::Z), 0);
+    assert_eq!(count(&lit, &[ambient_light], Vec3::Z), 0);
+    let ambient_only = Material {
+        diffuse: Vec3::ZERO,
+        specular: Vec3::ZERO,
+        ..Material::default()
+    };
+    assert_eq!(count(&ambient_only, &[light, light], Vec3::Z), 0);
+    // ... whose colour is still ka * (Ia_global + Ia_light) = 0.2 * (0.2 + 1).
+    let got = evaluate(
+        Vec3::ZERO,
+        Vec3::Z,
+        Vec3::Z,
+        &ambient_only.front_face(),
+        &[ambient_light],
+        &p,
+        |_, _| Vec3::ONE,
+    );
+    assert_close(got, Vec3::splat(0.24));
+}
