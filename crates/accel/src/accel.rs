@@ -7,7 +7,7 @@ use crate::{
     cone::Cone,
     ray::PreparedRay,
     sphere::Sphere,
-    triangle::Triangle,
+    triangle::{Triangle4, TriangleHit},
     GeomId, Hit, Ray,
 };
 
@@ -22,7 +22,8 @@ pub(crate) struct TriangleInfo {
 /// Statistics of a built [`Accel`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BvhStats {
-    /// BVH nodes (inner and leaves).
+    /// Nodes (inner and leaves) of the binary tree obvhs built, on which `sah_cost` is
+    /// measured; the traversal uses it collapsed into 4-wide nodes.
     pub nodes: usize,
     /// Primitives stored (triangles without the skipped degenerate ones, plus spheres and
     /// cones).
@@ -30,14 +31,18 @@ pub struct BvhStats {
     /// SAH cost with traversal and intersection costs of 1, relative to the root's area:
     /// `sum_inner A(n)/A(root) + sum_leaf prims(n) * A(n)/A(root)`.
     pub sah_cost: f32,
-    /// Heap bytes of the nodes and primitive arrays.
+    /// Heap bytes of the (4-wide) nodes and primitive arrays.
     pub bytes: usize,
 }
 
 /// The primitive arrays of an [`Accel`], each in leaf order.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Primitives {
-    pub triangles: Vec<Triangle>,
+    /// Triangles stored (without padding lanes).
+    pub triangle_count: usize,
+    /// Packets of four, each triangle leaf in packets of its own.
+    pub triangles: Vec<Triangle4>,
+    /// Per packet lane (padding lanes hold a copy of some real entry).
     pub triangle_info: Vec<TriangleInfo>,
     pub spheres: Vec<Sphere>,
     pub sphere_geom: Vec<GeomId>,
@@ -51,7 +56,8 @@ pub(crate) struct Primitives {
 #[derive(Clone, Debug)]
 pub struct Accel {
     bvh: Bvh,
-    triangles: Vec<Triangle>,
+    triangle_count: usize,
+    triangles: Vec<Triangle4>,
     triangle_info: Vec<TriangleInfo>,
     spheres: Vec<Sphere>,
     sphere_geom: Vec<GeomId>,
@@ -71,6 +77,7 @@ impl Accel {
     pub(crate) fn new(bvh: Bvh, p: Primitives) -> Accel {
         Accel {
             bvh,
+            triangle_count: p.triangle_count,
             triangles: p.triangles,
             triangle_info: p.triangle_info,
             spheres: p.spheres,
@@ -104,10 +111,31 @@ impl Accel {
                     }
                 }
             } else {
-                for (i, tri) in self.triangles[range.clone()].iter().enumerate() {
-                    if let Some(h) = tri.intersect(&r, *tmax) {
+                let packets = first..first + node.prim_count().div_ceil(4);
+                for (k, packet) in self.triangles[packets].iter().enumerate() {
+                    let lanes = packet.intersect(&r, *tmax);
+                    // In lane order, `t <= tmax` against the running bound: the same hit
+                    // (and the same tie-break, last wins) as testing one triangle at a time.
+                    let mut m = lanes.hit | lanes.edge;
+                    while m != 0 {
+                        let i = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        let h = if lanes.edge & (1 << i) != 0 {
+                            match packet.lane(i).intersect(&r, *tmax) {
+                                Some(h) => h,
+                                None => continue,
+                            }
+                        } else if lanes.t[i] <= *tmax {
+                            TriangleHit {
+                                t: lanes.t[i],
+                                u: lanes.u[i],
+                                v: lanes.v[i],
+                            }
+                        } else {
+                            continue;
+                        };
                         *tmax = h.t;
-                        best = Best::Triangle(first + i, h.u, h.v);
+                        best = Best::Triangle(4 * (first + k) + i, h.u, h.v);
                     }
                 }
             }
@@ -168,9 +196,11 @@ impl Accel {
                     .iter()
                     .any(|c| c.intersect(&r, *tmax).is_some())
             } else {
-                self.triangles[range]
-                    .iter()
-                    .any(|t| t.intersect(&r, *tmax).is_some())
+                let packets = first..first + node.prim_count().div_ceil(4);
+                self.triangles[packets].iter().any(|packet| {
+                    let lanes = packet.intersect(&r, *tmax);
+                    lanes.hit != 0 || edge_lanes_hit(packet, lanes.edge, &r, *tmax)
+                })
             };
             hit
         });
@@ -181,11 +211,12 @@ impl Accel {
     pub fn stats(&self) -> BvhStats {
         use std::mem::size_of;
         BvhStats {
-            nodes: self.bvh.nodes.len(),
+            nodes: self.bvh.binary_nodes,
             primitives: self.primitive_count(),
             sah_cost: self.bvh.sah_cost,
-            bytes: self.bvh.nodes.len() * size_of::<crate::bvh::Node>()
-                + self.triangles.len() * (size_of::<Triangle>() + size_of::<TriangleInfo>())
+            bytes: self.bvh.wide.len() * size_of::<crate::bvh::Node4>()
+                + self.triangles.len() * size_of::<Triangle4>()
+                + self.triangle_info.len() * size_of::<TriangleInfo>()
                 + self.spheres.len() * (size_of::<Sphere>() + size_of::<GeomId>())
                 + self.cones.len() * (size_of::<Cone>() + size_of::<GeomId>()),
         }
@@ -194,14 +225,13 @@ impl Accel {
     /// World-space bounds `(min, max)` of all primitives, `None` if there are none.
     pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
         self.bvh
-            .nodes
-            .first()
+            .root
             .map(|n| (Vec3::from(n.min), Vec3::from(n.max)))
     }
 
     /// Number of primitives stored (degenerate triangles are not counted).
     pub fn primitive_count(&self) -> usize {
-        self.triangles.len() + self.spheres.len() + self.cones.len()
+        self.triangle_count + self.spheres.len() + self.cones.len()
     }
 
     /// Depth of the BVH (root = 1); never more than the traversal stack allows.
@@ -213,6 +243,20 @@ impl Accel {
     pub(crate) fn used_fallback(&self) -> bool {
         self.bvh.used_fallback
     }
+}
+
+/// Whether any of the `edge` lanes of `packet` is hit (the scalar test's f64 path).
+#[cold]
+#[inline(never)]
+fn edge_lanes_hit(packet: &Triangle4, mut edge: u32, r: &PreparedRay, tmax: f32) -> bool {
+    while edge != 0 {
+        let i = edge.trailing_zeros() as usize;
+        edge &= edge - 1;
+        if packet.lane(i).intersect(r, tmax).is_some() {
+            return true;
+        }
+    }
+    false
 }
 
 #[cfg(test)]
@@ -234,7 +278,8 @@ mod tests {
         let r = PreparedRay::new(ray)?;
         let mut best = None;
         let mut tmax = r.tmax;
-        for t in &a.triangles {
+        let lanes = a.triangles.iter().flat_map(|p| (0..4).map(|i| p.lane(i)));
+        for t in lanes.filter(|t| !t.v[0].x.is_nan()) {
             if let Some(h) = t.intersect(&r, tmax) {
                 tmax = h.t;
                 best = Some(h.t);

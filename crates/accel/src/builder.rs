@@ -11,7 +11,7 @@ use crate::{
     cone::Cone,
     error::AccelError,
     sphere::Sphere,
-    triangle::Triangle,
+    triangle::{Triangle, Triangle4},
     GeomId,
 };
 
@@ -256,7 +256,7 @@ impl AccelBuilder {
             .chain(self.spheres.iter().map(|s| to_aabb(s.bounds())))
             .chain(self.cones.iter().map(|c| to_aabb(c.bounds())))
             .collect();
-        let built = bvh::build(
+        let mut built = bvh::build(
             &aabbs,
             [self.triangles.len(), self.spheres.len()],
             options.preset.params(),
@@ -265,12 +265,27 @@ impl AccelBuilder {
         fn pick<T: Copy>(order: &[u32], items: &[T]) -> Vec<T> {
             order.iter().map(|&i| items[i as usize]).collect()
         }
+        let lanes = built.bvh.pack_triangle_leaves();
         let [tri, sph, cone] = &built.order;
+        let source = |lane: &Option<u32>| lane.map(|k| tri[k as usize] as usize);
+        let triangles = lanes
+            .chunks_exact(4)
+            .map(|packet| {
+                Triangle4::new([0, 1, 2, 3].map(|i| source(&packet[i]).map(|k| self.triangles[k])))
+            })
+            .collect();
+        // Padding lanes never hit; they get a copy of any real entry.
+        let pad = self.triangle_info.first().copied();
+        let triangle_info = lanes
+            .iter()
+            .filter_map(|lane| source(lane).map(|k| self.triangle_info[k]).or(pad))
+            .collect();
         Accel::new(
             built.bvh,
             Primitives {
-                triangles: pick(tri, &self.triangles),
-                triangle_info: pick(tri, &self.triangle_info),
+                triangle_count: self.triangles.len(),
+                triangles,
+                triangle_info,
                 spheres: pick(sph, &self.spheres),
                 sphere_geom: pick(sph, &self.sphere_geom),
                 cones: pick(cone, &self.cones),

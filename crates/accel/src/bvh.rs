@@ -14,7 +14,7 @@
 
 use std::time::Duration;
 
-use glam::Vec3A;
+use glam::{Vec3A, Vec4};
 use obvhs::{
     aabb::Aabb,
     bvh2::{builder::build_bvh2, node::Bvh2Node, Bvh2},
@@ -64,11 +64,6 @@ impl Node {
     pub fn is_leaf(&self) -> bool {
         self.meta != 0
     }
-    /// The primitive kind of a leaf: [`TRIANGLE`], [`SPHERE`] or [`CONE`].
-    #[inline(always)]
-    pub fn kind(&self) -> u32 {
-        self.meta >> KIND_SHIFT
-    }
     #[inline(always)]
     pub fn prim_count(&self) -> usize {
         (self.meta & COUNT_MASK) as usize
@@ -104,9 +99,19 @@ impl Node {
 }
 
 /// The converted tree plus the leaf order of the primitives.
+///
+/// The binary tree (`Node`s) is only an intermediate: it is collapsed into 4-wide nodes
+/// ([`Node4`]) for the traversal and then dropped; the root is kept for its bounds and for
+/// trees that are a single leaf.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Bvh {
-    pub nodes: Vec<Node>,
+    /// The binary root: bounds of everything; a leaf when the whole tree is one leaf.
+    pub root: Option<Node>,
+    /// The 4-wide nodes (empty when the root is a leaf); `wide[0]` is the root.
+    pub wide: Vec<Node4>,
+    /// Nodes of the binary tree (inner and leaves) the SAH cost is measured on.
+    pub binary_nodes: usize,
+    /// Depth of the binary tree (root = 1); the wide tree is never deeper.
     pub depth: usize,
     pub sah_cost: f32,
     /// Whether the median-split fallback replaced a too-deep obvhs tree.
@@ -236,7 +241,9 @@ fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; 2]) -> Built {
     let sah_cost = sah_cost(&nodes);
     Built {
         bvh: Bvh {
-            nodes,
+            root: nodes.first().copied(),
+            wide: collapse_wide(&nodes),
+            binary_nodes: nodes.len(),
             depth,
             sah_cost,
             used_fallback: false,
@@ -319,49 +326,266 @@ fn median_split_bvh2(aabbs: &[Aabb]) -> Bvh2 {
     }
 }
 
+/// A 4-wide node: the boxes of up to four children in SoA order (`planes[0..3]` are the min
+/// x, y, z of the four children, `planes[3..6]` the max), and per child the `index` / `meta`
+/// pair of [`Node`] (`meta == 0`: inner, `index` is a [`Node4`]; otherwise a leaf). Unused
+/// slots have an empty box (`min = +inf`, `max = -inf`), which every ray misses.
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Node4 {
+    pub planes: [[f32; 4]; 6],
+    pub index: [u32; 4],
+    pub meta: [u32; 4],
+}
+
+impl Node4 {
+    const EMPTY: Node4 = Node4 {
+        planes: [
+            [f32::INFINITY; 4],
+            [f32::INFINITY; 4],
+            [f32::INFINITY; 4],
+            [f32::NEG_INFINITY; 4],
+            [f32::NEG_INFINITY; 4],
+            [f32::NEG_INFINITY; 4],
+        ],
+        index: [0; 4],
+        meta: [0; 4],
+    };
+}
+
+/// Collapses the binary tree into 4-wide nodes: each wide node takes its binary node's two
+/// children and repeatedly replaces the inner child of largest surface area by its two
+/// children, up to four. Every wide child is at least one binary level below its parent, so
+/// the wide tree is no deeper than the binary one.
+fn collapse_wide(nodes: &[Node]) -> Vec<Node4> {
+    if nodes.first().is_none_or(|n| n.is_leaf()) {
+        return Vec::new();
+    }
+    let mut wide = vec![Node4::EMPTY];
+    let mut work = vec![(0usize, 0usize)];
+    while let Some((b, w)) = work.pop() {
+        let first = nodes[b].index as usize;
+        let mut kids = [first, first + 1, 0, 0];
+        let mut k = 2;
+        while k < 4 {
+            let widest = (0..k)
+                .filter(|&i| !nodes[kids[i]].is_leaf())
+                .max_by(|&i, &j| {
+                    nodes[kids[i]]
+                        .half_area()
+                        .total_cmp(&nodes[kids[j]].half_area())
+                });
+            let Some(i) = widest else { break };
+            let c = nodes[kids[i]].index as usize;
+            kids[i] = c;
+            kids[k] = c + 1;
+            k += 1;
+        }
+        let mut node = Node4::EMPTY;
+        for (slot, &kid) in kids[..k].iter().enumerate() {
+            let n = &nodes[kid];
+            for axis in 0..3 {
+                node.planes[axis][slot] = n.min[axis];
+                node.planes[3 + axis][slot] = n.max[axis];
+            }
+            if n.is_leaf() {
+                node.index[slot] = n.index;
+                node.meta[slot] = n.meta;
+            } else {
+                node.index[slot] = wide.len() as u32;
+                wide.push(Node4::EMPTY);
+                work.push((kid, node.index[slot] as usize));
+            }
+        }
+        wide[w] = node;
+    }
+    wide
+}
+
 impl Bvh {
-    /// Near-child-first stack traversal. `leaf(node, &mut tmax)` tests the primitives of a
-    /// leaf, may lower `tmax`, and returns `true` to stop (any-hit queries).
+    /// Renumbers triangle leaves for packets of four ([`crate::triangle::Triangle4`]): each
+    /// triangle leaf's `index` becomes its first packet, and the leaf's triangles fill
+    /// `ceil(count / 4)` packets of their own. Returns, per packet lane, the position in the
+    /// triangle leaf order it holds (`None` for padding).
+    pub fn pack_triangle_leaves(&mut self) -> Vec<Option<u32>> {
+        let mut lanes = Vec::new();
+        let mut pack = |index: &mut u32, meta: u32| {
+            if meta == 0 || meta >> KIND_SHIFT != TRIANGLE {
+                return;
+            }
+            let count = (meta & COUNT_MASK) as usize;
+            let first = *index as usize;
+            *index = (lanes.len() / 4) as u32;
+            let packets = count.div_ceil(4);
+            for i in 0..packets * 4 {
+                lanes.push((i < count).then_some((first + i) as u32));
+            }
+        };
+        if let Some(root) = &mut self.root {
+            if root.is_leaf() {
+                pack(&mut root.index, root.meta);
+            }
+        }
+        for node in &mut self.wide {
+            for slot in 0..4 {
+                pack(&mut node.index[slot], node.meta[slot]);
+            }
+        }
+        lanes
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nan_lanes_keep_the_accumulator() {
+        let acc = Vec4::new(1.0, -2.0, 0.5, f32::INFINITY);
+        let x = Vec4::new(f32::NAN, 3.0, f32::NAN, -1.0);
+        assert_eq!(max_ign(x, acc).to_array(), [1.0, 3.0, 0.5, f32::INFINITY]);
+        assert_eq!(min_ign(x, acc).to_array(), [1.0, -2.0, 0.5, -1.0]);
+    }
+}
+
+/// A leaf as the traversal hands it to the primitive tests.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LeafRef {
+    pub index: u32,
+    pub meta: u32,
+}
+
+impl LeafRef {
+    /// The primitive kind: [`TRIANGLE`], [`SPHERE`] or [`CONE`].
     #[inline(always)]
-    pub fn traverse<F: FnMut(&Node, &mut f32) -> bool>(&self, ray: &PreparedRay, mut leaf: F) {
-        let nodes = &self.nodes[..];
-        let Some(root) = nodes.first() else {
+    pub fn kind(&self) -> u32 {
+        self.meta >> KIND_SHIFT
+    }
+    #[inline(always)]
+    pub fn prim_count(&self) -> usize {
+        (self.meta & COUNT_MASK) as usize
+    }
+}
+
+/// Entries of the 4-wide traversal stack: at most three siblings are pushed per level of a
+/// tree no deeper than [`MAX_DEPTH`].
+const STACK4_SIZE: usize = 3 * MAX_DEPTH;
+
+/// `if x > acc { x } else { acc }` per lane, for an accumulator that is never NaN: a NaN `x`
+/// keeps the accumulator. glam's `max` is SSE's `maxps(x, acc)`, which is exactly
+/// `x > acc ? x : acc` (the second operand on NaN), one instruction instead of a compare and
+/// a blend; on the scalar backends it is `f32::max`, which also returns the non-NaN operand.
+#[inline(always)]
+fn max_ign(x: Vec4, acc: Vec4) -> Vec4 {
+    x.max(acc)
+}
+
+/// `if x < acc { x } else { acc }` per lane, for an accumulator that is never NaN (`minps`).
+#[inline(always)]
+fn min_ign(x: Vec4, acc: Vec4) -> Vec4 {
+    x.min(acc)
+}
+
+impl Bvh {
+    /// Near-child-first stack traversal over the 4-wide nodes. `leaf(leaf, &mut tmax)` tests
+    /// the primitives of a leaf, may lower `tmax`, and returns `true` to stop (any-hit
+    /// queries).
+    ///
+    /// The node test is [`Node::intersect`]'s conservative slab test on four boxes at once,
+    /// with the same operations in the same order per lane (so the same rounding and the same
+    /// NaN handling). The planes a ray enters and leaves through are picked once per ray from
+    /// the signs of its direction.
+    #[inline(always)]
+    pub fn traverse<F: FnMut(LeafRef, &mut f32) -> bool>(&self, ray: &PreparedRay, mut leaf: F) {
+        let Some(root) = &self.root else {
             return;
         };
         let mut tmax = ray.tmax;
         if root.intersect(ray, tmax).is_none() {
             return;
         }
-        let mut stack = [(0u32, 0.0f32); STACK_SIZE];
+        if root.is_leaf() {
+            leaf(
+                LeafRef {
+                    index: root.index,
+                    meta: root.meta,
+                },
+                &mut tmax,
+            );
+            return;
+        }
+        let wide = &self.wide[..];
+        let neg = [
+            ray.dir_neg_a.test(0) as usize,
+            ray.dir_neg_a.test(1) as usize,
+            ray.dir_neg_a.test(2) as usize,
+        ];
+        let near = [3 * neg[0], 1 + 3 * neg[1], 2 + 3 * neg[2]];
+        let far = [3 - 3 * neg[0], 4 - 3 * neg[1], 5 - 3 * neg[2]];
+        let o = ray.origin_a;
+        let inv = ray.inv_dir_a;
+        let (ox, oy, oz) = (Vec4::splat(o.x), Vec4::splat(o.y), Vec4::splat(o.z));
+        let (ix, iy, iz) = (Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z));
+        let tmin4 = Vec4::splat(ray.tmin);
+        let inf4 = Vec4::splat(f32::INFINITY);
+        let widen4 = Vec4::splat(SLAB_WIDEN);
+
+        // Uninitialised: zeroing 2 KiB per ray would cost more than a shallow traversal.
+        // Entries `..sp` are always written before they are read.
+        let mut stack = [std::mem::MaybeUninit::<(u32, u32, f32)>::uninit(); STACK4_SIZE];
         let mut sp = 0usize;
-        let mut current = 0usize;
+        let (mut index, mut meta) = (0u32, 0u32);
         loop {
-            let node = &nodes[current];
-            if node.is_leaf() {
-                if leaf(node, &mut tmax) {
+            if meta != 0 {
+                if leaf(LeafRef { index, meta }, &mut tmax) {
                     return;
                 }
             } else {
-                let l = node.index as usize;
-                let tl = nodes[l].intersect(ray, tmax);
-                let tr = nodes[l + 1].intersect(ray, tmax);
-                match (tl, tr) {
-                    (Some(a), Some(b)) => {
-                        let (near, far, t_far) = if a <= b { (l, l + 1, b) } else { (l + 1, l, a) };
-                        stack[sp] = (far as u32, t_far);
+                let n = &wide[index as usize];
+                let p = &n.planes;
+                let tnx = (Vec4::from(p[near[0]]) - ox) * ix;
+                let tny = (Vec4::from(p[near[1]]) - oy) * iy;
+                let tnz = (Vec4::from(p[near[2]]) - oz) * iz;
+                let tfx = (Vec4::from(p[far[0]]) - ox) * ix;
+                let tfy = (Vec4::from(p[far[1]]) - oy) * iy;
+                let tfz = (Vec4::from(p[far[2]]) - oz) * iz;
+                let t_near = max_ign(tnx, max_ign(tny, max_ign(tnz, tmin4)));
+                let t_far = min_ign(tfx, min_ign(tfy, min_ign(tfz, inf4))) * widen4;
+                let tmax4 = Vec4::splat(tmax);
+                let t_far = min_ign(tmax4, t_far);
+                let mut mask = t_near.cmple(t_far).bitmask();
+                if mask != 0 {
+                    let first = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    if mask == 0 {
+                        index = n.index[first];
+                        meta = n.meta[first];
+                        continue;
+                    }
+                    // Two to four children: push all but the nearest, farthest first.
+                    let tn = t_near.to_array();
+                    let mut ids = [first, 0, 0, 0];
+                    let mut k = 1;
+                    while mask != 0 {
+                        let i = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        // Insertion into `ids[..k]`, sorted by decreasing distance.
+                        let mut j = k;
+                        while j > 0 && tn[ids[j - 1]] < tn[i] {
+                            ids[j] = ids[j - 1];
+                            j -= 1;
+                        }
+                        ids[j] = i;
+                        k += 1;
+                    }
+                    for &i in &ids[..k - 1] {
+                        stack[sp].write((n.index[i], n.meta[i], tn[i]));
                         sp += 1;
-                        current = near;
-                        continue;
                     }
-                    (Some(_), None) => {
-                        current = l;
-                        continue;
-                    }
-                    (None, Some(_)) => {
-                        current = l + 1;
-                        continue;
-                    }
-                    (None, None) => {}
+                    let i = ids[k - 1];
+                    index = n.index[i];
+                    meta = n.meta[i];
+                    continue;
                 }
             }
             // Pop the next subtree still in reach.
@@ -370,9 +594,11 @@ impl Bvh {
                     return;
                 }
                 sp -= 1;
-                let (i, t) = stack[sp];
+                // SAFETY: `stack[sp]` was written by the push that raised `sp` above it.
+                let (i, m, t) = unsafe { stack[sp].assume_init() };
                 if t <= tmax {
-                    current = i as usize;
+                    index = i;
+                    meta = m;
                     break;
                 }
             }

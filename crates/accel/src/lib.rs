@@ -60,9 +60,15 @@
 //!   test (exit distances widened by `1 + 2 gamma(3)`, as pbrt-v4), `tmin` honoured, no
 //!   scale-dependent epsilon, zero direction components (`inv = +inf`, the `0 * inf = NaN`
 //!   of a ray in a slab plane treated as "inside"), `-0.0` normalised to `+0.0`.
-//! - The traversal stack is a fixed array of 64 entries. The build measures the tree depth;
-//!   if obvhs produces a tree deeper than 64 (possible on degenerate inputs), it is replaced
-//!   by an object-median split whose depth is at most `ceil(log2 n) + 2`.
+//! - The traversal stack is a fixed array of 3 x 64 entries (at most three siblings pushed
+//!   per level of the 4-wide tree, which is never deeper than the binary one). The build
+//!   measures the binary tree's depth; if obvhs produces a tree deeper than 64 (possible on
+//!   degenerate inputs), it is replaced by an object-median split whose depth is at most
+//!   `ceil(log2 n) + 2`.
+//! - The 4-wide node test and the 4-triangle test do per lane exactly the operations of the
+//!   scalar slab and watertight tests, in the same order (no FMA), so they round identically;
+//!   a triangle lane with an edge function of exactly 0 is decided by the scalar test (its
+//!   f64 path).
 //!
 //! # Why our own traversal over obvhs's `Bvh2` (measured)
 //!
@@ -70,12 +76,18 @@
 //! `tmin` and rejects boxes whose exit distance is below a fixed 1e-4 (a scale-dependent
 //! epsilon: geometry closer than t = 1e-4 is never found), a `-0.0` direction component
 //! makes it miss everything, and its 32-entry stack overwrites silently on deep trees. So
-//! the BVH is obvhs's `Bvh2` (PLOC + reinsertion + leaf collapse), converted to 32-byte
+//! the BVH is obvhs's `Bvh2` (PLOC + reinsertion + leaf collapse), converted to binary
 //! nodes with primitives stored in leaf order (one array per kind, mixed leaves split into
-//! single-kind leaves; no dynamic dispatch), and traversed by our own loop (near child
-//! first, entry distances on the stack so popped subtrees beyond the current hit are skipped).
+//! single-kind leaves; no dynamic dispatch), then collapsed into 4-wide SoA nodes (the inner
+//! child of largest area opened until four children) and traversed by our own loop: four
+//! boxes per SSE slab test, hit children visited nearest first, entry distances on the stack
+//! so popped subtrees beyond the current hit are skipped. Triangles are stored as packets of
+//! four (SoA, each leaf in packets of its own, NaN padding lanes that never hit) and tested
+//! four at a time.
 //!
-//! Speed, 1 thread, `cargo test --release -p whitted-accel --lib bench -- --ignored
+//! Speed of the earlier binary traversal (before the 4-wide nodes and triangle packets;
+//! figures against Embree are in the next section), 1 thread, `cargo test --release -p
+//! whitted-accel --lib bench -- --ignored
 //! --nocapture` (the `bench` module), 81,920-triangle icosphere, `medium` preset, both
 //! sides using the same watertight triangle test; 2-core AMD EPYC (`nproc` = 2), 2026-12-14,
 //! measured while other builds were running on the machine (load average ~6), so the

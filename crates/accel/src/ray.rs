@@ -65,6 +65,10 @@ pub(crate) struct PreparedRay {
     pub tmin: f32,
     /// `min(ray.tmax, f32::MAX)`: a finite bound makes slabs "hit at +inf" miss.
     pub tmax: f32,
+    /// The axis permutation `[kx, ky, kz]` of the watertight test.
+    pub k: [usize; 3],
+    /// The shear `[sx, sy, sz]` of the watertight test (the non-trivial entries of `shear`).
+    pub s: [f32; 3],
 }
 
 impl PreparedRay {
@@ -102,11 +106,13 @@ impl PreparedRay {
         if d[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
+        let (sx, sy, sz) = (d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
         Some(PreparedRay {
             origin,
             dir,
+            k: [kx, ky, kz],
+            s: [sx, sy, sz],
             shear: {
-                let (sx, sy, sz) = (d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
                 let mut rows = [[0.0f32; 3]; 3];
                 rows[0][kx] = 1.0;
                 rows[0][kz] = -sx;

@@ -12,7 +12,7 @@
 //! f64). The test is two-sided (both signs of the determinant are accepted). No fused
 //! multiply-add is used: contraction would break the sign symmetry.
 
-use glam::{DVec3, Vec3, Vec3A};
+use glam::{DVec3, Vec3, Vec3A, Vec4};
 
 use crate::ray::PreparedRay;
 
@@ -87,6 +87,98 @@ impl Triangle {
             u: v * inv_det,
             v: w * inv_det,
         })
+    }
+}
+
+/// Four triangles in SoA order (`v[vertex][axis][lane]`), tested against one ray at once.
+/// Unused lanes hold NaN vertices, which never hit.
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Triangle4 {
+    pub v: [[[f32; 4]; 3]; 3],
+}
+
+/// Per-lane results of [`Triangle4::intersect`].
+pub(crate) struct Lanes {
+    /// Lanes hit with `t` in `[tmin, tmax]` (edge functions all non-zero).
+    pub hit: u32,
+    /// Lanes with an edge function exactly 0 in f32: decide them with the scalar
+    /// [`Triangle::intersect`] (its f64 path).
+    pub edge: u32,
+    pub t: [f32; 4],
+    pub u: [f32; 4],
+    pub v: [f32; 4],
+}
+
+impl Triangle4 {
+    /// Packs up to four triangles; missing ones become NaN lanes.
+    pub fn new(tris: [Option<Triangle>; 4]) -> Triangle4 {
+        let mut v = [[[f32::NAN; 4]; 3]; 3];
+        for (lane, t) in tris.iter().enumerate() {
+            if let Some(t) = t {
+                for (j, p) in t.v.iter().enumerate() {
+                    for axis in 0..3 {
+                        v[j][axis][lane] = p[axis];
+                    }
+                }
+            }
+        }
+        Triangle4 { v }
+    }
+
+    /// Lane `lane` as a scalar triangle.
+    pub fn lane(&self, lane: usize) -> Triangle {
+        Triangle {
+            v: [0, 1, 2]
+                .map(|j| Vec3::new(self.v[j][0][lane], self.v[j][1][lane], self.v[j][2][lane])),
+        }
+    }
+
+    /// [`Triangle::intersect`] on four triangles: the same operations in the same order per
+    /// lane (the shear rows' dot products reduce to `a[kx] - sx a[kz]`, `a[ky] - sy a[kz]`
+    /// and `sz a[kz]`, the same single roundings), so every non-edge lane decides and
+    /// computes exactly as the scalar test does; edge lanes are left to the scalar test.
+    #[inline(always)]
+    pub fn intersect(&self, ray: &PreparedRay, tmax: f32) -> Lanes {
+        let [kx, ky, kz] = ray.k;
+        let o = ray.origin.to_array();
+        let (sx, sy, sz) = (
+            Vec4::splat(ray.s[0]),
+            Vec4::splat(ray.s[1]),
+            Vec4::splat(ray.s[2]),
+        );
+        let (okx, oky, okz) = (Vec4::splat(o[kx]), Vec4::splat(o[ky]), Vec4::splat(o[kz]));
+        let sheared = |j: usize| {
+            let az = Vec4::from(self.v[j][kz]) - okz;
+            let ax = Vec4::from(self.v[j][kx]) - okx;
+            let ay = Vec4::from(self.v[j][ky]) - oky;
+            (ax - sx * az, ay - sy * az, sz * az)
+        };
+        let (ax, ay, az) = sheared(0);
+        let (bx, by, bz) = sheared(1);
+        let (cx, cy, cz) = sheared(2);
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let w = bx * ay - by * ax;
+        let zero = Vec4::ZERO;
+        let edge = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask();
+        let any_neg = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
+        let any_pos = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+        let det = u + v + w;
+        let t_scaled = u * az + v * bz + w * cz;
+        let inv_det = Vec4::ONE / det;
+        let t = t_scaled * inv_det;
+        let ok = !(any_neg & any_pos)
+            & det.cmpne(zero)
+            & t.cmpge(Vec4::splat(ray.tmin))
+            & t.cmple(Vec4::splat(tmax));
+        Lanes {
+            hit: ok.bitmask() & !edge,
+            edge,
+            t: t.to_array(),
+            u: (v * inv_det).to_array(),
+            v: (w * inv_det).to_array(),
+        }
     }
 }
 
