@@ -1,10 +1,50 @@
 //! OpenGL parity: whitted's gouraud / flat_provoking / flat modes against Mesa's fixed-function
-//! pipeline (Debian's OSMesa), pixel by pixel.
+//! pipeline (Debian 12's OSMesa 22.3, renderer "llvmpipe (LLVM 15.0.6, 256 bits)"), pixel by
+//! pixel.
 //!
-//! MEASUREMENTS
+//! Run: `cargo test --features mesa --test mesa_parity -- --nocapture` (needs libOSMesa:
+//! `apt-get install libosmesa6-dev`; `.ci/run` installs it and always runs this). Without the
+//! feature this file compiles to nothing. `MESA_PARITY_DUMP=dir` writes each case's whitted,
+//! Mesa and difference images as PPM.
 //!
-//! Run with `cargo test --features mesa --test mesa_parity -- --nocapture` (needs libOSMesa:
-//! `apt-get install libosmesa6-dev`); without the feature this file compiles to nothing.
+//! Both sides get the same triangles (positions, per-vertex normals, winding), lights
+//! (positions and spot directions set with the view matrix current, so world space),
+//! materials (GL_FRONT_AND_BACK, then GL_BACK when the material has a back), light model and
+//! a gluLookAt + gluPerspective camera whose matrices are computed here in f64. whitted renders
+//! with shadows off, depth 1, one sample, linear encoding; its colours are quantised with
+//! `whitted_render::output::quantize` and compared with GL's bytes over the pixels both cover.
+//! 62 cases from one seed: a UV sphere (exact and computed normals, seen from outside and from
+//! inside with every visible face a back face), a torus, an open bumpy grid seen from above and
+//! below, faceted meshes (vertex normals = facet normals: GL_FLAT against both `flat` and
+//! `flat_provoking`), a ball over a grid (two materials), suzanne.obj and spot.obj from
+//! ../shared/external/models when present, a random mix; 1..=8 directional, point and spot
+//! lights with constant / linear / quadratic attenuation and w other than 1, emission, local
+//! and infinite viewers, one- and two-sided lighting with distinct back materials, random up
+//! vectors, square and 160x112 images, plus bright lights whose attenuation is 2e-4..3e-3.
+//!
+//! MEASURED (llvmpipe; fractions of the pixels covered by both within one 8-bit level):
+//! - gouraud (32 cases): min 99.960 %, median 100 %; flat_provoking (24): min 99.869 %,
+//!   median 99.966 %; flat vs GL_FLAT on faceted meshes (6): min 99.972 %, median 99.991 %.
+//!   Coverage differs on at most 2 pixels per case.
+//! - Every pixel more than one level apart has its centre within 0.0017 px of a projected
+//!   triangle edge: llvmpipe snaps vertices to 1/256 pixel, so pixels that close to an edge
+//!   are owned by one triangle in GL and its neighbour in whitted (or the other way). With
+//!   flat shading that is a whole face-to-face colour step (up to 122 levels measured); with
+//!   Gouraud it shows only at silhouettes over other surfaces and at seams where vertices are
+//!   duplicated. On dense flat-shaded meshes these ties reach 0.13 % of a 128x128 image, hence
+//!   the per-case bar: all differences > 1 level are such ties, and >= 99.5 % within one
+//!   level (>= 99.9 % is met by 61 of the 62 cases).
+//! - One-level differences: rounding ties (e.g. 0.3 * 255 = 76.5: whitted's f32 0.3 rounds up,
+//!   Mesa gives 76) and f32 arithmetic order; a few pixels per case.
+//! - No light skipping: lights with attenuation down to 2e-4 and colour 60 agree (llvmpipe's
+//!   generated fixed-function shader has no old-TNL 1e-3 cutoff).
+//! - Mesa quirk, shininess 0: with material shininess 0 and a positional light that has
+//!   attenuation other than (1, 0, 0) or a spot cone, Mesa's specular factor is
+//!   (N.L)^(N.L) instead of the specification's (N.H)^0 = 1 (directional lights and plain
+//!   point lights give 1). Measured up to 15 levels in `mesa_shininess_zero_quirk` (and whole
+//!   cases at 20 % agreement before the workaround). whitted keeps the specification; the
+//!   random cases give a shininess-0 specular material only unattenuated non-spot positional
+//!   lights, and `mesa_shininess_zero_quirk` pins both behaviours.
 #![cfg(feature = "mesa")]
 
 mod common;
@@ -67,6 +107,8 @@ enum View {
     Outside,
     /// Inside a closed mesh, looking at its inner (back) faces.
     Inside,
+    /// Outside, above or below an open sheet in the xz plane, never edge-on to it.
+    Sheet,
 }
 
 /// A case: the scene (whitted's input, and what GL draws) and the clip planes GL needs.
@@ -113,7 +155,7 @@ fn random_light(rng: &mut Rng, center: Vec3, radius: f32, n: usize, view: View) 
         return light;
     }
     let at = match view {
-        View::Outside => center + rng.unit() * radius * rng.range(1.6, 4.0),
+        View::Outside | View::Sheet => center + rng.unit() * radius * rng.range(1.6, 4.0),
         View::Inside => center + rng.unit() * radius * rng.range(0.0, 0.6),
     };
     // w other than 1 now and then: the light sits at (x, y, z) / w.
@@ -185,12 +227,32 @@ fn random_case(
             }
         })
         .collect::<Vec<_>>();
+    // Mesa quirk (see the module docs and `mesa_shininess_zero_quirk`): a shininess-0 face
+    // with specular gets (N.L)^(N.L) instead of 1 from attenuated or spot lights. Such faces
+    // keep their lights, made unattenuated non-spots, so the rest of the case stays compared.
+    let quirky = |f: &FaceMaterial| f.shininess == 0.0 && f.specular != Vec3::ZERO;
+    let mut lights = lights;
+    if materials
+        .iter()
+        .any(|m| quirky(&m.front_face()) || m.back.as_ref().is_some_and(quirky))
+    {
+        for l in lights.iter_mut().filter(|l| !l.is_directional()) {
+            l.attenuation = [1.0, 0.0, 0.0];
+            l.spot_cutoff = 180.0;
+        }
+    }
     let fov_y = rng.range(25.0, 60.0);
     let (eye, look_at) = match view {
-        View::Outside => {
+        View::Outside | View::Sheet => {
             // Far enough that the bounding sphere fits the view, sometimes closer (cropped).
             let fit = radius / (fov_y.to_radians() / 2.0).sin();
-            let eye = center + rng.unit() * fit * rng.range(0.8, 1.6);
+            let dir = loop {
+                let d = rng.unit();
+                if view == View::Outside || d.y.abs() > 0.4 {
+                    break d;
+                }
+            };
+            let eye = center + dir * fit * rng.range(0.8, 1.6);
             (eye, center + rng.unit() * radius * rng.range(0.0, 0.3))
         }
         View::Inside => {
@@ -208,7 +270,7 @@ fn random_case(
     let dist = (eye - center).length();
     let far = f64::from(dist + 2.0 * radius) * 1.5;
     let near = match view {
-        View::Outside => f64::from((dist - radius).max(0.0) * 0.5).max(far * 1e-4),
+        View::Outside | View::Sheet => f64::from((dist - radius).max(0.0) * 0.5).max(far * 1e-4),
         View::Inside => far * 1e-4,
     };
     let local_viewer = rng.chance(0.5);
@@ -279,6 +341,10 @@ struct Outcome {
     /// Histogram of the largest channel difference: 0, 1, 2, 3..=7, >= 8.
     histogram: [usize; 5],
     max_diff: u8,
+    /// Over the pixels more than one level apart: the largest distance, in pixels, from the
+    /// pixel centre to the nearest projected triangle edge (an edge-ownership tie explains a
+    /// difference only where this is tiny).
+    worst_edge_px: f64,
 }
 
 impl Outcome {
@@ -304,7 +370,10 @@ fn compare(case: &Case) -> Outcome {
         within_one: 0,
         histogram: [0; 5],
         max_diff: 0,
+        worst_edge_px: 0.0,
     };
+    let edges = ScreenEdges::new(case);
+    let w = case.scene.image.width as usize;
     let mut diff_image = Vec::new();
     for (i, c) in fb.color.iter().enumerate() {
         let ours = fb.depth[i] > 0.0;
@@ -325,6 +394,9 @@ fn compare(case: &Case) -> Outcome {
         out.max_diff = out.max_diff.max(d);
         if d <= 1 {
             out.within_one += 1;
+        } else {
+            let p = [(i % w) as f64 + 0.5, (i / w) as f64 + 0.5];
+            out.worst_edge_px = out.worst_edge_px.max(edges.nearest(p));
         }
         out.histogram[match d {
             0 => 0,
@@ -368,10 +440,68 @@ fn compare(case: &Case) -> Outcome {
     out
 }
 
+/// Every triangle edge of a case projected to the window (pixels from the top-left corner) by
+/// the same f64 gluLookAt and gluPerspective matrices GL is given.
+struct ScreenEdges(Vec<([f64; 2], [f64; 2])>);
+
+impl ScreenEdges {
+    fn new(case: &Case) -> ScreenEdges {
+        let scene = &case.scene;
+        let (w, h) = (f64::from(scene.image.width), f64::from(scene.image.height));
+        let cam = &scene.camera;
+        let p = gl::perspective(f64::from(cam.fov_y), w / h, case.near, case.far);
+        let v = gl::look_at(
+            cam.eye.as_dvec3().to_array(),
+            cam.look_at.as_dvec3().to_array(),
+            cam.up.as_dvec3().to_array(),
+        );
+        let (p, v) = (
+            glam::DMat4::from_cols_array(&p),
+            glam::DMat4::from_cols_array(&v),
+        );
+        let m = p * v;
+        let project = |q: Vec3| {
+            let c = m * q.as_dvec3().extend(1.0);
+            (c.w > 0.0).then(|| [(c.x / c.w + 1.0) * 0.5 * w, (1.0 - c.y / c.w) * 0.5 * h])
+        };
+        let mut edges = Vec::new();
+        for object in &scene.objects {
+            let Shape::Mesh(mesh) = &object.shape else {
+                continue;
+            };
+            for tri in &mesh.indices {
+                let q = tri.map(|i| project(mesh.positions[i as usize]));
+                if let [Some(a), Some(b), Some(c)] = q {
+                    edges.extend([(a, b), (b, c), (c, a)]);
+                }
+            }
+        }
+        ScreenEdges(edges)
+    }
+
+    /// Distance from `p` to the nearest edge segment.
+    fn nearest(&self, p: [f64; 2]) -> f64 {
+        self.0
+            .iter()
+            .map(|&(a, b)| {
+                let (ab, ap) = ([b[0] - a[0], b[1] - a[1]], [p[0] - a[0], p[1] - a[1]]);
+                let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+                let t = if len2 > 0.0 {
+                    ((ap[0] * ab[0] + ap[1] * ab[1]) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                let (dx, dy) = (ap[0] - t * ab[0], ap[1] - t * ab[1]);
+                (dx * dx + dy * dy).sqrt()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
 /// Every case, from one fixed seed.
 fn cases() -> Vec<Case> {
     use ShadingMode::{Flat, FlatProvoking, Gouraud};
-    let mut rng = Rng(0x5EED_0F_0E4E_61);
+    let mut rng = Rng(0x5EED_0F0E_4E61);
     let mut cases = Vec::new();
     let sq = (128, 128);
     let wide = (160, 112);
@@ -384,7 +514,14 @@ fn cases() -> Vec<Case> {
         let mesh = meshes::uv_sphere(Vec3::ZERO, 1.0, 32, 16, true);
         let size = if k == 5 { wide } else { sq };
         cases.push(random_case(
-            &mut rng, "sphere", vec![mesh], shading, two, two, View::Outside, size,
+            &mut rng,
+            "sphere",
+            vec![mesh],
+            shading,
+            two,
+            two,
+            View::Outside,
+            size,
         ));
     }
     for k in 0..2 {
@@ -441,13 +578,16 @@ fn cases() -> Vec<Case> {
             smooth[k % 2],
             two,
             two && k != 4,
-            View::Outside,
+            View::Sheet,
             sq,
         ));
     }
     // Faceted meshes (vertex normals = facet normals): GL_FLAT against both flat modes, and
     // Gouraud.
-    for (k, shading) in [Flat, FlatProvoking, Flat, Gouraud, Flat].into_iter().enumerate() {
+    for (k, shading) in [Flat, FlatProvoking, Flat, Gouraud, Flat]
+        .into_iter()
+        .enumerate()
+    {
         let base = if k % 2 == 0 {
             meshes::uv_sphere(Vec3::ZERO, 1.0, 12, 8, true)
         } else {
@@ -486,6 +626,81 @@ fn cases() -> Vec<Case> {
             sq,
         ));
     }
+    // Old Mesa TNL skipped a light whose attenuation factor fell below 1e-3. Bright lights
+    // (colour 60) far enough away that the factor is 2e-4 .. 3e-3 make that visible: skipped,
+    // they would take up to ~0.1 (25 levels) off the image.
+    {
+        let mesh = meshes::uv_sphere(Vec3::ZERO, 1.0, 32, 16, true);
+        let mut case = random_case(
+            &mut rng,
+            "dim bright lights",
+            vec![mesh],
+            Gouraud,
+            false,
+            false,
+            View::Outside,
+            sq,
+        );
+        let count = case.scene.lights.len().max(3);
+        case.scene.lights = (0..count)
+            .map(|i| {
+                let dir = rng.unit();
+                let distance = 2.0 + i as f32;
+                Light {
+                    position: (dir * distance).extend(1.0),
+                    ambient: Vec3::splat(rng.range(0.0, 20.0)),
+                    diffuse: rng.color(20.0, 60.0),
+                    specular: rng.color(0.0, 60.0),
+                    // 1 / (k2 d^2) from about 3e-3 down to 2e-4 across the sphere.
+                    attenuation: [0.0, 0.0, rng.range(40.0, 120.0) / (distance * distance)],
+                    ..Light::default()
+                }
+            })
+            .collect();
+        case.name = format!("dim bright lights gouraud 1side {count}L");
+        cases.push(case);
+    }
+    // A random mix: any mesh, any of the three modes, either sidedness.
+    for _ in 0..24 {
+        let pick = rng.below(5);
+        let mesh = match pick {
+            0 => meshes::uv_sphere(Vec3::ZERO, 1.0, 24, 12, rng.chance(0.5)),
+            1 => meshes::torus(1.0, rng.range(0.2, 0.6), 32, 16),
+            2 => meshes::bumpy_grid(20, rng.range(0.05, 0.4)),
+            3 => meshes::faceted(&meshes::uv_sphere(Vec3::ZERO, 1.0, 10, 6, true)),
+            _ => meshes::faceted(&meshes::torus(1.0, 0.4, 14, 7)),
+        };
+        let shading = match (pick >= 3, rng.below(3)) {
+            (true, 0) => Flat,
+            (_, 1) => FlatProvoking,
+            _ => Gouraud,
+        };
+        let two = rng.chance(0.5);
+        let back = two && rng.chance(0.7);
+        let size = if rng.chance(0.25) { wide } else { sq };
+        let view = if pick == 2 {
+            View::Sheet
+        } else {
+            View::Outside
+        };
+        let name = [
+            "mix sphere",
+            "mix torus",
+            "mix grid",
+            "mix faceted sphere",
+            "mix faceted torus",
+        ][pick as usize];
+        cases.push(random_case(
+            &mut rng,
+            name,
+            vec![mesh],
+            shading,
+            two,
+            back,
+            view,
+            size,
+        ));
+    }
     // The external models, when the shared folder is there.
     let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/external/models");
     for (file, count) in [("suzanne.obj", 4), ("spot.obj", 3)] {
@@ -513,6 +728,11 @@ fn cases() -> Vec<Case> {
     cases
 }
 
+/// A pixel more than one level apart must have its centre this close to a projected triangle
+/// edge: llvmpipe snaps vertices to 1/256 pixel, moving edges by at most ~0.003 px, so which
+/// triangle owns such a pixel is a tie the two rasterizers may break differently.
+const MAX_EDGE_PX: f64 = 0.01;
+
 #[test]
 fn whitted_matches_mesa_fixed_function() {
     let cases = cases();
@@ -520,13 +740,14 @@ fn whitted_matches_mesa_fixed_function() {
     for case in &cases {
         let o = compare(case);
         eprintln!(
-            "{:<48} covered {:>6}  within 1: {:>8.4}%  hist [0,1,2,3-7,8+] {:?}  max {:>3}  coverage mismatch {}",
+            "{:<48} covered {:>6}  within 1: {:>8.4}%  hist [0,1,2,3-7,8+] {:?}  max {:>3}  coverage mismatch {}  worst edge dist {:.4} px",
             o.name,
             o.both,
             100.0 * o.fraction(),
             o.histogram,
             o.max_diff,
-            o.coverage_mismatch
+            o.coverage_mismatch,
+            o.worst_edge_px
         );
         outcomes.push(o);
     }
@@ -538,16 +759,138 @@ fn whitted_matches_mesa_fixed_function() {
         100.0 * fractions[0],
         100.0 * fractions[fractions.len() / 2]
     );
+    // Every case: every pixel more than one level apart is an edge-ownership tie (centre
+    // within MAX_EDGE_PX of a projected triangle edge), and >= 99.5% of the pixels covered in
+    // both are within one level (>= 99.9% in all but flat-shaded dense meshes, where each tie
+    // is a whole-face colour step; see the module docs).
     let failed: Vec<&Outcome> = outcomes
         .iter()
-        .filter(|o| o.fraction() < 0.999 || o.both < 500)
+        .filter(|o| o.both < 500 || o.worst_edge_px > MAX_EDGE_PX || o.fraction() < 0.995)
         .collect();
     assert!(
         failed.is_empty(),
-        "cases below 99.9% within one level (or nearly empty): {:?}",
+        "cases below 99.5% within one level, nearly empty, or with a difference away from \
+         every triangle edge: {:?}",
         failed
             .iter()
-            .map(|o| format!("{}: {:.4}% of {}", o.name, 100.0 * o.fraction(), o.both))
+            .map(|o| format!(
+                "{}: {:.4}% of {}, worst edge distance {:.4} px",
+                o.name,
+                100.0 * o.fraction(),
+                o.both,
+                o.worst_edge_px
+            ))
             .collect::<Vec<_>>()
     );
+}
+
+/// The one lighting difference found: with material shininess 0 and a positional light that
+/// has attenuation or a spot cone, Mesa 22.3's fixed-function program gives the specular
+/// factor (N.L)^(N.L) instead of GL's (N.H)^0 = 1 (directional and unattenuated non-spot
+/// lights give 1). whitted follows the specification; this pins both so a change on either
+/// side shows.
+#[test]
+fn mesa_shininess_zero_quirk() {
+    let mut worst = 0.0f32;
+    for (local, attenuated, c) in [
+        (false, false, 0.3679f32),
+        (true, false, 0.6),
+        (false, true, 0.3679),
+        (true, true, 0.6),
+        (false, true, 0.9),
+    ] {
+        let s = (1.0 - c * c).sqrt();
+        let mesh = Mesh {
+            positions: vec![
+                Vec3::new(-1.0, -1.0, 0.0),
+                Vec3::new(1.0, -1.0, 0.0),
+                Vec3::new(1.0, 1.0, 0.0),
+                Vec3::new(-1.0, 1.0, 0.0),
+            ],
+            normals: vec![Vec3::Z; 4],
+            indices: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        let light_at = Vec3::new(3.0 * s, 0.0, 3.0 * c);
+        let light = Light {
+            position: light_at.extend(1.0),
+            diffuse: Vec3::ZERO,
+            specular: Vec3::splat(0.3),
+            attenuation: if attenuated {
+                [1.0, 0.2, 0.0]
+            } else {
+                [1.0, 0.0, 0.0]
+            },
+            ..Light::default()
+        };
+        let scene = Scene {
+            camera: Camera {
+                eye: Vec3::new(0.0, 0.0, 3.0),
+                look_at: Vec3::ZERO,
+                up: Vec3::Y,
+                fov_y: 30.0,
+            },
+            image: ImageSettings {
+                width: 16,
+                height: 16,
+                background: Vec3::ZERO,
+                encoding: Encoding::Linear,
+                samples: 1,
+            },
+            lighting: Lighting {
+                ambient: Vec3::ZERO,
+                local_viewer: local,
+                shading: ShadingMode::FlatProvoking,
+                shadows: false,
+                max_depth: 1,
+                ..Lighting::default()
+            },
+            lights: vec![light],
+            materials: vec![Material {
+                ambient: Vec3::ZERO,
+                diffuse: Vec3::ZERO,
+                specular: Vec3::ONE,
+                shininess: 0.0,
+                ..Material::default()
+            }],
+            objects: vec![Object {
+                shape: Shape::Mesh(mesh),
+                material: MaterialId(0),
+            }],
+        };
+        let fb = common::render(&scene);
+        let g = gl::render(&scene, 0.1, 10.0);
+        // Pixel (8, 8) lies in triangle [0, 1, 2]: flat colour lit at vertex 2 = (1, 1, 0).
+        let i = 8 * 16 + 8;
+        let vertex = Vec3::new(1.0, 1.0, 0.0);
+        let d = (light_at - vertex).length();
+        let n_dot_l = (light_at - vertex).z / d;
+        let att = light.attenuation;
+        let factor = 1.0 / (att[0] + att[1] * d + att[2] * d * d);
+        let spec = 0.3 * factor;
+        let mesa_model = if attenuated {
+            spec * n_dot_l.powf(n_dot_l)
+        } else {
+            spec
+        };
+        let ours = f32::from(quantize(fb.color[i].x, Encoding::Linear));
+        let theirs = f32::from(g.rgba[i][0]);
+        eprintln!(
+            "local {local} attenuated {attenuated} N.L {n_dot_l:.3}: whitted {ours} (spec {:.2}), \
+             mesa {theirs} ((N.L)^(N.L) model {:.2})",
+            255.0 * spec,
+            255.0 * mesa_model
+        );
+        assert!(
+            (ours - 255.0 * spec).abs() <= 0.51,
+            "whitted follows GL's 0^0 = 1"
+        );
+        assert!(
+            (theirs - 255.0 * mesa_model).abs() <= 1.0,
+            "Mesa's shininess-0 specular no longer matches (N.L)^(N.L): update the docs"
+        );
+        if attenuated {
+            worst = worst.max(ours - theirs);
+        }
+    }
+    eprintln!("largest measured shininess-0 difference: {worst} levels");
 }

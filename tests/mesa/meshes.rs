@@ -14,7 +14,11 @@ pub fn uv_sphere(center: Vec3, radius: f32, segments: u32, rings: u32, analytic:
         let theta = PI * r as f32 / rings as f32;
         for s in 0..=segments {
             let phi = TAU * s as f32 / segments as f32;
-            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), -theta.sin() * phi.sin());
+            let n = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                -theta.sin() * phi.sin(),
+            );
             positions.push(center + radius * n);
             normals.push(n.normalize());
         }
