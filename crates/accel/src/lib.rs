@@ -99,8 +99,28 @@
 //! | random (through mesh) | 0.50-0.73    | 0.59-0.84     | 0.67-0.94     | 0.73-1.17      |
 //!
 //! (Mrays/s.) obvhs's 8-wide CwBvh traversal is 5-20% faster on the same runs, but is not
-//! correct for this project (above); ours is within that margin and robust. A faster path, if
-//! needed, is an 8-wide SIMD traversal of our own over the CwBvh nodes.
+//! correct for this project (above); ours is within that margin and robust.
+//!
+//! # Against Embree 3 (measured)
+//!
+//! `whitted bench traversal SCENE --light X,Y,Z --threads 1 --repeat 5 --embree --json`
+//! (cargo feature `embree`, Debian's libembree 3.13.5, default scene flags, medium quality),
+//! 2-core AMD EPYC (`nproc` = 2), 2026-12-14, machine loaded by other builds (load 4-6), so
+//! the figures are per CPU-second of the timed passes (`*_mrays_per_cpu_s`, from
+//! `/proc/self/task/*/schedstat`; they varied < 2% between runs, wall clock up to 2x);
+//! medians of 3 runs of 5 passes, the same rays through both. Ours/Embree:
+//!
+//! | scene (triangles)               | binary BVH, scalar | 4-wide + 4-triangle packets |
+//! |---------------------------------|--------------------|-----------------------------|
+//! | Stanford bunny (69,451)         | 0.41 / 0.29        | 0.68 / 0.56                 |
+//! | bumpy icosphere (1,310,720)     | 0.37 / 0.26        | 0.59 / 0.50                 |
+//! | SPD tetra_s6 (4,096)            | 0.50 / 0.40        | 0.86 / 0.81                 |
+//! | SPD gears_s4 (36,610)           | 0.29 / 0.35        | 0.54 / 0.62                 |
+//! | SPD teapot_s12 (9,408)          | 0.44 / 0.35        | 0.74 / 0.65                 |
+//!
+//! (primary / shadow rays; hit and blocked counts equal Embree's on every scene.) The
+//! remaining gap is Embree's 8-wide AVX2 nodes and leaves; an 8-wide node test with AVX2
+//! detected at run time is the next step.
 
 mod accel;
 mod builder;
