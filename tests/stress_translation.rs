@@ -1,0 +1,218 @@
+//! Translation stress: a scene moved 1e3, 1e5 and 1e6 units from the origin (every coordinate
+//! an integer or a half, so the moved scene is exactly the same scene) renders like the scene
+//! at the origin when it goes through the CLI's path (`Scene::recenter_on_eye` before
+//! building), and visibly worse without it.
+
+mod common;
+
+use common::*;
+use glam::Vec3;
+use whitted_scene::*;
+
+const W: u32 = 128;
+const H: u32 = 96;
+
+/// A floor, a sphere and a shared-vertex cube under a point light, moved by `t`.
+fn scene(t: Vec3) -> Scene {
+    let mut scene = empty_scene(
+        Vec3::new(1.0, 2.5, 6.0) + t,
+        Vec3::new(0.0, 0.5, 0.0) + t,
+        45.0,
+        W,
+        H,
+    );
+    scene.lighting.ambient = Vec3::splat(0.15);
+    scene.lights.push(Light {
+        position: (Vec3::new(2.5, 5.0, 3.0) + t).extend(1.0),
+        ..Light::default()
+    });
+    let shiny = Material {
+        diffuse: Vec3::new(0.8, 0.3, 0.2),
+        specular: Vec3::splat(0.7),
+        shininess: 40.0,
+        ..Material::default()
+    };
+    add(
+        &mut scene,
+        Shape::Mesh(quad(
+            Vec3::new(-4.0, 0.0, 4.0) + t,
+            Vec3::new(8.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, -8.0),
+        )),
+        Material::default(),
+    );
+    add(
+        &mut scene,
+        Shape::Sphere(Sphere {
+            center: Vec3::new(0.5, 1.0, -0.5) + t,
+            radius: 1.0,
+        }),
+        shiny.clone(),
+    );
+    let corners: Vec<Vec3> = (0..8)
+        .map(|i| {
+            Vec3::new(
+                if i & 1 == 0 { -2.5 } else { -1.5 },
+                if i & 2 == 0 { 0.0 } else { 1.0 },
+                if i & 4 == 0 { 0.5 } else { 1.5 },
+            ) + t
+        })
+        .collect();
+    let indices = vec![
+        [0, 2, 3],
+        [0, 3, 1],
+        [4, 5, 7],
+        [4, 7, 6],
+        [0, 1, 5],
+        [0, 5, 4],
+        [2, 6, 7],
+        [2, 7, 3],
+        [0, 4, 6],
+        [0, 6, 2],
+        [1, 3, 7],
+        [1, 7, 5],
+    ];
+    let normals = compute_vertex_normals(&corners, &indices);
+    add(
+        &mut scene,
+        Shape::Mesh(Mesh {
+            positions: corners,
+            normals,
+            indices,
+        }),
+        shiny,
+    );
+    scene
+}
+
+/// Pixels whose 8-bit value differs in any channel.
+fn differing(a: &[Vec3], b: &[Vec3]) -> usize {
+    let q = |c: Vec3| (c * 255.0).round().as_uvec3();
+    a.iter().zip(b).filter(|(x, y)| q(**x) != q(**y)).count()
+}
+
+/// Pixels that differ by more than `levels` 8-bit levels in some channel.
+fn differing_by(a: &[Vec3], b: &[Vec3], levels: f32) -> usize {
+    a.iter()
+        .zip(b)
+        .filter(|(x, y)| (**x - **y).abs().max_element() * 255.0 > levels)
+        .count()
+}
+
+#[test]
+fn far_scenes_render_like_the_scene_at_the_origin_when_recentred() {
+    let reference = render(&scene(Vec3::ZERO));
+    let covered = reference.depth.iter().filter(|&&d| d > 0.0).count();
+    assert!(
+        covered > (W * H / 2) as usize,
+        "scene covers {covered} pixels"
+    );
+    let mut recentred_origin = scene(Vec3::ZERO);
+    recentred_origin.recenter_on_eye();
+    let recentred_reference = render(&recentred_origin);
+    let mut without = Vec::new();
+    for t in [1e3f32, 1e5, 1e6] {
+        let offset = Vec3::new(t, t, -t);
+        let mut far = scene(offset);
+        // The coordinates were chosen exactly representable: the far scene is the same scene.
+        assert_eq!(
+            far.camera.eye - offset,
+            Vec3::new(1.0, 2.5, 6.0),
+            "translation by {t} is not exact"
+        );
+        let raw = render(&far);
+        far.recenter_on_eye();
+        assert_eq!(far, recentred_origin, "recentred scene at {t} differs");
+        let fb = render(&far);
+        let with = differing(&fb.color, &reference.color);
+        let exact = differing(&fb.color, &recentred_reference.color);
+        let bad = differing(&raw.color, &reference.color);
+        let with_big = differing_by(&fb.color, &reference.color, 2.0);
+        let bad_big = differing_by(&raw.color, &reference.color, 2.0);
+        eprintln!("  by more than 2 levels: {with_big} with recentring, {bad_big} without");
+        let nonfinite = raw.color.iter().filter(|c| !c.is_finite()).count();
+        eprintln!(
+            "translated by {t:e}: {with} pixels differ from the origin render with \
+             recentring ({exact} from the recentred origin render), {bad} without"
+        );
+        assert_eq!(nonfinite, 0);
+        assert_eq!(exact, 0, "translation {t}");
+        // Translation adds nothing beyond what recentring a scene at the origin changes
+        // (254 floor pixels of this scene; see the ignored
+        // stress_scale::a_floor_through_the_origin_has_no_shadow_acne).
+        let recentring_alone = differing(&recentred_reference.color, &reference.color);
+        assert_eq!(
+            with, recentring_alone,
+            "translation {t}: {with} pixels differ"
+        );
+        without.push(bad);
+    }
+    // Without recentring, f32 spacing at 1e6 is 0.0625: the image falls apart.
+    assert!(
+        without[2] > 500,
+        "only {} pixels differ without recentring at 1e6",
+        without[2]
+    );
+    assert!(without[2] > without[0]);
+}
+
+/// The same through the binary: TOML files with `translate`, rendered by `whitted render`.
+#[test]
+fn the_cli_recentres_a_scene_a_million_units_away() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("floor.obj"),
+        "v -4 0 4\nv 4 0 4\nv 4 0 -4\nv -4 0 -4\nf 1 2 3\nf 1 3 4\n",
+    )
+    .unwrap();
+    let toml = |t: f64| {
+        format!(
+            "[camera]\neye = [{}, {}, {}]\nlook_at = [{}, {}, {}]\nfov_y = 45\n\
+             [image]\nwidth = {W}\nheight = {H}\n\
+             [lighting]\nambient = 0.15\n\
+             [[lights]]\nposition = [{}, {}, {}, 1]\n\
+             [materials.ball]\ndiffuse = [0.8, 0.3, 0.2]\nspecular = 0.7\nshininess = 40\n\
+             [[objects]]\nmesh = \"floor.obj\"\ntranslate = [{t}, {t}, {}]\n\
+             [[objects]]\nsphere = {{ center = [0.5, 1, -0.5], radius = 1 }}\n\
+             material = \"ball\"\ntranslate = [{t}, {t}, {}]\n",
+            1.0 + t,
+            2.5 + t,
+            6.0 - t,
+            t,
+            0.5 + t,
+            -t,
+            2.5 + t,
+            5.0 + t,
+            3.0 - t,
+            -t,
+            -t,
+        )
+    };
+    let run = |name: &str, t: f64| {
+        let scene = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&scene, toml(t)).unwrap();
+        let out = whitted(
+            dir.path(),
+            &[
+                "render",
+                &format!("{name}.toml"),
+                "-o",
+                &format!("{name}.pfm"),
+            ],
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+        let (_, _, pixels) =
+            whitted_render::output::read_image(&dir.path().join(format!("{name}.pfm"))).unwrap();
+        pixels
+    };
+    let near = run("near", 0.0);
+    let far = run("far", 1e6);
+    let differ = differing(&near, &far);
+    eprintln!("CLI, translated by 1e6: {differ} pixels differ");
+    assert!(near.iter().filter(|c| c.max_element() > 0.2).count() > 3_000);
+    assert_eq!(differ, 0);
+}
+
+#[path = "common/cli.rs"]
+mod cli;
+use cli::{stderr, whitted};
