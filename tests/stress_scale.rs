@@ -395,12 +395,14 @@ fn rays_leaving_a_floor_through_the_origin_do_not_hit_it() {
     );
 }
 
-/// The render-level symptom, in the scene of tests/stress_translation.rs (a floor at y = 0,
-/// a sphere and a cube under a point light): rendered as given, 254 of 12,288 pixels are
-/// floor pixels wrongly in shadow (0.03 instead of ~0.4-0.6) compared with the same scene
-/// recentred on the eye, where the floor is at y = -2.5.
+/// Found by tests/stress_translation.rs, not yet diagnosed: a floor at y = 0 with a sphere and
+/// a shared-vertex cube standing on it (bottom face coplanar with the floor), rendered as
+/// given and recentred on the eye, differs in 254 of 12,288 pixels by more than 2 levels:
+/// floor pixels at 0.03 (shadowed) in the raw render, ~0.4-0.6 (lit) recentred. Without the
+/// cube the two agree. Which render is right has not been decided against an analytic
+/// reference yet; the floor-self-hit bug above is a candidate cause.
 #[test]
-#[ignore = "accel bug: see rays_leaving_a_floor_through_the_origin_do_not_hit_it"]
+#[ignore = "undiagnosed: raw vs recentred render of a floor at y = 0 with a coplanar cube differ in 254 pixels"]
 fn a_floor_through_the_origin_has_no_shadow_acne() {
     let mut scene = empty_scene(
         Vec3::new(1.0, 2.5, 6.0),
