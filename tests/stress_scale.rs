@@ -348,13 +348,11 @@ fn grazing_light_on_a_huge_plane_causes_no_acne() {
 }
 
 /// Shadow rays leaving a floor in the plane y = 0 (through the origin): the hit point's error
-/// bound is 0 along y, so the spawned origin sits one float (1.4e-45) above the plane, and the
-/// triangle test, which has no conservative lower bound on t (pbrt-v4's `deltaT`), reports the
-/// floor itself at a tiny positive t when the ray's dominant axis is x or z. The same floor at
-/// y = -2.5 (as `recenter_on_eye` moves it) is clean.
+/// bound is 0 along y, so the spawned origin sits one float (1.4e-45) above the plane. Before
+/// the triangle test had a conservative lower bound on t (pbrt-v4's `deltaT`), it reported the
+/// floor itself at a tiny positive t when the ray's dominant axis was x or z (1,335 of 1,600
+/// rays).
 #[test]
-#[ignore = "accel bug (crates/accel/src/triangle.rs, under optimisation by another engineer): \
-            no conservative t bound, rays starting 1 ulp above a y = 0 triangle hit it"]
 fn rays_leaving_a_floor_through_the_origin_do_not_hit_it() {
     use whitted_accel::{AccelBuilder, BuildOptions, Ray};
     let positions = [
@@ -395,14 +393,12 @@ fn rays_leaving_a_floor_through_the_origin_do_not_hit_it() {
     );
 }
 
-/// Found by tests/stress_translation.rs, not yet diagnosed: a floor at y = 0 with a sphere and
-/// a shared-vertex cube standing on it (bottom face coplanar with the floor), rendered as
-/// given and recentred on the eye, differs in 254 of 12,288 pixels by more than 2 levels:
-/// floor pixels at 0.03 (shadowed) in the raw render, ~0.4-0.6 (lit) recentred. Without the
-/// cube the two agree. Which render is right has not been decided against an analytic
-/// reference yet; the floor-self-hit bug above is a candidate cause.
+/// Found by tests/stress_translation.rs: a floor at y = 0 with a sphere and a shared-vertex cube
+/// standing on it (bottom face coplanar with the floor), rendered as given and recentred on the
+/// eye, differed in 254 of 12,288 pixels: shadow rays leaving the floor one float above y = 0
+/// found the cube's coplanar bottom face at a t that was only rounding noise. The triangle
+/// test's conservative t bound removed it: the raw and recentred renders now agree.
 #[test]
-#[ignore = "undiagnosed: raw vs recentred render of a floor at y = 0 with a coplanar cube differ in 254 pixels"]
 fn a_floor_through_the_origin_has_no_shadow_acne() {
     let mut scene = empty_scene(
         Vec3::new(1.0, 2.5, 6.0),

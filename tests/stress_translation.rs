@@ -137,14 +137,10 @@ fn far_scenes_render_like_the_scene_at_the_origin_when_recentred() {
         );
         assert_eq!(nonfinite, 0);
         assert_eq!(exact, 0, "translation {t}");
-        // Translation adds nothing beyond what recentring a scene at the origin changes
-        // (254 floor pixels of this scene; see the ignored
+        // The far scene, recentred, renders exactly like the scene at the origin (before the
+        // triangle test bounded t's rounding error, 254 floor pixels differed here: see
         // stress_scale::a_floor_through_the_origin_has_no_shadow_acne).
-        let recentring_alone = differing(&recentred_reference.color, &reference.color);
-        assert_eq!(
-            with, recentring_alone,
-            "translation {t}: {with} pixels differ"
-        );
+        assert_eq!(with, 0, "translation {t}: {with} pixels differ");
         without.push(bad);
     }
     // Without recentring, f32 spacing at 1e6 is 0.0625: the image falls apart.

@@ -11,6 +11,12 @@
 //! that is exactly 0 in f32 is recomputed in f64 (the products of two f32 values are exact in
 //! f64). The test is two-sided (both signs of the determinant are accepted). No fused
 //! multiply-add is used: contraction would break the sign symmetry.
+//!
+//! A hit also needs `t` above its own rounding error (pbrt-v4's conservative bound `deltaT`
+//! on the computed `t`, Pharr, Jakob and Humphreys, PBR 4th ed., section 6.8.4): a ray
+//! leaving a surface from a point offset by a single float cannot find that surface, or one
+//! coplanar with it, at a `t` that is only rounding noise. The bound is relative to the
+//! triangle's coordinates around the ray origin, so it does not depend on the scene's scale.
 
 use glam::{DVec3, Vec3, Vec3A, Vec4};
 
@@ -82,12 +88,35 @@ impl Triangle {
         if !(t >= ray.tmin && t <= tmax) {
             return None;
         }
+        let delta = t_error_bound([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w], inv_det);
+        if !(t > delta) {
+            return None;
+        }
         Some(TriangleHit {
             t,
             u: v * inv_det,
             v: w * inv_det,
         })
     }
+}
+
+/// `gamma(n) = n eps / (1 - n eps)`, `eps = 2^-24`.
+const fn gamma(n: u32) -> f32 {
+    let ne = n as f32 * (f32::EPSILON * 0.5);
+    ne / (1.0 - ne)
+}
+
+/// pbrt-v4's bound on the rounding error of the computed `t` (PBR 4th ed., 6.8.4), from the
+/// translated and sheared vertex coordinates and the scaled barycentrics.
+#[inline(always)]
+fn t_error_bound(x: [f32; 3], y: [f32; 3], z: [f32; 3], e: [f32; 3], inv_det: f32) -> f32 {
+    let max3 = |a: [f32; 3]| a[0].abs().max(a[1].abs()).max(a[2].abs());
+    let (max_x, max_y, max_z, max_e) = (max3(x), max3(y), max3(z), max3(e));
+    let delta_z = gamma(3) * max_z;
+    let delta_x = gamma(5) * (max_x + max_z);
+    let delta_y = gamma(5) * (max_y + max_z);
+    let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+    3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs()
 }
 
 /// Four triangles in SoA order (`v[vertex][axis][lane]`), tested against one ray at once.
@@ -168,10 +197,21 @@ impl Triangle4 {
         let t_scaled = u * az + v * bz + w * cz;
         let inv_det = Vec4::ONE / det;
         let t = t_scaled * inv_det;
+        // The same bound on t's rounding error as the scalar test, per lane.
+        let max3 = |a: Vec4, b: Vec4, c: Vec4| a.abs().max(b.abs()).max(c.abs());
+        let (max_x, max_y, max_z) = (max3(ax, bx, cx), max3(ay, by, cy), max3(az, bz, cz));
+        let max_e = max3(u, v, w);
+        let delta_z = gamma(3) * max_z;
+        let delta_x = gamma(5) * (max_x + max_z);
+        let delta_y = gamma(5) * (max_y + max_z);
+        let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+        let delta_t =
+            3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs();
         let ok = !(any_neg & any_pos)
             & det.cmpne(zero)
             & t.cmpge(Vec4::splat(ray.tmin))
-            & t.cmple(Vec4::splat(tmax));
+            & t.cmple(Vec4::splat(tmax))
+            & t.cmpgt(delta_t);
         Lanes {
             hit: ok.bitmask() & !edge,
             edge,
@@ -201,6 +241,17 @@ fn edge_case_f64(xy: [f32; 6], z: [f32; 3], tmin: f32, tmax: f32) -> Option<Tria
     }
     let t = ((u * az + v * bz + w * cz) / det) as f32;
     if !(t >= tmin && t <= tmax) {
+        return None;
+    }
+    // The inputs carry the f32 rounding of the translation and shear: the same bound applies.
+    let delta = t_error_bound(
+        [xy[0], xy[2], xy[4]],
+        [xy[1], xy[3], xy[5]],
+        z,
+        [u as f32, v as f32, w as f32],
+        (1.0 / det) as f32,
+    );
+    if !(t > delta) {
         return None;
     }
     Some(TriangleHit {
