@@ -410,3 +410,47 @@ fn shadows_through_glass_are_filtered_and_through_opaque_objects_blocked() {
         assert_eq!(fb.color[under_opaque], Vec3::ZERO);
     }
 }
+
+#[test]
+fn a_negative_radius_sphere_shows_only_its_inside() {
+    // NFF's convention: from outside, rays pass through it; from inside, it is seen.
+    let shell = |scene: &mut Scene| {
+        add(
+            scene,
+            Shape::Sphere(Sphere {
+                center: Vec3::ZERO,
+                radius: -1.0,
+            }),
+            emitter(Vec3::X),
+        );
+        add(
+            scene,
+            Shape::Mesh(quad(
+                Vec3::new(-50.0, -50.0, -5.0),
+                Vec3::new(100.0, 0.0, 0.0),
+                Vec3::new(0.0, 100.0, 0.0),
+            )),
+            emitter(Vec3::Y),
+        );
+    };
+    let mut outside = empty_scene(Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO, 40.0, 32, 32);
+    shell(&mut outside);
+    let fb = render(&outside);
+    assert!(
+        fb.color.iter().all(|c| *c == Vec3::Y),
+        "the shell is visible from outside"
+    );
+    let mut inside = empty_scene(
+        Vec3::new(0.0, 0.2, 0.3),
+        Vec3::new(0.0, 0.0, -1.0),
+        40.0,
+        32,
+        32,
+    );
+    shell(&mut inside);
+    let fb = render(&inside);
+    assert!(
+        fb.color.iter().all(|c| *c == Vec3::X),
+        "the shell hides the backdrop from inside"
+    );
+}

@@ -73,6 +73,8 @@ pub struct Tracer<'s> {
     build_options: BuildOptions,
     /// Some material transmits: shadow rays must look for transparent occluders.
     any_transparent: bool,
+    /// Some shape shows only its inside (NFF's negative radii): hits need a visibility check.
+    any_inside_only: bool,
 }
 
 /// Shadow rays cross at most this many transparent surfaces before the light counts as
@@ -112,6 +114,11 @@ impl<'s> Tracer<'s> {
             setup_stats: RayStats::default(),
             build_options: *build_options,
             any_transparent: scene.materials.iter().any(|m| m.transparency != Vec3::ZERO),
+            any_inside_only: scene.objects.iter().any(|o| match &o.shape {
+                Shape::Sphere(sphere) => sphere.radius < 0.0,
+                Shape::Cone(cone) => cone.inside,
+                Shape::Mesh(_) => false,
+            }),
         };
         let mut stats = RayStats::default();
         tracer.caches = scene
@@ -147,7 +154,7 @@ impl<'s> Tracer<'s> {
     /// `max_depth` (the eye ray is depth 1).
     pub fn trace_primary(&self, ray: &Ray, stats: &mut RayStats) -> Sample {
         stats.eye += 1;
-        let Some(hit) = self.accel.closest_hit(ray) else {
+        let Some(hit) = self.closest_visible(ray) else {
             return Sample {
                 color: clamp_color(self.scene.image.background),
                 depth: 0.0,
@@ -157,6 +164,7 @@ impl<'s> Tracer<'s> {
         stats.eye_hits += 1;
         let surface = self.surface(ray, &hit);
         let color = self.radiance(ray, &hit, &surface, 1, Vec3::ONE, stats);
+        debug_assert!(!color.is_nan(), "NaN colour for ray {ray:?}");
         Sample {
             color: clamp_color(color),
             depth: hit.t * ray.dir.length(),
@@ -166,7 +174,7 @@ impl<'s> Tracer<'s> {
 
     /// The colour a secondary ray brings back: the background where it escapes.
     fn trace(&self, ray: &Ray, depth: u32, weight: Vec3, stats: &mut RayStats) -> Vec3 {
-        match self.accel.closest_hit(ray) {
+        match self.closest_visible(ray) {
             None => self.scene.image.background,
             Some(hit) => {
                 let surface = self.surface(ray, &hit);
@@ -247,6 +255,46 @@ impl<'s> Tracer<'s> {
             }
         }
         color
+    }
+
+    /// The nearest hit the ray can see. Shapes with NFF's negative radii show only their
+    /// inside: a ray arriving from outside passes through them (at most
+    /// [`MAX_SHADOW_CROSSINGS`] such surfaces per ray, so no ray can loop).
+    #[inline]
+    fn closest_visible(&self, ray: &Ray) -> Option<Hit> {
+        let hit = self.accel.closest_hit(ray)?;
+        if !self.any_inside_only || !self.inside_only(&hit) || ray.dir.dot(hit.ng) > 0.0 {
+            return Some(hit);
+        }
+        let mut ray = *ray;
+        let mut hit = hit;
+        for _ in 0..MAX_SHADOW_CROSSINGS {
+            // From outside (against the outward normal): continue just beyond the surface.
+            let surface = self.surface(&ray, &hit);
+            let from = offset_origin(surface.point, surface.error, -surface.geometric);
+            let travelled = (from - ray.origin).length();
+            let tmax = if ray.tmax.is_finite() {
+                (ray.tmax - travelled / ray.dir.length()).max(0.0)
+            } else {
+                f32::INFINITY
+            };
+            ray = Ray::new(from, ray.dir, 0.0, tmax);
+            hit = self.accel.closest_hit(&ray)?;
+            if !self.inside_only(&hit) || ray.dir.dot(hit.ng) > 0.0 {
+                return Some(hit);
+            }
+        }
+        None
+    }
+
+    /// Whether the hit shape shows only its inside (NFF's negative radii).
+    #[inline]
+    fn inside_only(&self, hit: &Hit) -> bool {
+        match &self.object(hit).shape {
+            Shape::Sphere(sphere) => sphere.radius < 0.0,
+            Shape::Cone(cone) => cone.inside,
+            Shape::Mesh(_) => false,
+        }
     }
 
     fn object(&self, hit: &Hit) -> &'s Object {
@@ -455,7 +503,8 @@ impl<'s> Tracer<'s> {
             }
         };
         let ray = Ray::new(origin, sample.to_light, 0.0, tmax(origin));
-        if !(self.any_transparent && self.scene.lighting.transparent_shadows) {
+        let filtered = self.any_transparent && self.scene.lighting.transparent_shadows;
+        if !filtered && !self.any_inside_only {
             return if self.accel.occluded(&ray) {
                 Vec3::ZERO
             } else {
@@ -465,10 +514,14 @@ impl<'s> Tracer<'s> {
         let mut filter = Vec3::ONE;
         let mut ray = ray;
         for _ in 0..MAX_SHADOW_CROSSINGS {
-            let Some(hit) = self.accel.closest_hit(&ray) else {
+            let Some(hit) = self.closest_visible(&ray) else {
                 return filter;
             };
-            let kt = self.material(self.object(&hit)).transparency;
+            let kt = if filtered {
+                self.material(self.object(&hit)).transparency
+            } else {
+                Vec3::ZERO
+            };
             filter *= kt;
             if filter.max_element() <= 0.0 {
                 return Vec3::ZERO;
