@@ -389,11 +389,15 @@ fn a_hall_of_mirrors_and_a_camera_inside_glass_stay_bounded_at_depth_50() {
     eprintln!("camera inside glass in a mirror box, depth 50: {stats:?}");
     assert!(stats.reflection <= pixels * 49);
     assert!(stats.refraction <= pixels * 49);
-    // Nothing escapes and nothing is opaque: every path runs to the depth limit.
-    assert_eq!(
-        stats.reflection + stats.refraction,
-        pixels * 49,
-        "{stats:?}"
+    // Nothing is opaque: every path runs to the depth limit unless it leaves the box. Since
+    // triangle hits need t above their own rounding error (pbrt-v4's deltaT), a ray spawned
+    // within rounding distance of a corner where two walls meet can pass the second wall, as
+    // in pbrt: measured 75 of the 150,528 secondary rays (0.05%) on 2026-12-14.
+    let cast = stats.reflection + stats.refraction;
+    assert!(
+        cast * 1000 >= pixels * 49 * 999,
+        "{stats:?}: {cast} of {}",
+        pixels * 49
     );
 }
 
