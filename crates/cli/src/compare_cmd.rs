@@ -272,6 +272,7 @@ fn render_mode(
         samples: scene.image.samples,
         threads: args.threads,
         corners: false,
+        adaptive: None,
     };
     let bar = progress_bar(args.quiet, name);
     let rendered = render(

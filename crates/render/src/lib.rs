@@ -2,6 +2,7 @@
 //!
 //! * [`camera`]: [`CameraRays`], eye rays of the `gluLookAt` + `gluPerspective` pinhole.
 //! * [`sampling`]: where a pixel's samples fall.
+//! * [`adaptive`]: Whitted's adaptive supersampling (corner rays, squares split by contrast).
 //! * [`render()`]: traces every pixel in parallel (rayon) into a [`Framebuffer`], bit-identical
 //!   for any thread count, with progress and cancellation.
 //! * [`framebuffer`]: the colour image plus depth and normal AOVs.
@@ -32,6 +33,7 @@
 
 #![warn(missing_docs)]
 
+pub mod adaptive;
 pub mod camera;
 pub mod compare;
 mod error;

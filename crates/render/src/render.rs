@@ -10,7 +10,7 @@ use crate::sampling::pixel_offsets;
 use crate::{CameraRays, Framebuffer, RenderError};
 
 /// How to run a render.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderOptions {
     /// Samples per pixel, at least 1 (0 is [`RenderError::NoSamples`]); the pattern is
     /// [`pixel_offsets`].
@@ -21,6 +21,11 @@ pub struct RenderOptions {
     /// The SPD's sampling instead of `samples`: eye rays through the (W+1) x (H+1) pixel
     /// corners, each pixel the mean of its four corners (Haines, SPD Readme, rule 1).
     pub corners: bool,
+    /// Whitted's adaptive supersampling instead of `samples` and `corners`: corner rays,
+    /// squares split where their corners' contrast (largest channel difference) exceeds this
+    /// threshold, down to [`DEFAULT_LEVELS`](crate::adaptive::DEFAULT_LEVELS) levels. See
+    /// [`crate::adaptive`].
+    pub adaptive: Option<f32>,
 }
 
 impl Default for RenderOptions {
@@ -29,12 +34,16 @@ impl Default for RenderOptions {
             samples: 1,
             threads: None,
             corners: false,
+            adaptive: None,
         }
     }
 }
 
 /// Renders a `width` x `height` image: each pixel traces its [`RenderOptions::samples`] eye
 /// rays through `camera` with `tracer`.
+///
+/// With [`RenderOptions::adaptive`] set, the image is [`crate::adaptive::render_adaptive`]'s
+/// (its colour, AOV and progress rules apply; `samples` and `corners` are ignored).
 ///
 /// * **Colour** is the mean of the samples' colours (summed in sample order, divided by N).
 /// * **Depth and normal** AOVs come from the FIRST sample of the pattern: the pixel centre for
@@ -58,6 +67,19 @@ pub fn render<F: Fn(u64, u64) + Sync>(
     cancel: &AtomicBool,
     progress: F,
 ) -> Result<(Framebuffer, RayStats), RenderError> {
+    if let Some(threshold) = options.adaptive {
+        return crate::adaptive::render_adaptive(
+            tracer,
+            camera,
+            width,
+            height,
+            threshold,
+            crate::adaptive::DEFAULT_LEVELS,
+            options.threads,
+            cancel,
+            progress,
+        );
+    }
     if options.samples == 0 {
         return Err(RenderError::NoSamples);
     }
