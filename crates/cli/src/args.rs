@@ -52,6 +52,11 @@ pub struct RenderArgs {
     /// Samples per pixel.
     #[arg(long, value_name = "N")]
     pub spp: Option<u32>,
+    /// Whitted's adaptive supersampling: trace the pixel corners and split a square into four
+    /// where its corners differ by more than THRESHOLD (largest channel difference, >= 0),
+    /// down to 3 levels (at most 81 rays per pixel).
+    #[arg(long, value_name = "THRESHOLD", conflicts_with_all = ["spp", "spd"])]
+    pub adaptive: Option<f32>,
     /// Turn shadow rays off.
     #[arg(long)]
     pub no_shadows: bool,

@@ -50,6 +50,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         samples: scene.image.samples,
         threads: args.threads,
         corners: args.spd,
+        adaptive: args.adaptive,
     };
     let bar = progress_bar(args.quiet);
     let render_start = Instant::now();
@@ -133,6 +134,13 @@ fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> 
             return Err(bad_input("--spp must be at least 1"));
         }
         scene.image.samples = spp;
+    }
+    if let Some(t) = args.adaptive {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(bad_input(format!(
+                "--adaptive {t}: the threshold must be a finite number >= 0"
+            )));
+        }
     }
     if args.no_shadows {
         scene.lighting.shadows = false;
