@@ -34,8 +34,9 @@
 //! * **Depth and normal AOVs** come from the pixel's top-left corner, as in the SPD's corner
 //!   sampling (averaging them across a silhouette would invent values no surface has).
 //!
-//! Memory: the corner table is `(W + 1)(H + 1)` samples; each row being refined holds a table of
-//! `(2^levels W + 1)(2^levels + 1)` optional colours, allocated once per row, never per pixel.
+//! Memory: the corner table is `(W + 1)(H + 1)` samples; each rayon task refining rows holds a
+//! table of `(2^levels W + 1)(2^levels + 1)` marked colours, allocated once per task (a handful
+//! per render) and reused from row to row without clearing, never per pixel.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -136,52 +137,57 @@ fn render_into<F: Fn(u64, u64) + Sync>(
         })?;
 
     // Pass 2: refine each pixel row.
-    let cells = 1usize << levels;
-    let strip_width = cells * w + 1;
+    let side = 1usize << levels;
+    let strip_width = side * w + 1;
     let strip_len = strip_width
-        .checked_mul(cells + 1)
+        .checked_mul(side + 1)
         .ok_or(RenderError::TooLarge {
             width: fb.width,
             height: fb.height,
             bytes: u64::MAX,
         })?;
-    // Check once that a strip fits in memory, so the per-row allocations below cannot fail
-    // for want of address space alone.
-    drop(table::<Option<Vec3>>(strip_len, fb)?);
+    // Check once that a strip table fits in memory, so the per-task allocations below cannot
+    // fail for want of address space alone.
+    drop(table::<(u32, Vec3)>(strip_len, fb)?);
     let refined = fb
         .color
         .par_chunks_mut(w)
         .zip(fb.depth.par_chunks_mut(w))
         .zip(fb.normal.par_chunks_mut(w))
         .enumerate()
-        .map(|(y, ((color, depth), normal))| {
-            if cancel.load(Ordering::Relaxed) {
-                return Err(RenderError::Cancelled);
-            }
-            let top = &corners[y * cw..(y + 1) * cw];
-            let bottom = &corners[(y + 1) * cw..(y + 2) * cw];
-            let mut strip = Strip {
-                tracer,
-                camera,
-                y: y as f32,
-                scale: 1.0 / cells as f32,
-                width: strip_width,
-                cells: vec![None; strip_len],
-                threshold,
-                stats: RayStats::default(),
-            };
-            for x in 0..cw {
-                strip.cells[x * cells] = Some(top[x].color);
-                strip.cells[cells * strip_width + x * cells] = Some(bottom[x].color);
-            }
-            for x in 0..w {
-                color[x] = strip.square(x * cells, 0, cells);
-                depth[x] = top[x].depth;
-                normal[x] = top[x].normal;
-            }
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-            Ok(strip.stats)
-        })
+        .map_init(
+            || vec![(0u32, Vec3::ZERO); strip_len],
+            |cells, (y, ((color, depth), normal))| {
+                if cancel.load(Ordering::Relaxed) {
+                    return Err(RenderError::Cancelled);
+                }
+                let top = &corners[y * cw..(y + 1) * cw];
+                let bottom = &corners[(y + 1) * cw..(y + 2) * cw];
+                let stamp = y as u32 + 1;
+                let mut strip = Strip {
+                    tracer,
+                    camera,
+                    y: y as f32,
+                    scale: 1.0 / side as f32,
+                    width: strip_width,
+                    stamp,
+                    cells,
+                    threshold,
+                    stats: RayStats::default(),
+                };
+                for x in 0..cw {
+                    strip.cells[x * side] = (stamp, top[x].color);
+                    strip.cells[side * strip_width + x * side] = (stamp, bottom[x].color);
+                }
+                for x in 0..w {
+                    color[x] = strip.square(x * side, 0, side);
+                    depth[x] = top[x].depth;
+                    normal[x] = top[x].normal;
+                }
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                Ok(strip.stats)
+            },
+        )
         .try_reduce(RayStats::default, |mut a, b| {
             a.add(&b);
             Ok(a)
@@ -200,8 +206,11 @@ struct Strip<'a, 's> {
     scale: f32,
     /// Positions per strip row: `2^levels W + 1`.
     width: usize,
-    /// `(2^levels + 1)` rows of `width` colours; `None` until traced.
-    cells: Vec<Option<Vec3>>,
+    /// This row's mark (`y + 1`): an entry of `cells` holds a colour of this row only when its
+    /// mark equals it, so a worker's table is reused across rows without clearing.
+    stamp: u32,
+    /// `(2^levels + 1)` rows of `width` (mark, colour) entries.
+    cells: &'a mut Vec<(u32, Vec3)>,
     threshold: f32,
     stats: RayStats,
 }
@@ -210,14 +219,15 @@ impl Strip<'_, '_> {
     /// The colour at strip position `(ix, iy)`, tracing it the first time.
     fn at(&mut self, ix: usize, iy: usize) -> Vec3 {
         let slot = iy * self.width + ix;
-        if let Some(c) = self.cells[slot] {
+        let (mark, c) = self.cells[slot];
+        if mark == self.stamp {
             return c;
         }
         let ray = self
             .camera
             .ray(ix as f32 * self.scale, self.y + iy as f32 * self.scale);
         let c = self.tracer.trace_primary(&ray, &mut self.stats).color;
-        self.cells[slot] = Some(c);
+        self.cells[slot] = (self.stamp, c);
         c
     }
 
