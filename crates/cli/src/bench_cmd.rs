@@ -43,6 +43,9 @@ pub struct BenchArgs {
 pub enum Benchmark {
     /// BVH build and traversal throughput: primary, shadow and (optionally) incoherent rays.
     Traversal(TraversalArgs),
+    /// Run time against error: anti-aliasing and ray-tree settings against a converged
+    /// reference (CSV, JSON and an SVG/PNG plot).
+    Error(crate::bench_error::ErrorArgs),
 }
 
 /// `whitted bench traversal`.
@@ -94,6 +97,7 @@ pub struct TraversalArgs {
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     match &args.which {
         Benchmark::Traversal(t) => traversal(t),
+        Benchmark::Error(e) => crate::bench_error::run(e),
     }
 }
 

@@ -3,6 +3,7 @@
 
 mod args;
 mod bench_cmd;
+mod bench_error;
 mod compare_cmd;
 mod failure;
 mod render_cmd;
