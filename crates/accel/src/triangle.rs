@@ -89,7 +89,7 @@ impl Triangle {
             return None;
         }
         let delta = t_error_bound([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w], inv_det);
-        if !(t > delta) {
+        if t <= delta {
             return None;
         }
         Some(TriangleHit {
@@ -251,7 +251,7 @@ fn edge_case_f64(xy: [f32; 6], z: [f32; 3], tmin: f32, tmax: f32) -> Option<Tria
         [u as f32, v as f32, w as f32],
         (1.0 / det) as f32,
     );
-    if !(t > delta) {
+    if t <= delta {
         return None;
     }
     Some(TriangleHit {
