@@ -109,7 +109,7 @@ fn fresnel_matches_the_f64_equations_at_every_angle_and_vanishes_for_p_at_brewst
             );
         }
         // At Brewster's angle tan(theta) = n2 / n1 the p reflectance is 0, so F = rs^2 / 2.
-        let brewster = (n2 / n1 as f64).atan();
+        let brewster = (n2 / n1).atan();
         let ct = ((n1 / n2) * brewster.sin()).asin().cos();
         let rs = (n1 * brewster.cos() - n2 * ct) / (n1 * brewster.cos() + n2 * ct);
         let got = fresnel_dielectric(brewster.cos() as f32, (n1 / n2) as f32) as f64;
