@@ -85,26 +85,32 @@ pub struct RenderArgs {
     pub quiet: bool,
 }
 
-fn parse_size(text: &str) -> Result<(u32, u32), String> {
+/// `WIDTHxHEIGHT`, each side at least 1 and within the scene loader's limits (65535 per side,
+/// 2^26 pixels), for every subcommand's `--size`.
+pub(crate) fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    use whitted_scene::toml_format::{MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE};
     let (w, h) = text
         .split_once(['x', 'X'])
         .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {text:?}"))?;
-    let dim = |s: &str| {
-        s.trim()
-            .parse::<u32>()
-            .map_err(|_| format!("{s:?} is not a whole number"))
-            .and_then(|v| {
-                if v == 0 {
-                    Err("sizes must be at least 1".to_string())
-                } else {
-                    Ok(v)
-                }
-            })
+    let dim = |s: &str| match s.trim().parse::<u32>() {
+        Ok(0) => Err("sizes must be at least 1".to_string()),
+        Ok(v) => Ok(v),
+        Err(_) => Err(format!("{s:?} is not a whole number")),
     };
-    Ok((dim(w)?, dim(h)?))
+    let (w, h) = (dim(w)?, dim(h)?);
+    if i64::from(w) > MAX_IMAGE_SIDE
+        || i64::from(h) > MAX_IMAGE_SIDE
+        || i64::from(w) * i64::from(h) > MAX_IMAGE_PIXELS
+    {
+        return Err(format!(
+            "{w}x{h}: image too large (at most {MAX_IMAGE_SIDE} per side and 2^26 pixels)"
+        ));
+    }
+    Ok((w, h))
 }
 
-fn parse_vec3(text: &str) -> Result<[f32; 3], String> {
+/// `X,Y,Z`: three finite numbers.
+pub(crate) fn parse_vec3(text: &str) -> Result<[f32; 3], String> {
     let parts: Vec<&str> = text.split(',').collect();
     if parts.len() != 3 {
         return Err(format!("expected three numbers X,Y,Z, got {text:?}"));

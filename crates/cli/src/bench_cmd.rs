@@ -15,6 +15,7 @@
 //!
 //! Every timed pass runs `--repeat` times; the median is reported.
 
+use crate::args::{parse_size, parse_vec3};
 use crate::failure::{bad_input, Classify, Failure};
 use clap::{Args, Subcommand};
 use glam::Vec3;
@@ -559,35 +560,4 @@ fn print_text(r: &Report) {
             if e.counts_agree { "agree" } else { "DIFFER" }
         );
     }
-}
-
-fn parse_size(text: &str) -> Result<(u32, u32), String> {
-    let (w, h) = text
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {text:?}"))?;
-    let dim = |s: &str| match s.trim().parse::<u32>() {
-        Ok(0) => Err("sizes must be at least 1".to_string()),
-        Ok(v) => Ok(v),
-        Err(_) => Err(format!("{s:?} is not a whole number")),
-    };
-    Ok((dim(w)?, dim(h)?))
-}
-
-fn parse_vec3(text: &str) -> Result<[f32; 3], String> {
-    let parts: Vec<&str> = text.split(',').collect();
-    if parts.len() != 3 {
-        return Err(format!("expected three numbers X,Y,Z, got {text:?}"));
-    }
-    let mut out = [0.0; 3];
-    for (slot, part) in out.iter_mut().zip(parts) {
-        let value: f32 = part
-            .trim()
-            .parse()
-            .map_err(|_| format!("{part:?} is not a number"))?;
-        if !value.is_finite() {
-            return Err(format!("{part:?} is not finite"));
-        }
-        *slot = value;
-    }
-    Ok(out)
 }

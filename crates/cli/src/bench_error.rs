@@ -31,6 +31,7 @@
 //!    sampling's, and its time over 16 spp's (the issue asks for at most 0.40). Printed and
 //!    stored in the JSON as `target`.
 
+use crate::args::parse_size;
 use crate::failure::{bad_input, Classify, Failure};
 use clap::Args;
 use glam::Vec3;
@@ -965,15 +966,4 @@ fn date_utc() -> String {
         rem / 3600,
         rem % 3600 / 60
     )
-}
-
-fn parse_size(text: &str) -> Result<(u32, u32), String> {
-    let (w, h) = text
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {text:?}"))?;
-    let dim = |s: &str| match s.trim().parse::<u32>() {
-        Ok(v) if v > 0 => Ok(v),
-        _ => Err(format!("{s:?} is not a whole number >= 1")),
-    };
-    Ok((dim(w)?, dim(h)?))
 }

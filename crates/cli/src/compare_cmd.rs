@@ -11,6 +11,7 @@
 //! the difference heatmap side by side over a caption band (see `whitted_render::compare`), and
 //! prints the metrics on stdout, as text or, with `--json`, as one JSON object.
 
+use crate::args::parse_size;
 use crate::failure::{bad_input, Classify, Failure};
 use clap::Args;
 use glam::Vec3;
@@ -308,28 +309,6 @@ fn render_mode(
         .map(|c| Vec3::new(encode(c.x), encode(c.y), encode(c.z)))
         .collect())
 }
-
-/// WIDTHxHEIGHT, each side 1 to 65535 and at most 2^26 pixels (the scene loader's limits).
-fn parse_size(text: &str) -> Result<(u32, u32), String> {
-    const MAX_SIDE: u32 = 65535;
-    const MAX_PIXELS: u64 = 1 << 26;
-    let (w, h) = text
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {text:?}"))?;
-    let dim = |s: &str| match s.trim().parse::<u32>() {
-        Ok(0) => Err("sizes must be at least 1".to_string()),
-        Ok(v) => Ok(v),
-        Err(_) => Err(format!("{s:?} is not a whole number")),
-    };
-    let (w, h) = (dim(w)?, dim(h)?);
-    if w > MAX_SIDE || h > MAX_SIDE || u64::from(w) * u64::from(h) > MAX_PIXELS {
-        return Err(format!(
-            "{w}x{h}: image too large (at most {MAX_SIDE} per side and 2^26 pixels)"
-        ));
-    }
-    Ok((w, h))
-}
-
 fn progress_bar(quiet: bool, name: &str) -> ProgressBar {
     if quiet || !std::io::stderr().is_terminal() {
         return ProgressBar::hidden();

@@ -101,7 +101,6 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
 
 fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> {
     if let Some((w, h)) = args.size {
-        check_image_size(w, h)?;
         scene.image.width = w;
         scene.image.height = h;
     }
@@ -185,19 +184,6 @@ fn apply_spd_rules(scene: &mut Scene, from_nff: bool) {
     scene.lighting.max_depth = 5;
     scene.lighting.adaptive_threshold = 0.0;
 }
-
-/// The same limits the scene loader enforces on `[image]`, for `--size`.
-fn check_image_size(width: u32, height: u32) -> Result<(), Failure> {
-    const MAX_SIDE: u32 = 65535;
-    const MAX_PIXELS: u64 = 1 << 26;
-    if width > MAX_SIDE || height > MAX_SIDE || width as u64 * height as u64 > MAX_PIXELS {
-        return Err(bad_input(format!(
-            "--size {width}x{height}: image too large (at most {MAX_SIDE} per side and 2^26 pixels)"
-        )));
-    }
-    Ok(())
-}
-
 fn parse_aovs(specs: &[String]) -> Result<Vec<(Aov, PathBuf)>, Failure> {
     specs
         .iter()
