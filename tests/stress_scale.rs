@@ -349,9 +349,9 @@ fn grazing_light_on_a_huge_plane_causes_no_acne() {
 
 /// Shadow rays leaving a floor in the plane y = 0 (through the origin): the hit point's error
 /// bound is 0 along y, so the spawned origin sits one float (1.4e-45) above the plane. Before
-/// the triangle test had a conservative lower bound on t (pbrt-v4's `deltaT`), it reported the
-/// floor itself at a tiny positive t when the ray's dominant axis was x or z (1,335 of 1,600
-/// rays).
+/// spawned rays had a conservative lower bound on t (pbrt-v4's `deltaT`), the triangle test
+/// reported the floor itself at a tiny positive t when the ray's dominant axis was x or z
+/// (1,335 of 1,600 rays).
 #[test]
 fn rays_leaving_a_floor_through_the_origin_do_not_hit_it() {
     use whitted_accel::{AccelBuilder, BuildOptions, Ray};
@@ -374,9 +374,9 @@ fn rays_leaving_a_floor_through_the_origin_do_not_hit_it() {
             // Exactly what shade's offset produces for a point of this floor.
             let origin = Vec3::new(x, 0.0f32.next_up(), z);
             let light = Vec3::new(2.5, 5.0, 3.0);
-            let ray = Ray::new(origin, light - origin, 0.0, 1.0);
+            let ray = Ray::spawned(origin, light - origin, 0.0, 1.0);
             let unit = (light - origin).normalize();
-            let ray2 = Ray::new(origin, unit, 0.0, (light - origin).length() * 0.9999);
+            let ray2 = Ray::spawned(origin, unit, 0.0, (light - origin).length() * 0.9999);
             rays += 1;
             if accel.occluded(&ray) {
                 self_hits += 1;

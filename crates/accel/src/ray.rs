@@ -17,6 +17,11 @@ pub struct Ray {
     pub tmin: f32,
     /// Largest accepted hit distance (may be `f32::INFINITY`).
     pub tmax: f32,
+    /// The ray leaves a surface (a shadow, reflection or refraction ray): a triangle hit then
+    /// needs `t` above its own rounding error (pbrt-v4's deltaT), so the ray cannot find the
+    /// surface it leaves, or a face coplanar with it, at a `t` that is only rounding noise.
+    /// Eye rays leave no surface and accept every hit in `[tmin, tmax]`, however close.
+    pub spawned: bool,
 }
 
 impl Ray {
@@ -28,6 +33,16 @@ impl Ray {
             dir: positive_zero(dir),
             tmin,
             tmax,
+            spawned: false,
+        }
+    }
+
+    /// A ray leaving a surface (see [`Ray::spawned`](Ray#structfield.spawned)).
+    #[inline]
+    pub fn spawned(origin: Vec3, dir: Vec3, tmin: f32, tmax: f32) -> Ray {
+        Ray {
+            spawned: true,
+            ..Ray::new(origin, dir, tmin, tmax)
         }
     }
 
@@ -62,6 +77,8 @@ pub(crate) struct PreparedRay {
     pub inv_dir_a: Vec3A,
     /// Per axis: is the direction negative, so the slab is entered through its max plane?
     pub dir_neg_a: BVec3A,
+    /// Reject triangle hits within their own rounding error of t = 0 (see [`Ray::spawned`]).
+    pub spawned: bool,
     pub tmin: f32,
     /// `min(ray.tmax, f32::MAX)`: a finite bound makes slabs "hit at +inf" miss.
     pub tmax: f32,
@@ -125,6 +142,7 @@ impl PreparedRay {
             inv_dir_a: Vec3A::from(inv_dir),
             dir_neg_a: BVec3A::new(dir_neg[0], dir_neg[1], dir_neg[2]),
             tmin: ray.tmin,
+            spawned: ray.spawned,
             tmax,
         })
     }

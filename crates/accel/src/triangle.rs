@@ -72,7 +72,14 @@ impl Triangle {
         let w = bx * ay - by * ax;
         let (az, bz, cz) = (mz.dot(a), mz.dot(b), mz.dot(c));
         if u == 0.0 || v == 0.0 || w == 0.0 {
-            return edge_case_f64([ax, ay, bx, by, cx, cy], [az, bz, cz], ray.tmin, tmax);
+            return edge_case_f64(
+                [ax, ay, bx, by, cx, cy],
+                [az, bz, cz],
+                ray.tmin,
+                tmax,
+                ray.s[2],
+                ray.spawned,
+            );
         }
         if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
             return None;
@@ -88,8 +95,15 @@ impl Triangle {
         if !(t >= ray.tmin && t <= tmax) {
             return None;
         }
-        let delta = t_error_bound([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w], inv_det);
-        if t <= delta {
+        let delta = t_error_bound(
+            [ax, bx, cx],
+            [ay, by, cy],
+            [az, bz, cz],
+            [u, v, w],
+            inv_det,
+            ray.s[2],
+        );
+        if ray.spawned && t <= delta {
             return None;
         }
         Some(TriangleHit {
@@ -107,14 +121,19 @@ const fn gamma(n: u32) -> f32 {
 }
 
 /// pbrt-v4's bound on the rounding error of the computed `t` (PBR 4th ed., 6.8.4), from the
-/// translated and sheared vertex coordinates and the scaled barycentrics.
+/// translated and sheared vertex coordinates and the scaled barycentrics. `sz` = 1 / d[kz]:
+/// the sheared z is in units of t, x and y in units of length, so the z term of the x and y
+/// errors (from `x - sx z` with |sx| <= 1) is taken back to length by |d[kz]| = 1 / |sz|.
+/// (pbrt adds the t-unit z directly, which assumes unit-length directions and rejects real
+/// hits of rays whose direction is much shorter or longer than the geometry.)
 #[inline(always)]
-fn t_error_bound(x: [f32; 3], y: [f32; 3], z: [f32; 3], e: [f32; 3], inv_det: f32) -> f32 {
+fn t_error_bound(x: [f32; 3], y: [f32; 3], z: [f32; 3], e: [f32; 3], inv_det: f32, sz: f32) -> f32 {
     let max3 = |a: [f32; 3]| a[0].abs().max(a[1].abs()).max(a[2].abs());
     let (max_x, max_y, max_z, max_e) = (max3(x), max3(y), max3(z), max3(e));
+    let max_z_length = max_z / sz.abs();
     let delta_z = gamma(3) * max_z;
-    let delta_x = gamma(5) * (max_x + max_z);
-    let delta_y = gamma(5) * (max_y + max_z);
+    let delta_x = gamma(5) * (max_x + max_z_length);
+    let delta_y = gamma(5) * (max_y + max_z_length);
     let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
     3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs()
 }
@@ -201,9 +220,10 @@ impl Triangle4 {
         let max3 = |a: Vec4, b: Vec4, c: Vec4| a.abs().max(b.abs()).max(c.abs());
         let (max_x, max_y, max_z) = (max3(ax, bx, cx), max3(ay, by, cy), max3(az, bz, cz));
         let max_e = max3(u, v, w);
+        let max_z_length = max_z / sz.abs();
         let delta_z = gamma(3) * max_z;
-        let delta_x = gamma(5) * (max_x + max_z);
-        let delta_y = gamma(5) * (max_y + max_z);
+        let delta_x = gamma(5) * (max_x + max_z_length);
+        let delta_y = gamma(5) * (max_y + max_z_length);
         let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
         let delta_t =
             3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs();
@@ -211,7 +231,7 @@ impl Triangle4 {
             & det.cmpne(zero)
             & t.cmpge(Vec4::splat(ray.tmin))
             & t.cmple(Vec4::splat(tmax))
-            & t.cmpgt(delta_t);
+            & (t.cmpgt(delta_t) | glam::BVec4A::splat(!ray.spawned));
         Lanes {
             hit: ok.bitmask() & !edge,
             edge,
@@ -226,7 +246,14 @@ impl Triangle4 {
 /// (the ray passes through, or within rounding of, an edge or a vertex).
 #[cold]
 #[inline(never)]
-fn edge_case_f64(xy: [f32; 6], z: [f32; 3], tmin: f32, tmax: f32) -> Option<TriangleHit> {
+fn edge_case_f64(
+    xy: [f32; 6],
+    z: [f32; 3],
+    tmin: f32,
+    tmax: f32,
+    sz: f32,
+    spawned: bool,
+) -> Option<TriangleHit> {
     let [ax, ay, bx, by, cx, cy] = xy.map(f64::from);
     let [az, bz, cz] = z.map(f64::from);
     let u = cx * by - cy * bx;
@@ -250,8 +277,9 @@ fn edge_case_f64(xy: [f32; 6], z: [f32; 3], tmin: f32, tmax: f32) -> Option<Tria
         z,
         [u as f32, v as f32, w as f32],
         (1.0 / det) as f32,
+        sz,
     );
-    if t <= delta {
+    if spawned && t <= delta {
         return None;
     }
     Some(TriangleHit {

@@ -57,6 +57,7 @@ fn axis_rays_hit_box_and_sphere_at_closed_form_t() {
                     dir: d,
                     tmin: 0.0,
                     tmax: INF,
+                    spawned: false,
                 };
                 let hit = accel
                     .closest_hit(&ray)
@@ -81,6 +82,7 @@ fn axis_rays_hit_box_and_sphere_at_closed_form_t() {
                 dir: d,
                 tmin: 0.0,
                 tmax: INF,
+                spawned: false,
             };
             let hit = accel.closest_hit(&ray).unwrap();
             assert_eq!((hit.t, hit.geom, hit.prim), (5.0, ball, 0));
@@ -96,6 +98,7 @@ fn axis_rays_hit_box_and_sphere_at_closed_form_t() {
                 dir: d,
                 tmin: 0.0,
                 tmax: INF,
+                spawned: false,
             };
             let hit = accel.closest_hit(&ray).unwrap();
             assert!((hit.t - 5.4).abs() < 1e-5, "t={}", hit.t);

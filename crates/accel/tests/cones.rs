@@ -119,6 +119,7 @@ fn frustum_axis_parallel_rays_with_negative_zero() {
             dir: d,
             tmin: 0.0,
             tmax: f32::INFINITY,
+            spawned: false,
         };
         let h = c.closest_hit(&ray).unwrap();
         assert_eq!(h.t, 4.25);
@@ -131,6 +132,7 @@ fn frustum_axis_parallel_rays_with_negative_zero() {
         dir: Vec3::new(-0.0, 1.0, -0.0),
         tmin: 0.0,
         tmax: f32::INFINITY,
+        spawned: false,
     };
     let h = c.closest_hit(&ray).unwrap();
     assert!((h.t - 4.1).abs() < 1e-6, "{}", h.t);
@@ -147,6 +149,7 @@ fn frustum_axis_parallel_rays_with_negative_zero() {
             dir: d,
             tmin: 0.0,
             tmax: f32::INFINITY,
+            spawned: false,
         };
         let h = c.closest_hit(&ray).unwrap();
         assert_eq!(h.t, t, "{ray:?}");

@@ -93,6 +93,7 @@ fn cube_has_no_leaks() {
                     dir: d,
                     tmin: 0.0,
                     tmax: f32::INFINITY,
+                    spawned: false,
                 };
                 match accel.closest_hit(&ray) {
                     Some(h) if h.t == 4.0 => {}

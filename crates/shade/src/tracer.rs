@@ -238,7 +238,7 @@ impl<'s> Tracer<'s> {
             }
             stats.reflection += 1;
             let origin = offset_origin(surface.point, surface.error, geometric);
-            let child = Ray::new(origin, r, 0.0, f32::INFINITY);
+            let child = Ray::spawned(origin, r, 0.0, f32::INFINITY);
             color += kr * self.trace(&child, depth + 1, weight * kr, stats);
         }
         if let Some(mut t) = transmitted {
@@ -250,7 +250,7 @@ impl<'s> Tracer<'s> {
                 }
                 stats.refraction += 1;
                 let origin = offset_origin(surface.point, surface.error, -geometric);
-                let child = Ray::new(origin, t, 0.0, f32::INFINITY);
+                let child = Ray::spawned(origin, t, 0.0, f32::INFINITY);
                 color += kt * self.trace(&child, depth + 1, weight * kt, stats);
             }
         }
@@ -278,7 +278,7 @@ impl<'s> Tracer<'s> {
             } else {
                 f32::INFINITY
             };
-            ray = Ray::new(from, ray.dir, 0.0, tmax);
+            ray = Ray::spawned(from, ray.dir, 0.0, tmax);
             hit = self.accel.closest_hit(&ray)?;
             if !self.inside_only(&hit) || ray.dir.dot(hit.ng) > 0.0 {
                 return Some(hit);
@@ -502,7 +502,7 @@ impl<'s> Tracer<'s> {
                 f32::INFINITY
             }
         };
-        let ray = Ray::new(origin, sample.to_light, 0.0, tmax(origin));
+        let ray = Ray::spawned(origin, sample.to_light, 0.0, tmax(origin));
         let filtered = self.any_transparent && self.scene.lighting.transparent_shadows;
         if !filtered && !self.any_inside_only {
             return if self.accel.occluded(&ray) {
@@ -529,7 +529,7 @@ impl<'s> Tracer<'s> {
             let surface = self.surface(&ray, &hit);
             // Continue from just beyond the surface.
             let from = offset_origin(surface.point, surface.error, -surface.geometric);
-            ray = Ray::new(from, sample.to_light, 0.0, tmax(from));
+            ray = Ray::spawned(from, sample.to_light, 0.0, tmax(from));
         }
         Vec3::ZERO
     }
