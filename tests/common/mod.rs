@@ -5,6 +5,10 @@
 
 use glam::DVec3;
 
+mod icosphere;
+#[allow(unused_imports)]
+pub use icosphere::icosphere;
+
 /// A glLight, in f64.
 #[derive(Clone, Copy, Debug)]
 pub struct RefLight {
