@@ -49,37 +49,12 @@ fn scene(t: Vec3) -> Scene {
         }),
         shiny.clone(),
     );
-    let corners: Vec<Vec3> = (0..8)
-        .map(|i| {
-            Vec3::new(
-                if i & 1 == 0 { -2.5 } else { -1.5 },
-                if i & 2 == 0 { 0.0 } else { 1.0 },
-                if i & 4 == 0 { 0.5 } else { 1.5 },
-            ) + t
-        })
-        .collect();
-    let indices = vec![
-        [0, 2, 3],
-        [0, 3, 1],
-        [4, 5, 7],
-        [4, 7, 6],
-        [0, 1, 5],
-        [0, 5, 4],
-        [2, 6, 7],
-        [2, 7, 3],
-        [0, 4, 6],
-        [0, 6, 2],
-        [1, 3, 7],
-        [1, 7, 5],
-    ];
-    let normals = compute_vertex_normals(&corners, &indices);
     add(
         &mut scene,
-        Shape::Mesh(Mesh {
-            positions: corners,
-            normals,
-            indices,
-        }),
+        Shape::Mesh(box_mesh(
+            Vec3::new(-2.5, 0.0, 0.5) + t,
+            Vec3::new(-1.5, 1.0, 1.5) + t,
+        )),
         shiny,
     );
     scene

@@ -334,3 +334,37 @@ pub fn render_with_stats(
     )
     .expect("render succeeds")
 }
+
+/// A closed box with shared vertices between `min` and `max`, wound outward, with the
+/// angle-weighted vertex normals the loaders compute.
+pub fn box_mesh(min: glam::Vec3, max: glam::Vec3) -> whitted_scene::Mesh {
+    let positions: Vec<glam::Vec3> = (0..8)
+        .map(|i| {
+            glam::Vec3::new(
+                if i & 1 == 0 { min.x } else { max.x },
+                if i & 2 == 0 { min.y } else { max.y },
+                if i & 4 == 0 { min.z } else { max.z },
+            )
+        })
+        .collect();
+    let indices = vec![
+        [0, 2, 3],
+        [0, 3, 1],
+        [4, 5, 7],
+        [4, 7, 6],
+        [0, 1, 5],
+        [0, 5, 4],
+        [2, 6, 7],
+        [2, 7, 3],
+        [0, 4, 6],
+        [0, 6, 2],
+        [1, 3, 7],
+        [1, 7, 5],
+    ];
+    let normals = whitted_scene::compute_vertex_normals(&positions, &indices);
+    whitted_scene::Mesh {
+        positions,
+        normals,
+        indices,
+    }
+}
