@@ -46,14 +46,27 @@ impl SceneError {
 
 impl fmt::Display for SceneError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file.display())?;
+        // Every error is one line: control characters from a user's file (a carriage return
+        // in an `mtllib` name, say) are written escaped, never raw.
+        let one_line = |text: &str| -> String {
+            text.chars()
+                .flat_map(|c| {
+                    if c.is_control() {
+                        c.escape_default().collect::<Vec<_>>()
+                    } else {
+                        vec![c]
+                    }
+                })
+                .collect()
+        };
+        write!(f, "{}", one_line(&self.file.display().to_string()))?;
         if let Some(line) = self.line {
             write!(f, ":{line}")?;
         }
         if let Some(key) = &self.key {
-            write!(f, ": {key}")?;
+            write!(f, ": {}", one_line(key))?;
         }
-        write!(f, ": {}", self.message)
+        write!(f, ": {}", one_line(&self.message))
     }
 }
 
@@ -65,4 +78,23 @@ pub(crate) fn line_of(text: &str, offset: usize) -> usize {
         .filter(|&&b| b == b'\n')
         .count()
         + 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_characters_from_user_files_are_escaped_so_errors_stay_one_line() {
+        // Found by tests/fuzz_loaders.rs: an `mtllib` name with a carriage return in it.
+        let err = SceneError {
+            file: PathBuf::from("dir/a\rb.mtl"),
+            line: Some(3),
+            key: Some("k\n".into()),
+            message: "cannot read\r\nit".into(),
+        };
+        let text = err.to_string();
+        assert_eq!(text, "dir/a\\rb.mtl:3: k\\n: cannot read\\r\\nit");
+        assert_eq!(text.lines().count(), 1);
+    }
 }
