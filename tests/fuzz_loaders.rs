@@ -188,7 +188,19 @@ impl Worker {
 /// A rejection is one non-empty line starting with the name of a file in `dir` (the scene,
 /// OBJ or MTL, or a mesh the scene names).
 fn check_message(message: &str, file: &Path, dir: &Path) -> Result<(), String> {
-    let named = file.display().to_string();
+    // Control characters in a file name are written escaped (`\r`), so the line stays one line.
+    let named: String = file
+        .display()
+        .to_string()
+        .chars()
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect();
     if message.trim().is_empty() || message.contains('\n') || message.contains('\r') {
         return Err(format!("error is not one non-empty line: {message:?}"));
     }
