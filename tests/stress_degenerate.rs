@@ -198,42 +198,7 @@ fn a_closed_mirror_box_reflects_exactly_to_max_depth() {
         ..Material::default()
     };
     let s = 2.0;
-    // Six inward-facing walls.
-    let walls = [
-        (
-            Vec3::new(-s, -s, -s),
-            Vec3::new(0.0, 2.0 * s, 0.0),
-            Vec3::new(2.0 * s, 0.0, 0.0),
-        ),
-        (
-            Vec3::new(-s, -s, s),
-            Vec3::new(2.0 * s, 0.0, 0.0),
-            Vec3::new(0.0, 2.0 * s, 0.0),
-        ),
-        (
-            Vec3::new(-s, -s, -s),
-            Vec3::new(2.0 * s, 0.0, 0.0),
-            Vec3::new(0.0, 0.0, 2.0 * s),
-        ),
-        (
-            Vec3::new(-s, s, -s),
-            Vec3::new(0.0, 0.0, 2.0 * s),
-            Vec3::new(2.0 * s, 0.0, 0.0),
-        ),
-        (
-            Vec3::new(-s, -s, -s),
-            Vec3::new(0.0, 0.0, 2.0 * s),
-            Vec3::new(0.0, 2.0 * s, 0.0),
-        ),
-        (
-            Vec3::new(s, -s, -s),
-            Vec3::new(0.0, 2.0 * s, 0.0),
-            Vec3::new(0.0, 0.0, 2.0 * s),
-        ),
-    ];
-    for (c, a, b) in walls {
-        add(&mut scene, Shape::Mesh(quad(c, a, b)), mirror.clone());
-    }
+    add_mirror_box(&mut scene, s, &mirror);
     add(
         &mut scene,
         Shape::Sphere(Sphere {
@@ -347,42 +312,7 @@ fn a_hall_of_mirrors_and_a_camera_inside_glass_stay_bounded_at_depth_50() {
         glass,
     );
     // The mirror box around it (walls face inward).
-    let s = 3.0;
-    let walls = [
-        (
-            Vec3::new(-s, -s, -s),
-            Vec3::new(0.0, 2.0 * s, 0.0),
-            Vec3::new(2.0 * s, 0.0, 0.0),
-        ),
-        (
-            Vec3::new(-s, -s, s),
-            Vec3::new(2.0 * s, 0.0, 0.0),
-            Vec3::new(0.0, 2.0 * s, 0.0),
-        ),
-        (
-            Vec3::new(-s, -s, -s),
-            Vec3::new(2.0 * s, 0.0, 0.0),
-            Vec3::new(0.0, 0.0, 2.0 * s),
-        ),
-        (
-            Vec3::new(-s, s, -s),
-            Vec3::new(0.0, 0.0, 2.0 * s),
-            Vec3::new(2.0 * s, 0.0, 0.0),
-        ),
-        (
-            Vec3::new(-s, -s, -s),
-            Vec3::new(0.0, 0.0, 2.0 * s),
-            Vec3::new(0.0, 2.0 * s, 0.0),
-        ),
-        (
-            Vec3::new(s, -s, -s),
-            Vec3::new(0.0, 2.0 * s, 0.0),
-            Vec3::new(0.0, 0.0, 2.0 * s),
-        ),
-    ];
-    for (c, a, b) in walls {
-        add(&mut scene, Shape::Mesh(quad(c, a, b)), mirror.clone());
-    }
+    add_mirror_box(&mut scene, 3.0, &mirror);
     let (fb, stats) = render_with_stats(&scene);
     assert_clean("camera inside glass", &fb);
     let pixels = u64::from(w * h);
@@ -487,4 +417,43 @@ fn hostile_but_valid_settings_never_produce_nan() {
         }
     }
     eprintln!("hostile settings: {renders} renders, every value finite and in [0, 1]");
+}
+
+/// Six inward-facing mirror walls around the origin, half-size `s`.
+fn add_mirror_box(scene: &mut Scene, s: f32, mirror: &Material) {
+    let walls = [
+        (
+            Vec3::new(-s, -s, -s),
+            Vec3::new(0.0, 2.0 * s, 0.0),
+            Vec3::new(2.0 * s, 0.0, 0.0),
+        ),
+        (
+            Vec3::new(-s, -s, s),
+            Vec3::new(2.0 * s, 0.0, 0.0),
+            Vec3::new(0.0, 2.0 * s, 0.0),
+        ),
+        (
+            Vec3::new(-s, -s, -s),
+            Vec3::new(2.0 * s, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, 2.0 * s),
+        ),
+        (
+            Vec3::new(-s, s, -s),
+            Vec3::new(0.0, 0.0, 2.0 * s),
+            Vec3::new(2.0 * s, 0.0, 0.0),
+        ),
+        (
+            Vec3::new(-s, -s, -s),
+            Vec3::new(0.0, 0.0, 2.0 * s),
+            Vec3::new(0.0, 2.0 * s, 0.0),
+        ),
+        (
+            Vec3::new(s, -s, -s),
+            Vec3::new(0.0, 2.0 * s, 0.0),
+            Vec3::new(0.0, 0.0, 2.0 * s),
+        ),
+    ];
+    for (c, a, b) in walls {
+        add(scene, Shape::Mesh(quad(c, a, b)), mirror.clone());
+    }
 }
