@@ -18,7 +18,12 @@ fn build(c: &mut Criterion) {
                     builder.add_triangles(&positions, &indices).unwrap();
                     builder
                 },
-                |builder| builder.build(&BuildOptions { preset }),
+                |builder| {
+                    builder.build(&BuildOptions {
+                        preset,
+                        ..Default::default()
+                    })
+                },
                 criterion::BatchSize::LargeInput,
             )
         });

@@ -8,22 +8,21 @@ use crate::{
     ray::PreparedRay,
     sphere::Sphere,
     triangle::{Triangle4, TriangleHit},
-    GeomId, Hit, Ray,
+    GeomId, Hit, Layout, Ray,
 };
 
-/// Cold per-triangle data, only read for the final hit.
+/// Which mesh and which of its triangles a stored triangle is.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct TriangleInfo {
     pub geom: GeomId,
     pub prim: u32,
-    pub ng: Vec3,
 }
 
 /// Statistics of a built [`Accel`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BvhStats {
     /// Nodes (inner and leaves) of the binary tree obvhs built, on which `sah_cost` is
-    /// measured; the traversal uses it collapsed into 4-wide nodes.
+    /// measured; the traversal uses it collapsed into 4- or 8-wide nodes (`layout`).
     pub nodes: usize,
     /// Primitives stored (triangles without the skipped degenerate ones, plus spheres and
     /// cones).
@@ -31,8 +30,10 @@ pub struct BvhStats {
     /// SAH cost with traversal and intersection costs of 1, relative to the root's area:
     /// `sum_inner A(n)/A(root) + sum_leaf prims(n) * A(n)/A(root)`.
     pub sah_cost: f32,
-    /// Heap bytes of the (4-wide) nodes and primitive arrays.
+    /// Heap bytes of the wide nodes and primitive arrays.
     pub bytes: usize,
+    /// The node layout the traversal uses (never [`Layout::Auto`]).
+    pub layout: Layout,
 }
 
 /// The primitive arrays of an [`Accel`], each in leaf order.
@@ -40,10 +41,9 @@ pub struct BvhStats {
 pub(crate) struct Primitives {
     /// Triangles stored (without padding lanes).
     pub triangle_count: usize,
-    /// Packets of four, each triangle leaf in packets of its own.
+    /// Packets of four (with their mesh and triangle ids), each triangle leaf in packets
+    /// of its own.
     pub triangles: Vec<Triangle4>,
-    /// Per packet lane (padding lanes hold a copy of some real entry).
-    pub triangle_info: Vec<TriangleInfo>,
     pub spheres: Vec<Sphere>,
     pub sphere_geom: Vec<GeomId>,
     pub cones: Vec<Cone>,
@@ -56,9 +56,9 @@ pub(crate) struct Primitives {
 #[derive(Clone, Debug)]
 pub struct Accel {
     bvh: Bvh,
+    layout: Layout,
     triangle_count: usize,
     triangles: Vec<Triangle4>,
-    triangle_info: Vec<TriangleInfo>,
     spheres: Vec<Sphere>,
     sphere_geom: Vec<GeomId>,
     cones: Vec<Cone>,
@@ -74,12 +74,12 @@ enum Best {
 }
 
 impl Accel {
-    pub(crate) fn new(bvh: Bvh, p: Primitives) -> Accel {
+    pub(crate) fn new(bvh: Bvh, layout: Layout, p: Primitives) -> Accel {
         Accel {
             bvh,
+            layout,
             triangle_count: p.triangle_count,
             triangles: p.triangles,
-            triangle_info: p.triangle_info,
             spheres: p.spheres,
             sphere_geom: p.sphere_geom,
             cones: p.cones,
@@ -92,7 +92,7 @@ impl Accel {
         let r = PreparedRay::new(ray)?;
         let mut best = Best::None;
         let mut best_t = r.tmax;
-        self.bvh.traverse(&r, |node, tmax| {
+        self.bvh.traverse::<true, _>(&r, |node, tmax| {
             let first = node.index as usize;
             let range = first..first + node.prim_count();
             let kind = node.kind();
@@ -145,14 +145,17 @@ impl Accel {
         match best {
             Best::None => None,
             Best::Triangle(i, u, v) => {
-                let info = &self.triangle_info[i];
+                // The ids sit in the packet just tested (no extra cache miss), and the
+                // normal is recomputed from its vertices exactly as the build checked it.
+                let packet = &self.triangles[i / 4];
+                let lane = i % 4;
                 Some(Hit {
                     t: best_t,
-                    geom: info.geom,
-                    prim: info.prim,
+                    geom: GeomId(packet.geom[lane]),
+                    prim: packet.prim[lane],
                     u,
                     v,
-                    ng: info.ng,
+                    ng: packet.lane(lane).unit_normal().unwrap_or(Vec3::Z),
                 })
             }
             Best::Sphere(i) => Some(Hit {
@@ -183,7 +186,7 @@ impl Accel {
             return false;
         };
         let mut hit = false;
-        self.bvh.traverse(&r, |node, tmax| {
+        self.bvh.traverse::<false, _>(&r, |node, tmax| {
             let first = node.index as usize;
             let range = first..first + node.prim_count();
             let kind = node.kind();
@@ -214,9 +217,10 @@ impl Accel {
             nodes: self.bvh.binary_nodes,
             primitives: self.primitive_count(),
             sah_cost: self.bvh.sah_cost,
+            layout: self.layout,
             bytes: self.bvh.wide.len() * size_of::<crate::bvh::Node4>()
+                + self.bvh.wide8.len() * size_of::<crate::bvh8::Node8>()
                 + self.triangles.len() * size_of::<Triangle4>()
-                + self.triangle_info.len() * size_of::<TriangleInfo>()
                 + self.spheres.len() * (size_of::<Sphere>() + size_of::<GeomId>())
                 + self.cones.len() * (size_of::<Cone>() + size_of::<GeomId>()),
         }
@@ -335,8 +339,13 @@ mod tests {
 
     #[test]
     fn bvh_traversal_equals_linear_scan_for_every_builder() {
-        for preset in BuildPreset::ALL {
-            let a = soup_builder(42, 2000).build(&BuildOptions { preset });
+        let layouts = [Layout::Wide4, Layout::Wide8];
+        for (preset, layout) in BuildPreset::ALL
+            .into_iter()
+            .flat_map(|p| layouts.map(|l| (p, l)))
+        {
+            let a = soup_builder(42, 2000).build(&BuildOptions { preset, layout });
+            assert_eq!(a.stats().layout, layout.resolve());
             assert!(!a.used_fallback());
             assert!(a.depth() <= crate::bvh::MAX_DEPTH);
             check_against_linear(&a, 7);
@@ -369,7 +378,10 @@ mod tests {
             b.add_triangles(&p, &[[0, 1, 2]]).unwrap();
         }
         for preset in BuildPreset::ALL {
-            let a = b.clone().build(&BuildOptions { preset });
+            let a = b.clone().build(&BuildOptions {
+                preset,
+                ..Default::default()
+            });
             eprintln!(
                 "{preset:?}: depth {} fallback {}",
                 a.depth(),

@@ -90,11 +90,72 @@ impl FromStr for BuildPreset {
     }
 }
 
+/// The wide node layout the binary BVH is collapsed into for the traversal.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Layout {
+    /// 8-wide where the CPU has AVX2 (detected at run time), else 4-wide.
+    #[default]
+    Auto,
+    /// Four children per node, tested with one SSE slab test, nearest first.
+    Wide4,
+    /// Eight children per node in octant order, tested with one AVX2 slab test; falls back
+    /// to [`Layout::Wide4`] on CPUs without AVX2.
+    Wide8,
+}
+
+impl Layout {
+    /// Every layout, for benchmarks and command lines.
+    pub const ALL: [Layout; 3] = [Layout::Auto, Layout::Wide4, Layout::Wide8];
+
+    /// The name used on command lines: `auto`, `4` or `8`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Layout::Auto => "auto",
+            Layout::Wide4 => "4",
+            Layout::Wide8 => "8",
+        }
+    }
+
+    /// The layout actually built on this CPU: never [`Layout::Auto`], and
+    /// [`Layout::Wide4`] where AVX2 is missing.
+    pub fn resolve(self) -> Layout {
+        match self {
+            Layout::Wide4 => Layout::Wide4,
+            Layout::Auto | Layout::Wide8 if has_avx2() => Layout::Wide8,
+            Layout::Auto | Layout::Wide8 => Layout::Wide4,
+        }
+    }
+}
+
+impl std::str::FromStr for Layout {
+    type Err = AccelError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Layout::ALL
+            .into_iter()
+            .find(|l| l.name() == s)
+            .ok_or_else(|| AccelError::UnknownLayout { name: s.to_owned() })
+    }
+}
+
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// Options of [`AccelBuilder::build`].
 #[derive(Clone, Copy, Debug, Default)]
 pub struct BuildOptions {
     /// The BVH build preset.
     pub preset: BuildPreset,
+    /// The node layout of the traversal.
+    pub layout: Layout,
 }
 
 /// Collects triangle meshes, spheres and open cones, then builds an [`Accel`].
@@ -175,12 +236,12 @@ impl AccelBuilder {
             let t = Triangle {
                 v: tri.map(|i| positions[i as usize]),
             };
-            if let Some(ng) = t.unit_normal() {
+            // Degenerate triangles can never be hit (and have no normal): not stored.
+            if t.unit_normal().is_some() {
                 self.triangles.push(t);
                 self.triangle_info.push(TriangleInfo {
                     geom,
                     prim: prim as u32,
-                    ng,
                 });
             }
         }
@@ -248,6 +309,7 @@ impl AccelBuilder {
 
     /// Builds the BVH. Zero primitives are fine: every ray misses.
     pub fn build(self, options: &BuildOptions) -> Accel {
+        let layout = options.layout.resolve();
         let to_aabb = |(min, max): (Vec3, Vec3)| Aabb::new(min.into(), max.into());
         let aabbs: Vec<Aabb> = self
             .triangles
@@ -261,6 +323,7 @@ impl AccelBuilder {
             [self.triangles.len(), self.spheres.len()],
             options.preset.params(),
             self.force_fallback,
+            layout == Layout::Wide8,
         );
         fn pick<T: Copy>(order: &[u32], items: &[T]) -> Vec<T> {
             order.iter().map(|&i| items[i as usize]).collect()
@@ -271,21 +334,17 @@ impl AccelBuilder {
         let triangles = lanes
             .chunks_exact(4)
             .map(|packet| {
-                Triangle4::new([0, 1, 2, 3].map(|i| source(&packet[i]).map(|k| self.triangles[k])))
+                Triangle4::new([0, 1, 2, 3].map(|i| {
+                    source(&packet[i]).map(|k| (self.triangles[k], self.triangle_info[k]))
+                }))
             })
-            .collect();
-        // Padding lanes never hit; they get a copy of any real entry.
-        let pad = self.triangle_info.first().copied();
-        let triangle_info = lanes
-            .iter()
-            .filter_map(|lane| source(lane).map(|k| self.triangle_info[k]).or(pad))
             .collect();
         Accel::new(
             built.bvh,
+            layout,
             Primitives {
                 triangle_count: self.triangles.len(),
                 triangles,
-                triangle_info,
                 spheres: pick(sph, &self.spheres),
                 sphere_geom: pick(sph, &self.sphere_geom),
                 cones: pick(cone, &self.cones),

@@ -21,6 +21,7 @@ use obvhs::{
     BvhBuildParams,
 };
 
+use crate::bvh8::{self, Node8};
 use crate::ray::PreparedRay;
 
 /// Entries of the fixed traversal stack. A tree of depth `D` (root = 1) needs at most
@@ -107,8 +108,11 @@ impl Node {
 pub(crate) struct Bvh {
     /// The binary root: bounds of everything; a leaf when the whole tree is one leaf.
     pub root: Option<Node>,
-    /// The 4-wide nodes (empty when the root is a leaf); `wide[0]` is the root.
+    /// The 4-wide nodes (empty when the root is a leaf or the 8-wide layout is used);
+    /// `wide[0]` is the root.
     pub wide: Vec<Node4>,
+    /// The 8-wide nodes (empty unless that layout was chosen, which needs AVX2).
+    pub wide8: Vec<Node8>,
     /// Nodes of the binary tree (inner and leaves) the SAH cost is measured on.
     pub binary_nodes: usize,
     /// Depth of the binary tree (root = 1); the wide tree is never deeper.
@@ -132,6 +136,7 @@ pub(crate) fn build(
     counts: [usize; 2],
     params: BvhBuildParams,
     force_fallback: bool,
+    wide8: bool,
 ) -> Built {
     if aabbs.is_empty() {
         return Built {
@@ -141,13 +146,13 @@ pub(crate) fn build(
     }
     if !force_fallback {
         let bvh2 = build_bvh2(aabbs, params, &mut Duration::default());
-        let built = convert(&bvh2, aabbs, counts);
+        let built = convert(&bvh2, aabbs, counts, wide8);
         if built.bvh.depth <= MAX_DEPTH {
             return built;
         }
     }
     let bvh2 = median_split_bvh2(aabbs);
-    let mut built = convert(&bvh2, aabbs, counts);
+    let mut built = convert(&bvh2, aabbs, counts, wide8);
     built.bvh.used_fallback = true;
     assert!(built.bvh.depth <= MAX_DEPTH, "median split BVH too deep");
     built
@@ -172,7 +177,7 @@ fn union_of(aabbs: &[Aabb], prims: impl Iterator<Item = u32>) -> Aabb {
 
 /// Converts an obvhs `Bvh2` into our node array, splitting mixed leaves and refitting every
 /// box from the primitive bounds (so containment never depends on the builder).
-fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; 2]) -> Built {
+fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; 2], wide8: bool) -> Built {
     let starts = [0, counts[0] as u32, (counts[0] + counts[1]) as u32];
     let kind_of = |p: u32| {
         if p >= starts[CONE as usize] {
@@ -242,7 +247,16 @@ fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; 2]) -> Built {
     Built {
         bvh: Bvh {
             root: nodes.first().copied(),
-            wide: collapse_wide(&nodes),
+            wide: if wide8 {
+                Vec::new()
+            } else {
+                collapse_wide(&nodes)
+            },
+            wide8: if wide8 {
+                bvh8::collapse(&nodes)
+            } else {
+                Vec::new()
+            },
             binary_nodes: nodes.len(),
             depth,
             sah_cost,
@@ -353,6 +367,32 @@ impl Node4 {
     };
 }
 
+/// The children of inner binary node `b` for a wide node of up to `N` children: its two
+/// children, then repeatedly the inner child of largest surface area replaced by its own two
+/// children. Returns the binary node indices and how many there are (2..=N).
+pub(crate) fn open_children<const N: usize>(nodes: &[Node], b: usize) -> ([usize; N], usize) {
+    let first = nodes[b].index as usize;
+    let mut kids = [0; N];
+    kids[0] = first;
+    kids[1] = first + 1;
+    let mut k = 2;
+    while k < N {
+        let widest = (0..k)
+            .filter(|&i| !nodes[kids[i]].is_leaf())
+            .max_by(|&i, &j| {
+                nodes[kids[i]]
+                    .half_area()
+                    .total_cmp(&nodes[kids[j]].half_area())
+            });
+        let Some(i) = widest else { break };
+        let c = nodes[kids[i]].index as usize;
+        kids[i] = c;
+        kids[k] = c + 1;
+        k += 1;
+    }
+    (kids, k)
+}
+
 /// Collapses the binary tree into 4-wide nodes: each wide node takes its binary node's two
 /// children and repeatedly replaces the inner child of largest surface area by its two
 /// children, up to four. Every wide child is at least one binary level below its parent, so
@@ -364,23 +404,7 @@ fn collapse_wide(nodes: &[Node]) -> Vec<Node4> {
     let mut wide = vec![Node4::EMPTY];
     let mut work = vec![(0usize, 0usize)];
     while let Some((b, w)) = work.pop() {
-        let first = nodes[b].index as usize;
-        let mut kids = [first, first + 1, 0, 0];
-        let mut k = 2;
-        while k < 4 {
-            let widest = (0..k)
-                .filter(|&i| !nodes[kids[i]].is_leaf())
-                .max_by(|&i, &j| {
-                    nodes[kids[i]]
-                        .half_area()
-                        .total_cmp(&nodes[kids[j]].half_area())
-                });
-            let Some(i) = widest else { break };
-            let c = nodes[kids[i]].index as usize;
-            kids[i] = c;
-            kids[k] = c + 1;
-            k += 1;
-        }
+        let (kids, k) = open_children::<4>(nodes, b);
         let mut node = Node4::EMPTY;
         for (slot, &kid) in kids[..k].iter().enumerate() {
             let n = &nodes[kid];
@@ -428,6 +452,11 @@ impl Bvh {
         }
         for node in &mut self.wide {
             for slot in 0..4 {
+                pack(&mut node.index[slot], node.meta[slot]);
+            }
+        }
+        for node in &mut self.wide8 {
+            for slot in 0..8 {
                 pack(&mut node.index[slot], node.meta[slot]);
             }
         }
@@ -487,16 +516,21 @@ fn min_ign(x: Vec4, acc: Vec4) -> Vec4 {
 }
 
 impl Bvh {
-    /// Near-child-first stack traversal over the 4-wide nodes. `leaf(leaf, &mut tmax)` tests
+    /// Near-child-first stack traversal over the wide nodes. `leaf(leaf, &mut tmax)` tests
     /// the primitives of a leaf, may lower `tmax`, and returns `true` to stop (any-hit
-    /// queries).
+    /// queries). `SORT`: order hit children by entry distance (closest-hit queries); the
+    /// 8-wide layout otherwise visits them in octant order ([`crate::bvh8`]).
     ///
     /// The node test is [`Node::intersect`]'s conservative slab test on four boxes at once,
     /// with the same operations in the same order per lane (so the same rounding and the same
     /// NaN handling). The planes a ray enters and leaves through are picked once per ray from
     /// the signs of its direction.
     #[inline(always)]
-    pub fn traverse<F: FnMut(LeafRef, &mut f32) -> bool>(&self, ray: &PreparedRay, mut leaf: F) {
+    pub fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> bool>(
+        &self,
+        ray: &PreparedRay,
+        mut leaf: F,
+    ) {
         let Some(root) = &self.root else {
             return;
         };
@@ -512,6 +546,13 @@ impl Bvh {
                 },
                 &mut tmax,
             );
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if !self.wide8.is_empty() {
+            // SAFETY: the 8-wide layout is only built when the CPU has AVX2
+            // (`Layout::resolve`).
+            unsafe { bvh8::traverse::<SORT, F>(&self.wide8, ray, tmax, leaf) };
             return;
         }
         let wide = &self.wide[..];

@@ -73,4 +73,10 @@ pub enum AccelError {
         /// The name that was not recognised.
         name: String,
     },
+    /// A node layout name that is not `auto`, `4` or `8`.
+    #[error("unknown BVH node layout {name:?}; valid layouts are: auto, 4, 8")]
+    UnknownLayout {
+        /// The name that was not recognised.
+        name: String,
+    },
 }

@@ -125,6 +125,7 @@
 mod accel;
 mod builder;
 mod bvh;
+mod bvh8;
 mod cone;
 mod error;
 mod ray;
@@ -135,7 +136,7 @@ mod triangle;
 mod bench;
 
 pub use accel::{Accel, BvhStats};
-pub use builder::{AccelBuilder, BuildOptions, BuildPreset};
+pub use builder::{AccelBuilder, BuildOptions, BuildPreset, Layout};
 pub use error::AccelError;
 pub use ray::Ray;
 

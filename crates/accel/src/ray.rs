@@ -66,11 +66,6 @@ pub(crate) fn positive_zero(v: Vec3) -> Vec3 {
 pub(crate) struct PreparedRay {
     pub origin: Vec3,
     pub dir: Vec3,
-    /// The permutation and shear of Woop et al. as three rows: for `a = v - origin`,
-    /// `shear[0].dot(a) = a[kx] - sx a[kz]`, `shear[1].dot(a) = a[ky] - sy a[kz]`,
-    /// `shear[2].dot(a) = sz a[kz]`. The other entries are exactly 0 and 1, so the dot
-    /// products round exactly like the paper's expressions, identically for every triangle.
-    pub shear: [Vec3A; 3],
     /// The origin, for the slab test.
     pub origin_a: Vec3A,
     /// `1 / dir` per axis; `+inf` for zero components (their sign is normalised to `+0`).
@@ -129,15 +124,6 @@ impl PreparedRay {
             dir,
             k: [kx, ky, kz],
             s: [sx, sy, sz],
-            shear: {
-                let mut rows = [[0.0f32; 3]; 3];
-                rows[0][kx] = 1.0;
-                rows[0][kz] = -sx;
-                rows[1][ky] = 1.0;
-                rows[1][kz] = -sy;
-                rows[2][kz] = sz;
-                rows.map(Vec3A::from)
-            },
             origin_a: origin.into(),
             inv_dir_a: Vec3A::from(inv_dir),
             dir_neg_a: BVec3A::new(dir_neg[0], dir_neg[1], dir_neg[2]),
@@ -169,6 +155,6 @@ mod tests {
         assert!(PreparedRay::new(&Ray::new(o, Vec3::splat(f32::NAN), 0.0, 1.0)).is_none());
         let p = PreparedRay::new(&Ray::new(o, Vec3::new(-0.0, 0.0, -1.0), 0.0, 1.0)).unwrap();
         assert_eq!(p.inv_dir_a.x, f32::INFINITY);
-        assert_eq!(p.shear[2].z, -1.0);
+        assert_eq!((p.k[2], p.s[2]), (2, -1.0));
     }
 }

@@ -18,9 +18,9 @@
 //! coplanar with it, at a `t` that is only rounding noise. The bound is relative to the
 //! triangle's coordinates around the ray origin, so it does not depend on the scene's scale.
 
-use glam::{DVec3, Vec3, Vec3A, Vec4};
+use glam::{DVec3, Vec3, Vec4};
 
-use crate::ray::PreparedRay;
+use crate::{accel::TriangleInfo, ray::PreparedRay};
 
 /// A triangle as the hot loop sees it: only its vertices.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,19 +58,23 @@ impl Triangle {
     /// Intersects the ray with the triangle, accepting `t` in `[ray.tmin, tmax]`.
     #[inline(always)]
     pub fn intersect(&self, ray: &PreparedRay, tmax: f32) -> Option<TriangleHit> {
-        // Translate to the ray origin, permute and shear (rows of `ray.shear`).
-        let [mx, my, mz] = ray.shear;
-        let a = Vec3A::from(self.v[0]) - ray.origin_a;
-        let b = Vec3A::from(self.v[1]) - ray.origin_a;
-        let c = Vec3A::from(self.v[2]) - ray.origin_a;
-        let (ax, ay) = (mx.dot(a), my.dot(a));
-        let (bx, by) = (mx.dot(b), my.dot(b));
-        let (cx, cy) = (mx.dot(c), my.dot(c));
+        // Translate to the ray origin, permute and shear: the operations of
+        // `Triangle4::intersect`, in the same order.
+        let [kx, ky, kz] = ray.k;
+        let [sx, sy, sz] = ray.s;
+        let o = ray.origin;
+        let sheared = |p: Vec3| {
+            let z = p[kz] - o[kz];
+            let (x, y) = (p[kx] - o[kx], p[ky] - o[ky]);
+            (x - sx * z, y - sy * z, sz * z)
+        };
+        let (ax, ay, az) = sheared(self.v[0]);
+        let (bx, by, bz) = sheared(self.v[1]);
+        let (cx, cy, cz) = sheared(self.v[2]);
         // Scaled barycentrics: 2-D edge functions.
         let u = cx * by - cy * bx;
         let v = ax * cy - ay * cx;
         let w = bx * ay - by * ax;
-        let (az, bz, cz) = (mz.dot(a), mz.dot(b), mz.dot(c));
         if u == 0.0 || v == 0.0 || w == 0.0 {
             return edge_case_f64(
                 [ax, ay, bx, by, cx, cy],
@@ -138,12 +142,17 @@ fn t_error_bound(x: [f32; 3], y: [f32; 3], z: [f32; 3], e: [f32; 3], inv_det: f3
     3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs()
 }
 
-/// Four triangles in SoA order (`v[vertex][axis][lane]`), tested against one ray at once.
-/// Unused lanes hold NaN vertices, which never hit.
+/// Four triangles in SoA order (`v[vertex][axis][lane]`), tested against one ray at once,
+/// with each lane's mesh and triangle ids (read only for the final hit, but from the cache
+/// lines the test just loaded). Unused lanes hold NaN vertices, which never hit.
 #[repr(C, align(16))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Triangle4 {
     pub v: [[[f32; 4]; 3]; 3],
+    /// [`crate::GeomId`] of each lane.
+    pub geom: [u32; 4],
+    /// Index of each lane's triangle within its mesh.
+    pub prim: [u32; 4],
 }
 
 /// Per-lane results of [`Triangle4::intersect`].
@@ -159,19 +168,22 @@ pub(crate) struct Lanes {
 }
 
 impl Triangle4 {
-    /// Packs up to four triangles; missing ones become NaN lanes.
-    pub fn new(tris: [Option<Triangle>; 4]) -> Triangle4 {
+    /// Packs up to four triangles with their ids; missing ones become NaN lanes.
+    pub fn new(tris: [Option<(Triangle, TriangleInfo)>; 4]) -> Triangle4 {
         let mut v = [[[f32::NAN; 4]; 3]; 3];
+        let (mut geom, mut prim) = ([0; 4], [0; 4]);
         for (lane, t) in tris.iter().enumerate() {
-            if let Some(t) = t {
+            if let Some((t, info)) = t {
                 for (j, p) in t.v.iter().enumerate() {
                     for axis in 0..3 {
                         v[j][axis][lane] = p[axis];
                     }
                 }
+                geom[lane] = info.geom.0;
+                prim[lane] = info.prim;
             }
         }
-        Triangle4 { v }
+        Triangle4 { v, geom, prim }
     }
 
     /// Lane `lane` as a scalar triangle.
@@ -183,9 +195,9 @@ impl Triangle4 {
     }
 
     /// [`Triangle::intersect`] on four triangles: the same operations in the same order per
-    /// lane (the shear rows' dot products reduce to `a[kx] - sx a[kz]`, `a[ky] - sy a[kz]`
-    /// and `sz a[kz]`, the same single roundings), so every non-edge lane decides and
-    /// computes exactly as the scalar test does; edge lanes are left to the scalar test.
+    /// lane (`a[kx] - sx a[kz]`, `a[ky] - sy a[kz]` and `sz a[kz]` after the translation),
+    /// so every non-edge lane decides and computes exactly as the scalar test does; edge
+    /// lanes are left to the scalar test.
     #[inline(always)]
     pub fn intersect(&self, ray: &PreparedRay, tmax: f32) -> Lanes {
         let [kx, ky, kz] = ray.k;
@@ -213,25 +225,36 @@ impl Triangle4 {
         let any_neg = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
         let any_pos = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
         let det = u + v + w;
+        let inside = !(any_neg & any_pos) & det.cmpne(zero);
+        // Most packets a ray reaches miss: decide that before the division and the bound.
+        if inside.bitmask() & !edge == 0 {
+            return Lanes {
+                hit: 0,
+                edge,
+                t: [0.0; 4],
+                u: [0.0; 4],
+                v: [0.0; 4],
+            };
+        }
         let t_scaled = u * az + v * bz + w * cz;
         let inv_det = Vec4::ONE / det;
         let t = t_scaled * inv_det;
-        // The same bound on t's rounding error as the scalar test, per lane.
-        let max3 = |a: Vec4, b: Vec4, c: Vec4| a.abs().max(b.abs()).max(c.abs());
-        let (max_x, max_y, max_z) = (max3(ax, bx, cx), max3(ay, by, cy), max3(az, bz, cz));
-        let max_e = max3(u, v, w);
-        let max_z_length = max_z / sz.abs();
-        let delta_z = gamma(3) * max_z;
-        let delta_x = gamma(5) * (max_x + max_z_length);
-        let delta_y = gamma(5) * (max_y + max_z_length);
-        let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
-        let delta_t =
-            3.0 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs();
-        let ok = !(any_neg & any_pos)
-            & det.cmpne(zero)
-            & t.cmpge(Vec4::splat(ray.tmin))
-            & t.cmple(Vec4::splat(tmax))
-            & (t.cmpgt(delta_t) | glam::BVec4A::splat(!ray.spawned));
+        let mut ok = inside & t.cmpge(Vec4::splat(ray.tmin)) & t.cmple(Vec4::splat(tmax));
+        if ray.spawned && ok.bitmask() & !edge != 0 {
+            // The same bound on t's rounding error as the scalar test, per lane.
+            let max3 = |a: Vec4, b: Vec4, c: Vec4| a.abs().max(b.abs()).max(c.abs());
+            let (max_x, max_y, max_z) = (max3(ax, bx, cx), max3(ay, by, cy), max3(az, bz, cz));
+            let max_e = max3(u, v, w);
+            let max_z_length = max_z / sz.abs();
+            let delta_z = gamma(3) * max_z;
+            let delta_x = gamma(5) * (max_x + max_z_length);
+            let delta_y = gamma(5) * (max_y + max_z_length);
+            let delta_e = 2.0 * (gamma(2) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+            let delta_t = 3.0
+                * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e)
+                * inv_det.abs();
+            ok &= t.cmpgt(delta_t);
+        }
         Lanes {
             hit: ok.bitmask() & !edge,
             edge,

@@ -4,7 +4,7 @@
 mod common;
 
 use glam::Vec3;
-use whitted_accel::{AccelBuilder, BuildOptions, BuildPreset, GeomId, Ray};
+use whitted_accel::{AccelBuilder, BuildOptions, GeomId, Ray};
 
 const INF: f32 = f32::INFINITY;
 
@@ -26,13 +26,13 @@ fn directions() -> Vec<Vec3> {
 
 #[test]
 fn axis_rays_hit_box_and_sphere_at_closed_form_t() {
-    for preset in BuildPreset::ALL {
+    for (preset, layout) in common::presets_and_layouts() {
         let mut b = AccelBuilder::new();
         let (p, i) = common::box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0));
         let cube = b.add_triangles(&p, &i).unwrap();
         let ball_c = Vec3::new(10.0, 10.0, 10.0);
         let ball = b.add_sphere(ball_c, 2.0).unwrap();
-        let accel = b.build(&BuildOptions { preset });
+        let accel = b.build(&BuildOptions { preset, layout });
         let mut checked = 0;
         for d in directions() {
             // Offsets inside the face, on the face's edges (the ray runs in the plane of a

@@ -6,7 +6,7 @@ mod common;
 
 use common::{ref_cone, ref_sphere, ref_triangle, Rng};
 use glam::Vec3;
-use whitted_accel::{AccelBuilder, BuildOptions, BuildPreset, GeomId, Ray};
+use whitted_accel::{AccelBuilder, BuildOptions, BuildPreset, GeomId, Layout, Ray};
 
 const BAND: f64 = 1e-4;
 const REL_TOL: f64 = 1e-4;
@@ -109,11 +109,13 @@ fn brute_force(
 fn mixed_soup_closest_hit_matches_f64_brute_force_and_occluded_agrees() {
     let mut rng = Rng(4321);
     let s = soup(&mut rng);
-    for preset in [
+    let presets = [
         BuildPreset::FastestBuild,
         BuildPreset::MediumBuild,
         BuildPreset::VerySlowBuild,
-    ] {
+    ];
+    let layouts = [Layout::Wide4, Layout::Wide8];
+    for (preset, layout) in presets.into_iter().flat_map(|p| layouts.map(|l| (p, l))) {
         let mut b = AccelBuilder::new();
         // Interleave the kinds so the geometry ids are not grouped by kind in the builder.
         for t in &s.tris {
@@ -125,7 +127,7 @@ fn mixed_soup_closest_hit_matches_f64_brute_force_and_occluded_agrees() {
         for &(base, r0, apex, r1) in &s.cones {
             b.add_cone(base, r0, apex, r1).unwrap();
         }
-        let accel = b.build(&BuildOptions { preset });
+        let accel = b.build(&BuildOptions { preset, layout });
         assert_eq!(accel.primitive_count(), 1950);
         assert_eq!(accel.stats().primitives, 1950);
         let (mut hits, mut cone_hits, mut misses, mut banded) = (0, 0, 0, 0);

@@ -5,7 +5,7 @@ mod common;
 
 use common::{ref_sphere, ref_triangle, Rng};
 use glam::Vec3;
-use whitted_accel::{AccelBuilder, BuildOptions, BuildPreset, Ray};
+use whitted_accel::{AccelBuilder, BuildOptions, BuildPreset, Layout, Ray};
 
 /// Hits within this barycentric/grazing margin may legitimately go either way in f32.
 const BAND: f64 = 1e-4;
@@ -66,11 +66,13 @@ fn brute_force(s: &Soup, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> (Option<f64>
 fn closest_hit_matches_f64_brute_force_and_occluded_agrees() {
     let mut rng = Rng(1234);
     let s = soup(&mut rng);
-    for preset in [
+    let presets = [
         BuildPreset::FastestBuild,
         BuildPreset::MediumBuild,
         BuildPreset::VerySlowBuild,
-    ] {
+    ];
+    let layouts = [Layout::Wide4, Layout::Wide8];
+    for (preset, layout) in presets.into_iter().flat_map(|p| layouts.map(|l| (p, l))) {
         let mut b = AccelBuilder::new();
         for t in &s.tris {
             b.add_triangles(t, &[[0, 1, 2]]).unwrap();
@@ -78,7 +80,7 @@ fn closest_hit_matches_f64_brute_force_and_occluded_agrees() {
         for &(c, r) in &s.spheres {
             b.add_sphere(c, r).unwrap();
         }
-        let accel = b.build(&BuildOptions { preset });
+        let accel = b.build(&BuildOptions { preset, layout });
         assert_eq!(accel.primitive_count(), 3200);
         let (mut hits, mut misses, mut banded) = (0, 0, 0);
         for i in 0..3000 {

@@ -5,12 +5,20 @@ mod common;
 
 use common::{box_mesh, edges, icosphere, Rng};
 use glam::Vec3;
-use whitted_accel::{Accel, AccelBuilder, BuildOptions, BuildPreset, Ray};
+use whitted_accel::{Accel, AccelBuilder, BuildOptions, BuildPreset, Layout, Ray};
 
-fn build(p: &[Vec3], i: &[[u32; 3]], preset: BuildPreset) -> Accel {
+fn build(p: &[Vec3], i: &[[u32; 3]], preset: BuildPreset, layout: Layout) -> Accel {
     let mut b = AccelBuilder::new();
     b.add_triangles(p, i).unwrap();
-    b.build(&BuildOptions { preset })
+    b.build(&BuildOptions { preset, layout })
+}
+
+/// Two presets, each with both traversal layouts.
+fn configs() -> Vec<(BuildPreset, Layout)> {
+    [BuildPreset::FastestBuild, BuildPreset::MediumBuild]
+        .into_iter()
+        .flat_map(|p| [(p, Layout::Wide4), (p, Layout::Wide8)])
+        .collect()
 }
 
 /// Target points: every vertex, every edge midpoint and 8 random points per edge, each with
@@ -51,8 +59,8 @@ fn icosphere_has_no_leaks() {
     let (p, i) = icosphere(3);
     let mut rng = Rng(99);
     let targets = targets(&p, &i, &mut rng);
-    for preset in [BuildPreset::FastestBuild, BuildPreset::MediumBuild] {
-        let accel = build(&p, &i, preset);
+    for (preset, layout) in configs() {
+        let accel = build(&p, &i, preset, layout);
         let (m_in, n_in) = count_misses(&accel, &targets, |_| Vec3::ZERO);
         let (m_off, n_off) = count_misses(&accel, &targets, |t| t * -0.37);
         // From outside, along the outward direction (the origin sees all adjacent faces).
@@ -70,8 +78,8 @@ fn cube_has_no_leaks() {
     let (p, i) = box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0));
     let mut rng = Rng(5);
     let targets = targets(&p, &i, &mut rng);
-    for preset in [BuildPreset::FastestBuild, BuildPreset::MediumBuild] {
-        let accel = build(&p, &i, preset);
+    for (preset, layout) in configs() {
+        let accel = build(&p, &i, preset, layout);
         let (m_in, _) = count_misses(&accel, &targets, |_| Vec3::ZERO);
         let (m_off, _) = count_misses(&accel, &targets, |t| Vec3::new(0.3, -0.2, 0.1) - t * 0.1);
         // From outside: along the outward direction of the point (the cube is convex and

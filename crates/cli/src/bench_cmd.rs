@@ -24,7 +24,7 @@ use serde::Serialize;
 use std::path::PathBuf;
 use std::str::FromStr;
 use std::time::Instant;
-use whitted_accel::{Accel, AccelBuilder, BuildOptions, BuildPreset, Ray};
+use whitted_accel::{Accel, AccelBuilder, BuildOptions, BuildPreset, Layout, Ray};
 use whitted_render::camera::CameraRays;
 use whitted_scene::{Scene, Shape};
 
@@ -81,6 +81,9 @@ pub struct TraversalArgs {
     /// BVH build preset: fastest, very_fast, fast, medium, slow or very_slow.
     #[arg(long, value_name = "PRESET", default_value = "medium")]
     pub build: String,
+    /// BVH node layout: auto (8-wide with AVX2, else 4-wide), 4 or 8.
+    #[arg(long, value_name = "LAYOUT", default_value = "auto")]
+    pub layout: String,
     /// Also trace incoherent rays: random directions from the primary hits.
     #[arg(long)]
     pub incoherent: bool,
@@ -109,6 +112,8 @@ struct Report {
     machine: String,
     threads: usize,
     preset: &'static str,
+    /// The node layout built (`4` or `8`).
+    layout: &'static str,
     repeats: usize,
     width: u32,
     height: u32,
@@ -156,10 +161,11 @@ struct EmbreeReport {
     primary_mrays: f64,
     shadow_blocked: usize,
     shadow_mrays: f64,
-    /// Ours over Embree's (> 1: we are faster), from the wall-clock medians.
+    /// Ours over Embree's (> 1: we are faster): the median over rounds that time our pass
+    /// and Embree's back to back, in wall-clock seconds.
     primary_ratio: f64,
     shadow_ratio: f64,
-    /// The same from the CPU-time medians (steadier on a loaded machine).
+    /// The same in CPU seconds (steadier on a loaded machine).
     primary_ratio_cpu: f64,
     shadow_ratio_cpu: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -177,6 +183,8 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
             args.build
         ))
     })?;
+    let layout = Layout::from_str(&args.layout)
+        .map_err(|_| bad_input(format!("--layout {:?}: expected auto, 4 or 8", args.layout)))?;
     if args.repeat == 0 {
         return Err(bad_input("--repeat must be at least 1"));
     }
@@ -200,7 +208,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
         let builder = accel_builder(&scene)?;
         drop(accel.take());
         let start = Instant::now();
-        let built = builder.build(&BuildOptions { preset });
+        let built = builder.build(&BuildOptions { preset, layout });
         build_times.push(start.elapsed().as_secs_f64());
         accel = Some(built);
     }
@@ -259,6 +267,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
         machine: machine(),
         threads,
         preset: preset.name(),
+        layout: stats.layout.name(),
         repeats: args.repeat,
         width,
         height,
@@ -295,10 +304,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
             incoherent: incoherent_rays.as_deref(),
         };
         let ours = embree::Ours {
-            primary_s,
-            shadow_s,
-            primary_cpu_s,
-            shadow_cpu_s,
+            accel: &accel,
             primary_hits,
             shadow_blocked,
             incoherent: incoherent
@@ -416,7 +422,7 @@ fn unit(state: &mut u64) -> f32 {
 const CHUNK: usize = 1024;
 
 /// Closest hit of every ray; `out[i]` is the hit distance or NaN.
-fn closest_pass(accel: &Accel, rays: &[Ray], out: &mut [f32]) {
+pub(crate) fn closest_pass(accel: &Accel, rays: &[Ray], out: &mut [f32]) {
     rays.par_chunks(CHUNK)
         .zip(out.par_chunks_mut(CHUNK))
         .for_each(|(rays, out)| {
@@ -426,7 +432,7 @@ fn closest_pass(accel: &Accel, rays: &[Ray], out: &mut [f32]) {
         });
 }
 
-fn occluded_pass(accel: &Accel, rays: &[Ray], out: &mut [bool]) {
+pub(crate) fn occluded_pass(accel: &Accel, rays: &[Ray], out: &mut [bool]) {
     rays.par_chunks(CHUNK)
         .zip(out.par_chunks_mut(CHUNK))
         .for_each(|(rays, out)| {
@@ -471,7 +477,7 @@ fn process_cpu_ns() -> Option<u64> {
     Some(total)
 }
 
-fn median(values: &mut [f64]) -> f64 {
+pub(crate) fn median(values: &mut [f64]) -> f64 {
     values.sort_by(f64::total_cmp);
     let n = values.len();
     if n % 2 == 1 {
@@ -510,8 +516,9 @@ fn print_text(r: &Report) {
         r.scene, r.width, r.height, r.machine, r.threads
     );
     println!(
-        "build ({}): {:.3} ms median of {}, SAH cost {:.2}, {} nodes, {:.1} bytes/primitive, {} primitives ({} triangles)",
+        "build ({}, {}-wide): {:.3} ms median of {}, SAH cost {:.2}, {} nodes, {:.1} bytes/primitive, {} primitives ({} triangles)",
         r.preset,
+        r.layout,
         r.build_s * 1e3,
         r.repeats,
         r.sah_cost,

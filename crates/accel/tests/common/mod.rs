@@ -352,3 +352,14 @@ pub fn ref_cone_gradient(p: DVec3, base: Vec3, r0: f32, apex: Vec3, r1: f32) -> 
     let radial = (q - z * w).normalize() * r;
     (2.0 * radial - 2.0 * r * k * w).normalize()
 }
+
+/// Every build preset with both traversal layouts (the 8-wide one resolves to 4-wide on a CPU
+/// without AVX2), so each query test covers both node tests.
+#[allow(dead_code)]
+pub fn presets_and_layouts() -> Vec<(whitted_accel::BuildPreset, whitted_accel::Layout)> {
+    use whitted_accel::{BuildPreset, Layout};
+    BuildPreset::ALL
+        .into_iter()
+        .flat_map(|p| [(p, Layout::Wide4), (p, Layout::Wide8)])
+        .collect()
+}

@@ -249,19 +249,38 @@ pub(crate) struct RaySets<'a> {
     pub incoherent: Option<&'a [Ray]>,
 }
 
-/// Our medians and counts on those rays.
-pub(crate) struct Ours {
-    pub primary_s: f64,
-    pub shadow_s: f64,
-    pub primary_cpu_s: f64,
-    pub shadow_cpu_s: f64,
+/// Our structure, medians and counts on those rays.
+pub(crate) struct Ours<'a> {
+    pub accel: &'a whitted_accel::Accel,
     pub primary_hits: usize,
     pub shadow_blocked: usize,
     /// Closest and occluded seconds, hits and blocked count of the incoherent rays.
     pub incoherent: Option<(f64, f64, usize, usize)>,
 }
 
-/// Builds the Embree scene and times the same rays on the same pool.
+/// Times `ours` and `embree` alternately, `repeat` rounds after one untimed round of each,
+/// so that a slow spell of a shared machine hits both alike. Returns Embree's median wall
+/// seconds, the median over rounds of (Embree's wall seconds / ours) and of the same ratio
+/// in CPU seconds.
+fn interleaved(repeat: usize, mut ours: impl FnMut(), mut embree: impl FnMut()) -> (f64, f64, f64) {
+    ours();
+    embree();
+    let (mut e_wall, mut wall_ratio, mut cpu_ratio) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..repeat {
+        let (o_w, o_c) = timed_cpu(1, &mut ours);
+        let (e_w, e_c) = timed_cpu(1, &mut embree);
+        e_wall.push(e_w);
+        wall_ratio.push(e_w / o_w);
+        cpu_ratio.push(if o_c > 0.0 { e_c / o_c } else { 0.0 });
+    }
+    (
+        super::median(&mut e_wall),
+        super::median(&mut wall_ratio),
+        super::median(&mut cpu_ratio),
+    )
+}
+
+/// Builds the Embree scene and times the same rays on the same pool, alternating with ours.
 pub(crate) fn compare(
     scene: &Scene,
     pool: &rayon::ThreadPool,
@@ -275,14 +294,20 @@ pub(crate) fn compare(
     let count = |v: &[bool]| v.iter().filter(|&&b| b).count();
 
     let mut hit = vec![false; rays.primary.len()];
-    let (primary_s, primary_cpu_s) = timed_cpu(repeat, || {
-        pool.install(|| device.closest(rays.primary, &mut hit))
-    });
+    let mut our_t = vec![f32::NAN; rays.primary.len()];
+    let (primary_s, primary_ratio, primary_ratio_cpu) = interleaved(
+        repeat,
+        || pool.install(|| super::closest_pass(ours.accel, rays.primary, &mut our_t)),
+        || pool.install(|| device.closest(rays.primary, &mut hit)),
+    );
     let primary_hits = count(&hit);
     let mut blocked = vec![false; rays.shadow.len()];
-    let (shadow_s, shadow_cpu_s) = timed_cpu(repeat, || {
-        pool.install(|| device.occluded(rays.shadow, &mut blocked))
-    });
+    let mut our_b = vec![false; rays.shadow.len()];
+    let (shadow_s, shadow_ratio, shadow_ratio_cpu) = interleaved(
+        repeat,
+        || pool.install(|| super::occluded_pass(ours.accel, rays.shadow, &mut our_b)),
+        || pool.install(|| device.occluded(rays.shadow, &mut blocked)),
+    );
     let shadow_blocked = count(&blocked);
     let mut agree = primary_hits == ours.primary_hits && shadow_blocked == ours.shadow_blocked;
     let mut incoherent = (None, None);
@@ -301,10 +326,10 @@ pub(crate) fn compare(
         primary_mrays: mrays(rays.primary.len(), primary_s),
         shadow_blocked,
         shadow_mrays: mrays(rays.shadow.len(), shadow_s),
-        primary_ratio: primary_s / ours.primary_s,
-        shadow_ratio: shadow_s / ours.shadow_s,
-        primary_ratio_cpu: primary_cpu_s / ours.primary_cpu_s,
-        shadow_ratio_cpu: shadow_cpu_s / ours.shadow_cpu_s,
+        primary_ratio,
+        shadow_ratio,
+        primary_ratio_cpu,
+        shadow_ratio_cpu,
         incoherent_closest_ratio: incoherent.0,
         incoherent_occluded_ratio: incoherent.1,
         counts_agree: agree,

@@ -1,0 +1,356 @@
+//! The 8-wide layout: nodes of eight children tested with one AVX2 slab test, children in
+//! octant order, traversed without sorting for occlusion rays.
+//!
+//! Child slots are assigned per node so that a ray whose direction lies in octant `o` (bit
+//! `a` set when `dir[a] < 0`) visits slot `i ^ o` as its `i`-th child: slot `s` holds the
+//! child nearest for rays of octant `s`, the one whose centre lies furthest against the
+//! octant's diagonal (the slot ordering of Ylitie, Karras and Laine, "Efficient Incoherent
+//! Ray Traversal on GPUs Through Compressed Wide BVHs", HPG 2017, section 3.2, assigned
+//! greedily here instead of by auction). The front-to-back order is then approximate and
+//! free: no distances are sorted. Closest-hit rays still sort the hit children by entry
+//! distance (measured faster on every benchmark scene: a near hit found early culls more).
+//!
+//! The node test is the conservative slab test of [`crate::bvh`] with the exit widening
+//! folded into the per-ray inverse direction of the exit planes: `(p - o) * fl(inv * W)`.
+//! The exit distance then carries four roundings (subtraction, reciprocal, the product with
+//! `W`, the last product) against three for the entry distance, so `W = 1 + 2 gamma(4)`
+//! (`>= (1 + eps)^3 / (1 - eps)^4`) keeps every box whose exact interval is non-empty.
+
+use crate::bvh::{LeafRef, Node, MAX_DEPTH};
+use crate::ray::PreparedRay;
+
+/// An 8-wide node in SoA order (`planes[0..3]` the min x, y, z of the eight children,
+/// `planes[3..6]` the max), children in octant order (see the module doc), with per child
+/// the `index` / `meta` pair of [`Node`]. Unused slots have an empty box
+/// (`min = +inf`, `max = -inf`), which every ray misses. 256 bytes, four cache lines.
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Node8 {
+    pub planes: [[f32; 8]; 6],
+    pub index: [u32; 8],
+    pub meta: [u32; 8],
+}
+
+impl Node8 {
+    const EMPTY: Node8 = Node8 {
+        planes: [
+            [f32::INFINITY; 8],
+            [f32::INFINITY; 8],
+            [f32::INFINITY; 8],
+            [f32::NEG_INFINITY; 8],
+            [f32::NEG_INFINITY; 8],
+            [f32::NEG_INFINITY; 8],
+        ],
+        index: [0; 8],
+        meta: [0; 8],
+    };
+}
+
+/// Exit-distance widening with the factor folded into the inverse direction (module doc).
+const SLAB_WIDEN8: f32 = {
+    let eps = f32::EPSILON * 0.5;
+    1.0 + 2.0 * (4.0 * eps / (1.0 - 4.0 * eps))
+};
+
+/// `PERMUTE[o][m]`: bit `i` is bit `i ^ o` of the hit mask `m`, so the set bits of the
+/// result, lowest first, list the hit slots in the visiting order of octant `o`.
+static PERMUTE: [[u8; 256]; 8] = {
+    let mut table = [[0u8; 256]; 8];
+    let mut o = 0;
+    while o < 8 {
+        let mut m = 0;
+        while m < 256 {
+            let mut out = 0u8;
+            let mut i = 0;
+            while i < 8 {
+                if m & (1 << (i ^ o)) != 0 {
+                    out |= 1 << i;
+                }
+                i += 1;
+            }
+            table[o][m] = out;
+            m += 1;
+        }
+        o += 1;
+    }
+    table
+};
+
+/// Collapses the binary tree into 8-wide nodes, opening the inner child of largest area
+/// until eight children (as the 4-wide collapse does), then placing the children in octant
+/// order. Every wide child is at least one binary level below its parent, so the tree is no
+/// deeper than the binary one.
+pub(crate) fn collapse(nodes: &[Node]) -> Vec<Node8> {
+    if nodes.first().is_none_or(|n| n.is_leaf()) {
+        return Vec::new();
+    }
+    let mut wide = vec![Node8::EMPTY];
+    let mut work = vec![(0usize, 0usize)];
+    while let Some((b, w)) = work.pop() {
+        let (kids, k) = crate::bvh::open_children::<8>(nodes, b);
+        let slots = octant_slots(nodes, &kids[..k]);
+        let mut node = Node8::EMPTY;
+        for (&kid, &slot) in kids[..k].iter().zip(&slots[..k]) {
+            let n = &nodes[kid];
+            for axis in 0..3 {
+                node.planes[axis][slot] = n.min[axis];
+                node.planes[3 + axis][slot] = n.max[axis];
+            }
+            if n.is_leaf() {
+                node.index[slot] = n.index;
+                node.meta[slot] = n.meta;
+            } else {
+                node.index[slot] = wide.len() as u32;
+                wide.push(Node8::EMPTY);
+                work.push((kid, node.index[slot] as usize));
+            }
+        }
+        wide[w] = node;
+    }
+    wide
+}
+
+/// Slot of each child: greedily the cheapest (child, slot) pair first, where placing child
+/// `c` in slot `s` costs `dot(centre(c) - centre(parent), diagonal(s))` and `diagonal(s)`
+/// has component `a` equal to `-1` if bit `a` of `s` is set, else `+1` (the direction
+/// octant `s` points into): slot `s` gets the child nearest for rays of octant `s`.
+fn octant_slots(nodes: &[Node], kids: &[usize]) -> [usize; 8] {
+    let centre = |n: &Node| [0, 1, 2].map(|a| 0.5 * (n.min[a] + n.max[a]));
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for &kid in kids {
+        for a in 0..3 {
+            lo[a] = lo[a].min(nodes[kid].min[a]);
+            hi[a] = hi[a].max(nodes[kid].max[a]);
+        }
+    }
+    let parent = [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]));
+    let mut cost = [[0.0f32; 8]; 8];
+    for (c, &kid) in kids.iter().enumerate() {
+        let p = centre(&nodes[kid]);
+        for (s, cost) in cost[c].iter_mut().enumerate() {
+            *cost = (0..3)
+                .map(|a| {
+                    let sign = if s & (1 << a) != 0 { -1.0 } else { 1.0 };
+                    (p[a] - parent[a]) * sign
+                })
+                .sum();
+        }
+    }
+    let mut slot_of = [usize::MAX; 8];
+    let mut slot_taken = [false; 8];
+    for _ in 0..kids.len() {
+        let mut best: Option<(f32, usize, usize)> = None;
+        for (c, row) in cost.iter().enumerate().take(kids.len()) {
+            if slot_of[c] != usize::MAX {
+                continue;
+            }
+            for (s, &x) in row.iter().enumerate() {
+                if !slot_taken[s] && best.is_none_or(|b| x < b.0) {
+                    best = Some((x, c, s));
+                }
+            }
+        }
+        // A free slot remains for every unplaced child: there are as many slots as children.
+        let Some((_, c, s)) = best else { break };
+        slot_of[c] = s;
+        slot_taken[s] = true;
+    }
+    slot_of
+}
+
+/// Entries of the 8-wide traversal stack: at most seven siblings are pushed per level of a
+/// tree no deeper than [`MAX_DEPTH`].
+const STACK8_SIZE: usize = 7 * MAX_DEPTH;
+
+/// Stack traversal over the 8-wide nodes (the root node `wide[0]`; the binary root's box
+/// has already been tested by the caller). `SORT`: visit hit children nearest first by
+/// entry distance (closest-hit queries); otherwise in octant order (occlusion). `leaf` as
+/// in [`crate::bvh::Bvh::traverse`].
+///
+/// # Safety
+/// The CPU must support AVX2 (checked once when the layout is chosen).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub(crate) unsafe fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> bool>(
+    wide: &[Node8],
+    ray: &PreparedRay,
+    mut tmax: f32,
+    mut leaf: F,
+) {
+    use std::arch::x86_64::*;
+
+    let neg = [
+        ray.dir_neg_a.test(0) as usize,
+        ray.dir_neg_a.test(1) as usize,
+        ray.dir_neg_a.test(2) as usize,
+    ];
+    let octant = neg[0] | (neg[1] << 1) | (neg[2] << 2);
+    let permute = &PERMUTE[octant];
+    let near = [3 * neg[0], 1 + 3 * neg[1], 2 + 3 * neg[2]];
+    let far = [3 - 3 * neg[0], 4 - 3 * neg[1], 5 - 3 * neg[2]];
+    let o = ray.origin_a;
+    let inv = ray.inv_dir_a;
+    let (ox, oy, oz) = (
+        _mm256_set1_ps(o.x),
+        _mm256_set1_ps(o.y),
+        _mm256_set1_ps(o.z),
+    );
+    let (ix, iy, iz) = (
+        _mm256_set1_ps(inv.x),
+        _mm256_set1_ps(inv.y),
+        _mm256_set1_ps(inv.z),
+    );
+    let (wx, wy, wz) = (
+        _mm256_set1_ps(inv.x * SLAB_WIDEN8),
+        _mm256_set1_ps(inv.y * SLAB_WIDEN8),
+        _mm256_set1_ps(inv.z * SLAB_WIDEN8),
+    );
+    let tmin8 = _mm256_set1_ps(ray.tmin);
+    let inf8 = _mm256_set1_ps(f32::INFINITY);
+
+    // Uninitialised: entries `..sp` are always written before they are read.
+    let mut stack = [std::mem::MaybeUninit::<(u32, u32, f32)>::uninit(); STACK8_SIZE];
+    let mut sp = 0usize;
+    let (mut index, mut meta) = (0u32, 0u32);
+    loop {
+        if meta != 0 {
+            if leaf(LeafRef { index, meta }, &mut tmax) {
+                return;
+            }
+        } else {
+            // SAFETY: inner nodes only name nodes of `wide` (built by `collapse`).
+            let n = unsafe { wide.get_unchecked(index as usize) };
+            let p = &n.planes;
+            let plane = |i: usize| _mm256_load_ps(p[i].as_ptr());
+            // `max_ps(x, acc)` / `min_ps(x, acc)` return `acc` when `x` is NaN (the slab of
+            // a ray lying in a box plane is unbounded), as the 4-wide test's folds do.
+            let tnx = _mm256_mul_ps(_mm256_sub_ps(plane(near[0]), ox), ix);
+            let tny = _mm256_mul_ps(_mm256_sub_ps(plane(near[1]), oy), iy);
+            let tnz = _mm256_mul_ps(_mm256_sub_ps(plane(near[2]), oz), iz);
+            let tfx = _mm256_mul_ps(_mm256_sub_ps(plane(far[0]), ox), wx);
+            let tfy = _mm256_mul_ps(_mm256_sub_ps(plane(far[1]), oy), wy);
+            let tfz = _mm256_mul_ps(_mm256_sub_ps(plane(far[2]), oz), wz);
+            let t_near = _mm256_max_ps(tnx, _mm256_max_ps(tny, _mm256_max_ps(tnz, tmin8)));
+            let t_far = _mm256_min_ps(tfx, _mm256_min_ps(tfy, _mm256_min_ps(tfz, inf8)));
+            let t_far = _mm256_min_ps(_mm256_set1_ps(tmax), t_far);
+            let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t_near, t_far)) as usize;
+            // Hit slots in octant order: bit i is slot `i ^ octant`.
+            let mut order = permute[hit] as u32;
+            if order != 0 {
+                let first = order.trailing_zeros() as usize ^ octant;
+                order &= order - 1;
+                if order == 0 {
+                    index = n.index[first];
+                    meta = n.meta[first];
+                    continue;
+                }
+                let mut tn = [0.0f32; 8];
+                _mm256_storeu_ps(tn.as_mut_ptr(), t_near);
+                if SORT {
+                    // Insertion into `ids[..k]` by decreasing entry distance; ties keep
+                    // octant order.
+                    let mut ids = [first; 8];
+                    let mut k = 1;
+                    while order != 0 {
+                        let i = order.trailing_zeros() as usize ^ octant;
+                        order &= order - 1;
+                        let mut j = k;
+                        while j > 0 && tn[ids[j - 1]] < tn[i] {
+                            ids[j] = ids[j - 1];
+                            j -= 1;
+                        }
+                        ids[j] = i;
+                        k += 1;
+                    }
+                    for &i in &ids[..k - 1] {
+                        stack[sp].write((n.index[i], n.meta[i], tn[i]));
+                        sp += 1;
+                    }
+                    let i = ids[k - 1];
+                    index = n.index[i];
+                    meta = n.meta[i];
+                } else {
+                    // Push the later slots last-first, so they pop in octant order.
+                    while order != 0 {
+                        let bit = 31 - order.leading_zeros();
+                        order &= !(1 << bit);
+                        let i = bit as usize ^ octant;
+                        stack[sp].write((n.index[i], n.meta[i], tn[i]));
+                        sp += 1;
+                    }
+                    index = n.index[first];
+                    meta = n.meta[first];
+                }
+                continue;
+            }
+        }
+        // Pop the next subtree still in reach.
+        loop {
+            if sp == 0 {
+                return;
+            }
+            sp -= 1;
+            // SAFETY: `stack[sp]` was written by the push that raised `sp` above it.
+            let (i, m, t) = unsafe { stack[sp].assume_init() };
+            if t <= tmax {
+                index = i;
+                meta = m;
+                break;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permute_lists_slots_in_octant_order() {
+        for (o, row) in PERMUTE.iter().enumerate() {
+            for (m, &permuted) in row.iter().enumerate() {
+                let mut bits = permuted as u32;
+                let mut slots = Vec::new();
+                while bits != 0 {
+                    slots.push(bits.trailing_zeros() as usize ^ o);
+                    bits &= bits - 1;
+                }
+                let expected: Vec<usize> = (0..8)
+                    .map(|i| i ^ o)
+                    .filter(|&s| m & (1 << s) != 0)
+                    .collect();
+                assert_eq!(slots, expected);
+            }
+        }
+    }
+
+    #[test]
+    fn widening_covers_four_roundings_against_three() {
+        let eps = f64::from(f32::EPSILON) * 0.5;
+        let need = (1.0 + eps).powi(3) / (1.0 - eps).powi(4);
+        assert!(f64::from(SLAB_WIDEN8) >= need, "{SLAB_WIDEN8} < {need}");
+    }
+
+    #[test]
+    fn octant_slots_put_the_nearest_child_first() {
+        // Eight unit boxes at the corners of a cube: for each octant, the child in slot `o`
+        // is the corner a ray of that octant enters first.
+        let mut nodes = Vec::new();
+        for c in 0..8 {
+            let p = [0, 1, 2].map(|a| if c & (1 << a) != 0 { 2.0 } else { 0.0 });
+            nodes.push(Node {
+                min: p,
+                meta: 1,
+                max: p.map(|x| x + 1.0),
+                index: c,
+            });
+        }
+        let kids: Vec<usize> = (0..8).collect();
+        let slots = octant_slots(&nodes, &kids);
+        for (kid, &slot) in slots.iter().enumerate() {
+            // Octant `slot` has negative components where its bits are set: its nearest
+            // corner is the one with the high coordinate there, i.e. index `slot`.
+            assert_eq!(kid, slot, "{slots:?}");
+        }
+    }
+}
