@@ -68,6 +68,9 @@ impl BuildPreset {
             BuildPreset::VerySlowBuild => BvhBuildParams::very_slow_build(),
         };
         p.pre_split = false;
+        // Leaves are chosen by our collapse (`crate::collapse`), which counts triangles in
+        // packets of four: obvhs builds down to single primitives.
+        p.max_prims_per_leaf = 1;
         p
     }
 }

@@ -22,6 +22,7 @@ use obvhs::{
 };
 
 use crate::bvh8::{self, Node8};
+use crate::collapse::Plan;
 use crate::ray::PreparedRay;
 
 /// Entries of the fixed traversal stack. A tree of depth `D` (root = 1) needs at most
@@ -32,7 +33,7 @@ pub(crate) const MAX_DEPTH: usize = STACK_SIZE;
 /// Largest leaf of the median-split fallback.
 const FALLBACK_LEAF_SIZE: usize = 4;
 /// Bit position of the primitive kind in a leaf's `meta`.
-const KIND_SHIFT: u32 = 30;
+pub(crate) const KIND_SHIFT: u32 = 30;
 const COUNT_MASK: u32 = (1 << KIND_SHIFT) - 1;
 /// Kinds of primitives, as stored in a leaf's `meta` (and indices of [`Built::order`]).
 pub(crate) const TRIANGLE: u32 = 0;
@@ -69,7 +70,7 @@ impl Node {
     pub fn prim_count(&self) -> usize {
         (self.meta & COUNT_MASK) as usize
     }
-    fn half_area(&self) -> f32 {
+    pub(crate) fn half_area(&self) -> f32 {
         let e = [
             self.max[0] - self.min[0],
             self.max[1] - self.min[1],
@@ -367,58 +368,32 @@ impl Node4 {
     };
 }
 
-/// The children of inner binary node `b` for a wide node of up to `N` children: its two
-/// children, then repeatedly the inner child of largest surface area replaced by its own two
-/// children. Returns the binary node indices and how many there are (2..=N).
-pub(crate) fn open_children<const N: usize>(nodes: &[Node], b: usize) -> ([usize; N], usize) {
-    let first = nodes[b].index as usize;
-    let mut kids = [0; N];
-    kids[0] = first;
-    kids[1] = first + 1;
-    let mut k = 2;
-    while k < N {
-        let widest = (0..k)
-            .filter(|&i| !nodes[kids[i]].is_leaf())
-            .max_by(|&i, &j| {
-                nodes[kids[i]]
-                    .half_area()
-                    .total_cmp(&nodes[kids[j]].half_area())
-            });
-        let Some(i) = widest else { break };
-        let c = nodes[kids[i]].index as usize;
-        kids[i] = c;
-        kids[k] = c + 1;
-        k += 1;
-    }
-    (kids, k)
-}
-
-/// Collapses the binary tree into 4-wide nodes: each wide node takes its binary node's two
-/// children and repeatedly replaces the inner child of largest surface area by its two
-/// children, up to four. Every wide child is at least one binary level below its parent, so
+/// Collapses the binary tree into 4-wide nodes chosen by the SAH programme of
+/// [`crate::collapse`]. Every wide child is at least one binary level below its parent, so
 /// the wide tree is no deeper than the binary one.
 fn collapse_wide(nodes: &[Node]) -> Vec<Node4> {
     if nodes.first().is_none_or(|n| n.is_leaf()) {
         return Vec::new();
     }
+    let plan = Plan::<4>::new(nodes);
     let mut wide = vec![Node4::EMPTY];
     let mut work = vec![(0usize, 0usize)];
     while let Some((b, w)) = work.pop() {
-        let (kids, k) = open_children::<4>(nodes, b);
+        let (kids, k) = plan.children(nodes, b);
         let mut node = Node4::EMPTY;
-        for (slot, &kid) in kids[..k].iter().enumerate() {
-            let n = &nodes[kid];
+        for (slot, kid) in kids[..k].iter().enumerate() {
+            let n = &nodes[kid.node];
             for axis in 0..3 {
                 node.planes[axis][slot] = n.min[axis];
                 node.planes[3 + axis][slot] = n.max[axis];
             }
-            if n.is_leaf() {
-                node.index[slot] = n.index;
-                node.meta[slot] = n.meta;
+            if let Some((index, meta)) = kid.leaf {
+                node.index[slot] = index;
+                node.meta[slot] = meta;
             } else {
                 node.index[slot] = wide.len() as u32;
                 wide.push(Node4::EMPTY);
-                work.push((kid, node.index[slot] as usize));
+                work.push((kid.node, node.index[slot] as usize));
             }
         }
         wide[w] = node;

@@ -17,6 +17,7 @@
 //! (`>= (1 + eps)^3 / (1 - eps)^4`) keeps every box whose exact interval is non-empty.
 
 use crate::bvh::{LeafRef, Node, MAX_DEPTH};
+use crate::collapse::Plan;
 use crate::ray::PreparedRay;
 
 /// An 8-wide node in SoA order (`planes[0..3]` the min x, y, z of the eight children,
@@ -76,33 +77,34 @@ static PERMUTE: [[u8; 256]; 8] = {
     table
 };
 
-/// Collapses the binary tree into 8-wide nodes, opening the inner child of largest area
-/// until eight children (as the 4-wide collapse does), then placing the children in octant
-/// order. Every wide child is at least one binary level below its parent, so the tree is no
+/// Collapses the binary tree into 8-wide nodes chosen by the SAH programme of
+/// [`crate::collapse`], then places each node's children in octant order. Every wide child is at least one binary level below its parent, so the tree is no
 /// deeper than the binary one.
 pub(crate) fn collapse(nodes: &[Node]) -> Vec<Node8> {
     if nodes.first().is_none_or(|n| n.is_leaf()) {
         return Vec::new();
     }
+    let plan = Plan::<8>::new(nodes);
     let mut wide = vec![Node8::EMPTY];
     let mut work = vec![(0usize, 0usize)];
     while let Some((b, w)) = work.pop() {
-        let (kids, k) = crate::bvh::open_children::<8>(nodes, b);
-        let slots = octant_slots(nodes, &kids[..k]);
+        let (kids, k) = plan.children(nodes, b);
+        let ids: Vec<usize> = kids[..k].iter().map(|c| c.node).collect();
+        let slots = octant_slots(nodes, &ids);
         let mut node = Node8::EMPTY;
-        for (&kid, &slot) in kids[..k].iter().zip(&slots[..k]) {
-            let n = &nodes[kid];
+        for (kid, &slot) in kids[..k].iter().zip(&slots[..k]) {
+            let n = &nodes[kid.node];
             for axis in 0..3 {
                 node.planes[axis][slot] = n.min[axis];
                 node.planes[3 + axis][slot] = n.max[axis];
             }
-            if n.is_leaf() {
-                node.index[slot] = n.index;
-                node.meta[slot] = n.meta;
+            if let Some((index, meta)) = kid.leaf {
+                node.index[slot] = index;
+                node.meta[slot] = meta;
             } else {
                 node.index[slot] = wide.len() as u32;
                 wide.push(Node8::EMPTY);
-                work.push((kid, node.index[slot] as usize));
+                work.push((kid.node, node.index[slot] as usize));
             }
         }
         wide[w] = node;
@@ -263,6 +265,7 @@ pub(crate) unsafe fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> b
                         k += 1;
                     }
                     for &i in &ids[..k - 1] {
+                        prefetch(wide, n.index[i], n.meta[i]);
                         stack[sp].write((n.index[i], n.meta[i], tn[i]));
                         sp += 1;
                     }
@@ -275,6 +278,7 @@ pub(crate) unsafe fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> b
                         let bit = 31 - order.leading_zeros();
                         order &= !(1 << bit);
                         let i = bit as usize ^ octant;
+                        prefetch(wide, n.index[i], n.meta[i]);
                         stack[sp].write((n.index[i], n.meta[i], tn[i]));
                         sp += 1;
                     }
@@ -297,6 +301,24 @@ pub(crate) unsafe fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> b
                 meta = m;
                 break;
             }
+        }
+    }
+}
+
+/// Starts loading the box planes of a pushed inner node, which a later pop will test: on
+/// meshes larger than the caches the pop otherwise waits for memory.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn prefetch(wide: &[Node8], index: u32, meta: u32) {
+    use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+    if meta == 0 {
+        let p = wide.as_ptr().wrapping_add(index as usize) as *const i8;
+        // SAFETY: prefetching has no effect on memory; `wrapping_add` keeps the pointer
+        // arithmetic defined even for an index out of range (it never is).
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p);
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(128));
         }
     }
 }

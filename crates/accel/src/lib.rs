@@ -126,6 +126,7 @@ mod accel;
 mod builder;
 mod bvh;
 mod bvh8;
+mod collapse;
 mod cone;
 mod error;
 mod ray;

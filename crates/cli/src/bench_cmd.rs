@@ -84,6 +84,11 @@ pub struct TraversalArgs {
     /// BVH node layout: auto (8-wide with AVX2, else 4-wide), 4 or 8.
     #[arg(long, value_name = "LAYOUT", default_value = "auto")]
     pub layout: String,
+    /// Also time a diffuse-only, shadowless render of the same view (every material's
+    /// specular, reflection, transmission, emission and ambient set to zero, shadows off)
+    /// through the full renderer, against the bare primary-ray pass.
+    #[arg(long)]
+    pub shade: bool,
     /// Also trace incoherent rays: random directions from the primary hits.
     #[arg(long)]
     pub incoherent: bool,
@@ -95,6 +100,10 @@ pub struct TraversalArgs {
     #[cfg(feature = "embree")]
     #[arg(long)]
     pub embree: bool,
+    /// With --embree: build the Embree scene with RTC_SCENE_FLAG_ROBUST (watertight mode).
+    #[cfg(feature = "embree")]
+    #[arg(long, requires = "embree")]
+    pub embree_robust: bool,
 }
 
 /// Runs `whitted bench`.
@@ -119,10 +128,20 @@ struct Report {
     height: u32,
     triangles: usize,
     primitives: usize,
+    /// Seconds to read and convert the scene file.
+    load_s: f64,
     build_s: f64,
+    /// Primitives built per second over `build_s`, in millions.
+    build_mprims_per_s: f64,
     sah_cost: f32,
     nodes: usize,
+    /// Bytes of the finished structure (nodes and primitive packets) per primitive.
     bytes_per_triangle: f64,
+    /// The process's peak resident memory (Linux `VmHWM`) once loaded and built: the scene,
+    /// the builder's copies and obvhs's working memory included. 0 where unavailable.
+    peak_rss_bytes: u64,
+    /// `peak_rss_bytes` per primitive.
+    peak_bytes_per_triangle: f64,
     primary_rays: usize,
     primary_hits: usize,
     primary_s: f64,
@@ -141,6 +160,21 @@ struct Report {
     incoherent: Option<IncoherentReport>,
     #[serde(skip_serializing_if = "Option::is_none")]
     embree: Option<EmbreeReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    shade: Option<ShadeReport>,
+}
+
+/// The diffuse-only, shadowless render of the same view against the bare primary pass.
+#[derive(Debug, Serialize)]
+struct ShadeReport {
+    /// Median wall seconds of the render (camera rays, shading, framebuffer).
+    render_s: f64,
+    /// Median over rounds of render seconds / bare primary-pass seconds, timed back to back.
+    render_over_primary: f64,
+    /// Ray counts of the render: shadow and secondary rays must be 0.
+    eye_rays: u64,
+    shadow_rays: u64,
+    secondary_rays: u64,
 }
 
 #[derive(Debug, Serialize)]
@@ -156,6 +190,8 @@ struct IncoherentReport {
 #[derive(Debug, Serialize)]
 #[cfg_attr(not(feature = "embree"), allow(dead_code))]
 struct EmbreeReport {
+    /// Whether Embree ran in its robust (watertight) mode.
+    robust: bool,
     build_s: f64,
     primary_hits: usize,
     primary_mrays: f64,
@@ -191,7 +227,9 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
     if args.threads == Some(0) {
         return Err(bad_input("--threads must be at least 1"));
     }
+    let load_start = Instant::now();
     let mut scene = whitted_scene::load(&args.scene).bad_input()?;
+    let load_s = load_start.elapsed().as_secs_f64();
     apply_camera(&mut scene, args)?;
     let light = Vec3::from(args.light);
     let mut pool = rayon::ThreadPoolBuilder::new();
@@ -214,6 +252,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
     }
     let accel = accel.expect("at least one build");
     let build_s = median(&mut build_times);
+    let peak_rss = peak_rss_bytes().unwrap_or(0);
     let stats = accel.stats();
     let triangles: usize = scene
         .objects
@@ -276,6 +315,10 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
         build_s,
         sah_cost: stats.sah_cost,
         nodes: stats.nodes,
+        load_s,
+        build_mprims_per_s: mrays(stats.primitives, build_s),
+        peak_rss_bytes: peak_rss,
+        peak_bytes_per_triangle: peak_rss as f64 / stats.primitives.max(1) as f64,
         bytes_per_triangle: if stats.primitives > 0 {
             stats.bytes as f64 / stats.primitives as f64
         } else {
@@ -295,7 +338,18 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
         shadow_mrays_per_cpu_s: mrays(shadow.len(), shadow_cpu_s),
         incoherent: None,
         embree: None,
+        shade: None,
     };
+    if args.shade {
+        report.shade = Some(shade_overhead(
+            &scene,
+            BuildOptions { preset, layout },
+            &pool,
+            &accel,
+            &primary,
+            args.repeat,
+        )?);
+    }
     #[cfg(feature = "embree")]
     if args.embree {
         let sets = embree::RaySets {
@@ -311,7 +365,14 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
                 .as_ref()
                 .map(|(r, c, o)| (*c, *o, r.hits, r.occluded)),
         };
-        report.embree = Some(embree::compare(&scene, &pool, args.repeat, &sets, &ours)?);
+        report.embree = Some(embree::compare(
+            &scene,
+            &pool,
+            args.repeat,
+            &sets,
+            &ours,
+            args.embree_robust,
+        )?);
     }
     let _ = &incoherent_rays;
     report.incoherent = incoherent.map(|(r, _, _)| r);
@@ -496,6 +557,73 @@ pub(crate) fn mrays(rays: usize, seconds: f64) -> f64 {
 }
 
 /// The CPU model and core count, from /proc/cpuinfo where it exists.
+/// Times the diffuse-only, shadowless render of `scene`'s view and the bare primary pass
+/// (`primary` through `accel`) alternately, `repeat` rounds after one untimed round of each.
+fn shade_overhead(
+    scene: &Scene,
+    options: BuildOptions,
+    pool: &rayon::ThreadPool,
+    accel: &Accel,
+    primary: &[Ray],
+    repeat: usize,
+) -> Result<ShadeReport, Failure> {
+    let mut diffuse = scene.clone();
+    diffuse.lighting.shadows = false;
+    for m in &mut diffuse.materials {
+        m.ambient = Vec3::ZERO;
+        m.specular = Vec3::ZERO;
+        m.emission = Vec3::ZERO;
+        m.reflectivity = Vec3::ZERO;
+        m.transparency = Vec3::ZERO;
+        m.back = None;
+    }
+    diffuse.lighting.ambient = Vec3::ZERO;
+    let tracer = whitted_shade::Tracer::new(&diffuse, &options).failed()?;
+    let (w, h) = (diffuse.image.width, diffuse.image.height);
+    let camera = CameraRays::new(&diffuse.camera, w, h);
+    let render_options = whitted_render::RenderOptions::default();
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let mut hits = vec![f32::NAN; primary.len()];
+    let mut stats = whitted_shade::RayStats::default();
+    let mut render = || -> Result<(), Failure> {
+        let (_, s) = pool
+            .install(|| {
+                whitted_render::render(&tracer, &camera, w, h, &render_options, &cancel, |_, _| {})
+            })
+            .failed()?;
+        stats = s;
+        Ok(())
+    };
+    pool.install(|| closest_pass(accel, primary, &mut hits));
+    render()?;
+    let (mut render_s, mut ratio) = (Vec::new(), Vec::new());
+    for _ in 0..repeat {
+        let start = Instant::now();
+        pool.install(|| closest_pass(accel, primary, &mut hits));
+        let p = start.elapsed().as_secs_f64();
+        let start = Instant::now();
+        render()?;
+        let r = start.elapsed().as_secs_f64();
+        render_s.push(r);
+        ratio.push(r / p);
+    }
+    Ok(ShadeReport {
+        render_s: median(&mut render_s),
+        render_over_primary: median(&mut ratio),
+        eye_rays: stats.eye,
+        shadow_rays: stats.shadow,
+        secondary_rays: stats.reflection + stats.refraction,
+    })
+}
+
+/// Peak resident set size of this process so far (`VmHWM` in `/proc/self/status`).
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
 fn machine() -> String {
     let model = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -516,11 +644,18 @@ fn print_text(r: &Report) {
         r.scene, r.width, r.height, r.machine, r.threads
     );
     println!(
-        "build ({}, {}-wide): {:.3} ms median of {}, SAH cost {:.2}, {} nodes, {:.1} bytes/primitive, {} primitives ({} triangles)",
+        "load: {:.3} s; peak memory {:.1} MiB ({:.0} bytes/primitive)",
+        r.load_s,
+        r.peak_rss_bytes as f64 / (1024.0 * 1024.0),
+        r.peak_bytes_per_triangle
+    );
+    println!(
+        "build ({}, {}-wide): {:.3} ms median of {} ({:.2} Mprims/s), SAH cost {:.2}, {} nodes, {:.1} bytes/primitive, {} primitives ({} triangles)",
         r.preset,
         r.layout,
         r.build_s * 1e3,
         r.repeats,
+        r.build_mprims_per_s,
         r.sah_cost,
         r.nodes,
         r.bytes_per_triangle,
@@ -545,9 +680,20 @@ fn print_text(r: &Report) {
             i.rays, i.occluded, i.occluded_mrays
         );
     }
+    if let Some(s) = &r.shade {
+        println!(
+            "diffuse-only shadowless render: {:.3} ms, {:.3}x the bare primary pass ({} eye, {} shadow, {} secondary rays)",
+            s.render_s * 1e3,
+            s.render_over_primary,
+            s.eye_rays,
+            s.shadow_rays,
+            s.secondary_rays
+        );
+    }
     if let Some(e) = &r.embree {
         println!(
-            "embree: build {:.3} ms; primary {:.3} Mrays/s ({} hits), shadow {:.3} Mrays/s ({} blocked)",
+            "embree{}: build {:.3} ms; primary {:.3} Mrays/s ({} hits), shadow {:.3} Mrays/s ({} blocked)",
+            if e.robust { " (robust)" } else { "" },
             e.build_s * 1e3,
             e.primary_mrays,
             e.primary_hits,

@@ -24,8 +24,10 @@ pub struct CameraRays {
     right: DVec3,
     /// `u * tan_half`.
     up: DVec3,
-    width: f64,
-    height: f64,
+    /// `2 / width`.
+    two_over_width: f64,
+    /// `2 / height`.
+    two_over_height: f64,
 }
 
 impl CameraRays {
@@ -47,8 +49,8 @@ impl CameraRays {
             forward,
             right: s * (tan_half * aspect),
             up: u * tan_half,
-            width,
-            height,
+            two_over_width: 2.0 / width,
+            two_over_height: 2.0 / height,
         }
     }
 
@@ -62,8 +64,9 @@ impl CameraRays {
     /// unit length, `tmin` is 0 and `tmax` infinite.
     #[inline]
     pub fn ray(&self, x: f32, y: f32) -> Ray {
-        let ndc_x = 2.0 * f64::from(x) / self.width - 1.0;
-        let ndc_y = 1.0 - 2.0 * f64::from(y) / self.height;
+        // Reciprocals made once: two f64 divisions per ray were a third of its cost.
+        let ndc_x = f64::from(x) * self.two_over_width - 1.0;
+        let ndc_y = 1.0 - f64::from(y) * self.two_over_height;
         let dir = (self.forward + ndc_x * self.right + ndc_y * self.up).normalize();
         Ray::new(self.eye.as_vec3(), dir.as_vec3(), 0.0, f32::INFINITY)
     }

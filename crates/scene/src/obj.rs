@@ -74,7 +74,7 @@ use crate::normals::compute_vertex_normals;
 pub fn load_obj(path: &Path) -> Result<Vec<(Mesh, Option<Material>)>, SceneError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| SceneError::new(path, format!("cannot read OBJ file: {e}")))?;
-    parse_obj(&text, path)
+    parse_obj(text, path)
 }
 
 /// Loads a bare OBJ file as a scene: a camera from [`frame_bounds`] with a 45 degree field of
@@ -122,11 +122,14 @@ struct MtlOrigin {
     line: usize,
 }
 
+/// Parses OBJ text. The text is dropped as soon as tobj has read it, and each tobj mesh as
+/// soon as it is converted, so a large file is never held as text, tobj mesh and our mesh
+/// at once.
 pub(crate) fn parse_obj(
-    text: &str,
+    text: String,
     path: &Path,
 ) -> Result<Vec<(Mesh, Option<Material>)>, SceneError> {
-    check_obj(text, path)?;
+    check_obj(&text, path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mtl_error: RefCell<Option<SceneError>> = RefCell::new(None);
     let origins: RefCell<Vec<MtlOrigin>> = RefCell::new(Vec::new());
@@ -169,6 +172,7 @@ pub(crate) fn parse_obj(
         tobj::load_obj_buf(&mut Cursor::new(text.as_bytes()), &options, loader)
     }))
     .map_err(|_| SceneError::new(path, "the OBJ reader failed on this file (malformed OBJ)"))?;
+    drop(text);
     let (models, materials) =
         loaded.map_err(|e| SceneError::new(path, format!("malformed OBJ: {e}")))?;
     if let Some(err) = mtl_error.into_inner() {

@@ -70,12 +70,16 @@ struct RTCIntersectContext {
     inst_id: [u32; 1],
 }
 
+/// `RTC_SCENE_FLAG_ROBUST` of rtcore_scene.h.
+const RTC_SCENE_FLAG_ROBUST: u32 = 1 << 2;
+
 #[link(name = "embree3")]
 extern "C" {
     fn rtcNewDevice(config: *const std::ffi::c_char) -> RTCDevice;
     fn rtcReleaseDevice(device: RTCDevice);
     fn rtcGetDeviceError(device: RTCDevice) -> u32;
     fn rtcNewScene(device: RTCDevice) -> RTCScene;
+    fn rtcSetSceneFlags(scene: RTCScene, flags: u32);
     fn rtcReleaseScene(scene: RTCScene);
     fn rtcNewGeometry(device: RTCDevice, kind: u32) -> RTCGeometry;
     fn rtcReleaseGeometry(geometry: RTCGeometry);
@@ -124,7 +128,9 @@ impl Drop for Device {
 }
 
 impl Device {
-    fn build(scene: &Scene, threads: usize) -> Result<Device, Failure> {
+    /// `robust`: `RTC_SCENE_FLAG_ROBUST`, Embree's watertight mode (its conservative
+    /// traversal and Pluecker triangle test), the fair match for our robust queries.
+    fn build(scene: &Scene, threads: usize, robust: bool) -> Result<Device, Failure> {
         let config = std::ffi::CString::new(format!("threads={threads}")).expect("no NUL");
         // SAFETY: plain Embree 3 API calls with valid arguments; buffers are written within
         // the sizes Embree allocated for them.
@@ -137,6 +143,9 @@ impl Device {
                 });
             }
             let rtc_scene = rtcNewScene(device);
+            if robust {
+                rtcSetSceneFlags(rtc_scene, RTC_SCENE_FLAG_ROBUST);
+            }
             let this = Device {
                 device,
                 scene: rtc_scene,
@@ -287,9 +296,10 @@ pub(crate) fn compare(
     repeat: usize,
     rays: &RaySets,
     ours: &Ours,
+    robust: bool,
 ) -> Result<EmbreeReport, Failure> {
     let start = Instant::now();
-    let device = Device::build(scene, pool.current_num_threads())?;
+    let device = Device::build(scene, pool.current_num_threads(), robust)?;
     let build_s = start.elapsed().as_secs_f64();
     let count = |v: &[bool]| v.iter().filter(|&&b| b).count();
 
@@ -321,6 +331,7 @@ pub(crate) fn compare(
         incoherent = (Some(e_c / c_s), Some(e_o / o_s));
     }
     Ok(EmbreeReport {
+        robust,
         build_s,
         primary_hits,
         primary_mrays: mrays(rays.primary.len(), primary_s),

@@ -1,0 +1,225 @@
+//! SAH-optimal collapse of the binary tree into nodes of up to `N` children.
+//!
+//! The dynamic programme of Ylitie, Karras and Laine, "Efficient Incoherent Ray Traversal on
+//! GPUs Through Compressed Wide BVHs" (HPG 2017, section 4.1), over our binary nodes: for
+//! every binary node `n` and every `j` in `1..=N`, the least SAH cost of covering `n`'s
+//! subtree with at most `j` children of a wide node. A single child is either a leaf (the
+//! whole subtree, when it holds one kind of primitive and no more than the leaf limit) or a
+//! wide node whose children are split between `n`'s two binary children. Leaves are also
+//! formed here: obvhs builds down to single primitives and the programme decides where to
+//! stop, with the cost of a triangle leaf counted in packets of four (`ceil(count / 4)`
+//! packet tests), which is what the traversal pays.
+//!
+//! Leaves merged from a subtree name a contiguous range of their kind's leaf order: the
+//! conversion emits leaves depth first, left before right, so each subtree's primitives of
+//! one kind are consecutive.
+
+use crate::bvh::{Node, KIND_SHIFT, TRIANGLE};
+
+/// Cost of one wide-node test, relative to one packet of four triangles.
+const COST_NODE: f32 = 1.0;
+/// Cost of one 4-triangle packet test.
+const COST_PACKET: f32 = 1.0;
+/// Cost of one sphere or cone test.
+const COST_OTHER: f32 = 1.0;
+/// Most primitives in a leaf the programme forms (obvhs's own leaves are at most 8).
+const MAX_LEAF: u32 = 8;
+
+/// A child slot of a wide node: binary node `node`, either as a leaf (`index`, `meta` as in
+/// [`Node`]) or as the root of another wide node (`leaf` is `None`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Child {
+    pub node: usize,
+    pub leaf: Option<(u32, u32)>,
+}
+
+/// The programme's choices for every binary node.
+pub(crate) struct Plan<const N: usize> {
+    /// `cost[n][j - 1]`: least cost of covering `n` with at most `j` slots.
+    cost: Vec<[f32; N]>,
+    /// `split[n][j - 1]`: slots given to the left child for `cost[n][j - 1]`; 0 when `n`
+    /// itself is the one slot.
+    split: Vec<[u8; N]>,
+    /// Slots given to the left child when `n` is a wide node.
+    inner_split: Vec<u8>,
+    /// `(index, meta)` when `n` is best as a leaf (its single-slot choice).
+    leaf: Vec<Option<(u32, u32)>>,
+}
+
+impl<const N: usize> Plan<N> {
+    /// Runs the programme bottom-up (children come after their parents in `nodes`).
+    pub fn new(nodes: &[Node]) -> Plan<N> {
+        let len = nodes.len();
+        let mut plan = Plan {
+            cost: vec![[f32::INFINITY; N]; len],
+            split: vec![[0; N]; len],
+            inner_split: vec![1; len],
+            leaf: vec![None; len],
+        };
+        // Per node: the kind, first position and count of its primitives if they are all of
+        // one kind (`None` for a mixed subtree).
+        let mut single: Vec<Option<(u32, u32, u32)>> = vec![None; len];
+        for n in (0..len).rev() {
+            let node = &nodes[n];
+            let area = node.half_area().max(0.0);
+            if node.is_leaf() {
+                let (kind, count) = (node.meta >> KIND_SHIFT, node.prim_count() as u32);
+                single[n] = Some((kind, node.index, count));
+                let c = area * leaf_cost(kind, count);
+                plan.cost[n] = [c; N];
+                plan.leaf[n] = Some((node.index, node.meta));
+                continue;
+            }
+            let (l, r) = (node.index as usize, node.index as usize + 1);
+            single[n] = match (single[l], single[r]) {
+                (Some((kl, fl, cl)), Some((kr, _, cr))) if kl == kr => Some((kl, fl, cl + cr)),
+                _ => None,
+            };
+            // Best split of `j` slots between the two children, for j = 2..=N.
+            let mut best_split = [(f32::INFINITY, 1u8); N];
+            for (j, best) in best_split.iter_mut().enumerate().skip(1) {
+                for k in 1..=j {
+                    let c = plan.cost[l][k - 1] + plan.cost[r][j - k];
+                    if c < best.0 {
+                        *best = (c, k as u8);
+                    }
+                }
+            }
+            let (split_cost, k_inner) = best_split[N - 1];
+            let inner = area * COST_NODE + split_cost;
+            let as_leaf = match single[n] {
+                Some((kind, first, count)) if count <= MAX_LEAF => Some((
+                    area * leaf_cost(kind, count),
+                    first,
+                    count | (kind << KIND_SHIFT),
+                )),
+                _ => None,
+            };
+            plan.inner_split[n] = k_inner;
+            let one = match as_leaf {
+                Some((c, first, meta)) if c <= inner => {
+                    plan.leaf[n] = Some((first, meta));
+                    c
+                }
+                _ => inner,
+            };
+            plan.cost[n][0] = one;
+            for (j, &(c, k)) in best_split.iter().enumerate().skip(1) {
+                if c < one {
+                    plan.cost[n][j] = c;
+                    plan.split[n][j] = k;
+                } else {
+                    plan.cost[n][j] = one;
+                }
+            }
+        }
+        plan
+    }
+
+    /// The children of the wide node made from inner binary node `b`, at most `N`.
+    pub fn children(&self, nodes: &[Node], b: usize) -> ([Child; N], usize) {
+        let mut out = [Child {
+            node: 0,
+            leaf: None,
+        }; N];
+        let mut k = 0;
+        let l = nodes[b].index as usize;
+        let left = self.inner_split[b] as usize;
+        self.gather(nodes, l, left, &mut out, &mut k);
+        self.gather(nodes, l + 1, N - left, &mut out, &mut k);
+        (out, k)
+    }
+
+    fn gather(&self, nodes: &[Node], n: usize, slots: usize, out: &mut [Child; N], k: &mut usize) {
+        let split = self.split[n][slots - 1] as usize;
+        if split == 0 {
+            out[*k] = Child {
+                node: n,
+                leaf: self.leaf[n],
+            };
+            *k += 1;
+        } else {
+            let l = nodes[n].index as usize;
+            self.gather(nodes, l, split, out, k);
+            self.gather(nodes, l + 1, slots - split, out, k);
+        }
+    }
+}
+
+/// Cost of a leaf of `count` primitives of `kind`, per unit of area.
+fn leaf_cost(kind: u32, count: u32) -> f32 {
+    if kind == TRIANGLE {
+        COST_PACKET * count.div_ceil(4) as f32
+    } else {
+        COST_OTHER * count as f32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn leaf(min: [f32; 3], max: [f32; 3], index: u32, count: u32) -> Node {
+        Node {
+            min,
+            meta: count | (TRIANGLE << KIND_SHIFT),
+            max,
+            index,
+        }
+    }
+
+    fn inner(min: [f32; 3], max: [f32; 3], first_child: u32) -> Node {
+        Node {
+            min,
+            meta: 0,
+            max,
+            index: first_child,
+        }
+    }
+
+    /// Root over (inner A over two leaves of two triangles, leaf B of one triangle): A as
+    /// one leaf costs area(A) * 1 packet; as a wide node area(A) + 2 * area(leaf) packets,
+    /// so A becomes a leaf of the four triangles, first at A's first leaf.
+    #[test]
+    fn merges_a_subtree_into_one_packet_when_cheaper() {
+        let nodes = vec![
+            inner([0.0; 3], [3.0; 3], 1),
+            inner([0.0; 3], [1.0; 3], 3),
+            leaf([2.0; 3], [3.0; 3], 4, 1),
+            leaf([0.0; 3], [0.5, 1.0, 1.0], 0, 2),
+            leaf([0.5, 0.0, 0.0], [1.0; 3], 2, 2),
+        ];
+        let plan = Plan::<4>::new(&nodes);
+        let (kids, k) = plan.children(&nodes, 0);
+        assert_eq!(k, 2);
+        assert_eq!(kids[0].node, 1);
+        assert_eq!(kids[0].leaf, Some((0, 4 | (TRIANGLE << KIND_SHIFT))));
+        assert_eq!(kids[1].leaf, Some((4, 1 | (TRIANGLE << KIND_SHIFT))));
+        // Root cost: its area (27 half-area) + area(A) * 1 + area(B) * 1 (half areas 3, 3).
+        let expected = 27.0 * COST_NODE + 3.0 * COST_PACKET + 3.0 * COST_PACKET;
+        assert_eq!(plan.cost[0][0], expected);
+    }
+
+    /// A chain of inner nodes with leaves of nine triangles (above the merge limit): the
+    /// programme must open the chain into one wide node of four leaf children, the least
+    /// cost (one node test) and what no merge can beat.
+    #[test]
+    fn opens_inner_children_up_to_the_width() {
+        let big = |i: u32| leaf([i as f32; 3], [i as f32 + 1.0; 3], 9 * i, 9);
+        let nodes = vec![
+            inner([0.0; 3], [4.0; 3], 1),
+            inner([0.0; 3], [3.0; 3], 3),
+            big(3),
+            inner([0.0; 3], [2.0; 3], 5),
+            big(2),
+            big(0),
+            big(1),
+        ];
+        let plan = Plan::<4>::new(&nodes);
+        let (kids, k) = plan.children(&nodes, 0);
+        assert_eq!(k, 4);
+        let mut leaves: Vec<u32> = kids[..k].iter().map(|c| c.leaf.unwrap().0).collect();
+        leaves.sort();
+        assert_eq!(leaves, [0, 9, 18, 27]);
+    }
+}
