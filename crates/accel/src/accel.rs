@@ -283,7 +283,7 @@ mod tests {
         let mut best = None;
         let mut tmax = r.tmax;
         let lanes = a.triangles.iter().flat_map(|p| (0..4).map(|i| p.lane(i)));
-        for t in lanes.filter(|t| !t.v[0].x.is_nan()) {
+        for t in lanes {
             if let Some(h) = t.intersect(&r, tmax) {
                 tmax = h.t;
                 best = Some(h.t);

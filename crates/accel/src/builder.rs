@@ -322,7 +322,7 @@ impl AccelBuilder {
             .chain(self.cones.iter().map(|c| to_aabb(c.bounds())))
             .collect();
         let mut built = bvh::build(
-            &aabbs,
+            aabbs,
             [self.triangles.len(), self.spheres.len()],
             options.preset.params(),
             self.force_fallback,

@@ -120,6 +120,7 @@ pub(crate) struct Bvh {
     pub depth: usize,
     pub sah_cost: f32,
     /// Whether the median-split fallback replaced a too-deep obvhs tree.
+    #[cfg_attr(not(test), allow(dead_code))]
     pub used_fallback: bool,
 }
 
@@ -132,8 +133,11 @@ pub(crate) struct Built {
 
 /// Builds over `aabbs`: the first `counts[TRIANGLE]` entries are triangles, then
 /// `counts[SPHERE]` spheres, then the cones.
+///
+/// Peak memory: obvhs's tree and the primitive boxes are dropped as soon as the binary nodes
+/// are made, before the collapse allocates its tables.
 pub(crate) fn build(
-    aabbs: &[Aabb],
+    aabbs: Vec<Aabb>,
     counts: [usize; 2],
     params: BvhBuildParams,
     force_fallback: bool,
@@ -146,17 +150,56 @@ pub(crate) fn build(
         };
     }
     if !force_fallback {
-        let bvh2 = build_bvh2(aabbs, params, &mut Duration::default());
-        let built = convert(&bvh2, aabbs, counts, wide8);
-        if built.bvh.depth <= MAX_DEPTH {
-            return built;
+        let bvh2 = build_bvh2(&aabbs, params, &mut Duration::default());
+        let binary = convert(&bvh2, &aabbs, counts);
+        drop(bvh2);
+        if binary.depth <= MAX_DEPTH {
+            drop(aabbs);
+            return finish(binary, wide8, false);
         }
     }
-    let bvh2 = median_split_bvh2(aabbs);
-    let mut built = convert(&bvh2, aabbs, counts, wide8);
-    built.bvh.used_fallback = true;
-    assert!(built.bvh.depth <= MAX_DEPTH, "median split BVH too deep");
-    built
+    let bvh2 = median_split_bvh2(&aabbs);
+    let binary = convert(&bvh2, &aabbs, counts);
+    drop((bvh2, aabbs));
+    assert!(binary.depth <= MAX_DEPTH, "median split BVH too deep");
+    finish(binary, wide8, true)
+}
+
+/// The binary tree in our node layout, before the collapse.
+struct Binary {
+    nodes: Vec<Node>,
+    order: [Vec<u32>; 3],
+    depth: usize,
+}
+
+/// Measures the binary tree and collapses it into the chosen wide layout.
+fn finish(binary: Binary, wide8: bool, used_fallback: bool) -> Built {
+    let Binary {
+        nodes,
+        order,
+        depth,
+    } = binary;
+    let sah_cost = sah_cost(&nodes);
+    Built {
+        bvh: Bvh {
+            root: nodes.first().copied(),
+            wide: if wide8 {
+                Vec::new()
+            } else {
+                collapse_wide(&nodes)
+            },
+            wide8: if wide8 {
+                bvh8::collapse(&nodes)
+            } else {
+                Vec::new()
+            },
+            binary_nodes: nodes.len(),
+            depth,
+            sah_cost,
+            used_fallback,
+        },
+        order,
+    }
 }
 
 fn bounds_node(aabb: &Aabb, meta: u32, index: u32) -> Node {
@@ -178,7 +221,7 @@ fn union_of(aabbs: &[Aabb], prims: impl Iterator<Item = u32>) -> Aabb {
 
 /// Converts an obvhs `Bvh2` into our node array, splitting mixed leaves and refitting every
 /// box from the primitive bounds (so containment never depends on the builder).
-fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; 2], wide8: bool) -> Built {
+fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; 2]) -> Binary {
     let starts = [0, counts[0] as u32, (counts[0] + counts[1]) as u32];
     let kind_of = |p: u32| {
         if p >= starts[CONE as usize] {
@@ -244,32 +287,16 @@ fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; 2], wide8: bool) -> Buil
         }
     }
     let depth = tree_depth(&nodes);
-    let sah_cost = sah_cost(&nodes);
-    Built {
-        bvh: Bvh {
-            root: nodes.first().copied(),
-            wide: if wide8 {
-                Vec::new()
-            } else {
-                collapse_wide(&nodes)
-            },
-            wide8: if wide8 {
-                bvh8::collapse(&nodes)
-            } else {
-                Vec::new()
-            },
-            binary_nodes: nodes.len(),
-            depth,
-            sah_cost,
-            used_fallback: false,
-        },
+    Binary {
+        nodes,
         order,
+        depth,
     }
 }
 
 /// Maximum depth (root = 1).
 fn tree_depth(nodes: &[Node]) -> usize {
-    let mut depth = vec![0usize; nodes.len()];
+    let mut depth = vec![0u32; nodes.len()];
     depth[0] = 1;
     let mut max = 1;
     for i in 0..nodes.len() {
@@ -280,7 +307,7 @@ fn tree_depth(nodes: &[Node]) -> usize {
             depth[c + 1] = depth[i] + 1;
         }
     }
-    max
+    max as usize
 }
 
 /// SAH cost with traversal and intersection costs 1:

@@ -144,7 +144,7 @@ fn t_error_bound(x: [f32; 3], y: [f32; 3], z: [f32; 3], e: [f32; 3], inv_det: f3
 
 /// Four triangles in SoA order (`v[vertex][axis][lane]`), tested against one ray at once,
 /// with each lane's mesh and triangle ids (read only for the final hit, but from the cache
-/// lines the test just loaded). Unused lanes hold NaN vertices, which never hit.
+/// lines the test just loaded). Unused lanes repeat the first lane.
 #[repr(C, align(64))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Triangle4 {
@@ -168,12 +168,15 @@ pub(crate) struct Lanes {
 }
 
 impl Triangle4 {
-    /// Packs up to four triangles with their ids; missing ones become NaN lanes.
+    /// Packs one to four triangles with their ids. Missing lanes repeat the first triangle
+    /// and its ids: a duplicate lane can only report the same hit, and unlike NaN padding it
+    /// takes the early exit of a packet that misses.
     pub fn new(tris: [Option<(Triangle, TriangleInfo)>; 4]) -> Triangle4 {
         let mut v = [[[f32::NAN; 4]; 3]; 3];
         let (mut geom, mut prim) = ([0; 4], [0; 4]);
+        let first = tris.iter().flatten().next().copied();
         for (lane, t) in tris.iter().enumerate() {
-            if let Some((t, info)) = t {
+            if let Some((t, info)) = t.or(first) {
                 for (j, p) in t.v.iter().enumerate() {
                     for axis in 0..3 {
                         v[j][axis][lane] = p[axis];
@@ -222,12 +225,12 @@ impl Triangle4 {
         let w = bx * ay - by * ax;
         let zero = Vec4::ZERO;
         let edge = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask();
-        let any_neg = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
-        let any_pos = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+        // Lanes whose three edge functions share a sign. For the non-edge lanes (all three
+        // non-zero) this is the scalar test's inside rule, and their sum `det` cannot be 0.
+        let inside = !mixed_signs(u, v, w) & !edge & 0xF;
         let det = u + v + w;
-        let inside = !(any_neg & any_pos) & det.cmpne(zero);
         // Most packets a ray reaches miss: decide that before the division and the bound.
-        if inside.bitmask() & !edge == 0 {
+        if inside == 0 {
             return Lanes {
                 hit: 0,
                 edge,
@@ -239,8 +242,9 @@ impl Triangle4 {
         let t_scaled = u * az + v * bz + w * cz;
         let inv_det = Vec4::ONE / det;
         let t = t_scaled * inv_det;
-        let mut ok = inside & t.cmpge(Vec4::splat(ray.tmin)) & t.cmple(Vec4::splat(tmax));
-        if ray.spawned && ok.bitmask() & !edge != 0 {
+        let mut ok =
+            inside & (t.cmpge(Vec4::splat(ray.tmin)) & t.cmple(Vec4::splat(tmax))).bitmask();
+        if ray.spawned && ok != 0 {
             // The same bound on t's rounding error as the scalar test, per lane.
             let max3 = |a: Vec4, b: Vec4, c: Vec4| a.abs().max(b.abs()).max(c.abs());
             let (max_x, max_y, max_z) = (max3(ax, bx, cx), max3(ay, by, cy), max3(az, bz, cz));
@@ -253,15 +257,36 @@ impl Triangle4 {
             let delta_t = 3.0
                 * (gamma(3) * max_e * max_z + delta_e * max_z + delta_z * max_e)
                 * inv_det.abs();
-            ok &= t.cmpgt(delta_t);
+            ok &= t.cmpgt(delta_t).bitmask();
         }
         Lanes {
-            hit: ok.bitmask() & !edge,
+            hit: ok,
             edge,
             t: t.to_array(),
             u: (v * inv_det).to_array(),
             v: (w * inv_det).to_array(),
         }
+    }
+}
+
+/// Lanes where the signs of `u`, `v` and `w` are not all the same (sign bits, so `-0.0`
+/// counts as negative; lanes with a zero are handled as edge lanes anyway). NaN lanes may
+/// come out either way; their `t` is NaN and fails the range test.
+#[inline(always)]
+fn mixed_signs(u: Vec4, v: Vec4, w: Vec4) -> u32 {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    {
+        use std::arch::x86_64::{__m128, _mm_movemask_ps, _mm_or_ps, _mm_xor_ps};
+        let (u, v, w) = (__m128::from(u), __m128::from(v), __m128::from(w));
+        // SAFETY: SSE2 is enabled for this target (the cfg above).
+        unsafe { _mm_movemask_ps(_mm_or_ps(_mm_xor_ps(u, v), _mm_xor_ps(u, w))) as u32 }
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+    {
+        let zero = Vec4::ZERO;
+        let neg = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
+        let pos = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+        (neg & pos).bitmask()
     }
 }
 
