@@ -56,71 +56,45 @@
 //!   (a Lagrange identity) so it does not cancel, evaluated in f64 from the f32 inputs; a
 //!   ray parallel to a cone's generator (the linear case) is handled by the same roots, a
 //!   ray parallel to a cylinder's axis never hits.
-//! - Traversal (our own, over obvhs's `Bvh2` converted to 32-byte nodes): conservative slab
-//!   test (exit distances widened by `1 + 2 gamma(3)`, as pbrt-v4), `tmin` honoured, no
-//!   scale-dependent epsilon, zero direction components (`inv = +inf`, the `0 * inf = NaN`
-//!   of a ray in a slab plane treated as "inside"), `-0.0` normalised to `+0.0`.
-//! - The traversal stack is a fixed array of 3 x 64 entries (at most three siblings pushed
-//!   per level of the 4-wide tree, which is never deeper than the binary one). The build
-//!   measures the binary tree's depth; if obvhs produces a tree deeper than 64 (possible on
-//!   degenerate inputs), it is replaced by an object-median split whose depth is at most
-//!   `ceil(log2 n) + 2`.
-//! - The 4-wide node test and the 4-triangle test do per lane exactly the operations of the
-//!   scalar slab and watertight tests, in the same order (no FMA), so they round identically;
-//!   a triangle lane with an edge function of exactly 0 is decided by the scalar test (its
-//!   f64 path).
+//! - Traversal (our own, over obvhs's `Bvh2` collapsed into wide nodes): conservative slab
+//!   test (exit distances widened by `1 + 2 gamma(3)` as pbrt-v4 does, or `1 + 2 gamma(4)`
+//!   in the 8-wide test, which folds the widening into the inverse direction), `tmin`
+//!   honoured, no scale-dependent epsilon, zero direction components (`inv = +inf`, the
+//!   `0 * inf = NaN` of a ray in a slab plane treated as "inside"), `-0.0` normalised to
+//!   `+0.0`.
+//! - The traversal stack is a fixed array of 3 x 64 entries (4-wide) or 7 x 64 (8-wide): at
+//!   most `width - 1` siblings are pushed per level of the wide tree, which is never deeper
+//!   than the binary one. The build measures the binary tree's depth; if obvhs produces a
+//!   tree deeper than 64 (possible on degenerate inputs), it is replaced by an object-median
+//!   split whose depth is at most `ceil(log2 n) + 2`.
+//! - The 4-triangle packet test does per lane exactly the operations of the scalar
+//!   watertight test, in the same order (no FMA), so it rounds identically; a lane with an
+//!   edge function of exactly 0 is decided by the scalar test (its f64 path).
 //!
-//! # Why our own traversal over obvhs's `Bvh2` (measured)
+//! # The structure (measured choices)
 //!
 //! obvhs's `CwBvh` traversal cannot be made robust from outside: its node test ignores
 //! `tmin` and rejects boxes whose exit distance is below a fixed 1e-4 (a scale-dependent
-//! epsilon: geometry closer than t = 1e-4 is never found), a `-0.0` direction component
-//! makes it miss everything, and its 32-entry stack overwrites silently on deep trees. So
-//! the BVH is obvhs's `Bvh2` (PLOC + reinsertion + leaf collapse), converted to binary
-//! nodes with primitives stored in leaf order (one array per kind, mixed leaves split into
-//! single-kind leaves; no dynamic dispatch), then collapsed into 4-wide SoA nodes (the inner
-//! child of largest area opened until four children) and traversed by our own loop: four
-//! boxes per SSE slab test, hit children visited nearest first, entry distances on the stack
-//! so popped subtrees beyond the current hit are skipped. Triangles are stored as packets of
-//! four (SoA, each leaf in packets of its own, NaN padding lanes that never hit) and tested
-//! four at a time.
+//! epsilon), a `-0.0` direction component makes it miss everything, and its 32-entry stack
+//! overwrites silently on deep trees. So the BVH is obvhs's `Bvh2` (PLOC + reinsertion),
+//! built down to single primitives and converted to binary nodes (mixed-kind leaves of the
+//! fallback split into single-kind ones), then collapsed by the SAH-optimal dynamic
+//! programme of Ylitie, Karras and Laine (HPG 2017) into nodes of up to 8 (or 4) children;
+//! the programme also forms the leaves, counting a triangle leaf's cost in packets of four,
+//! which cut the packets tested per ray by 15-30% against obvhs's own leaves. Triangles are
+//! stored in leaf order as SoA packets of four with their mesh and triangle ids (padding
+//! lanes repeat the first triangle), so a hit reads no other array.
 //!
-//! Speed of the earlier binary traversal (before the 4-wide nodes and triangle packets;
-//! figures against Embree are in the next section), 1 thread, `cargo test --release -p
-//! whitted-accel --lib bench -- --ignored
-//! --nocapture` (the `bench` module), 81,920-triangle icosphere, `medium` preset, both
-//! sides using the same watertight triangle test; 2-core AMD EPYC (`nproc` = 2), 2026-12-14,
-//! measured while other builds were running on the machine (load average ~6), so the
-//! figures vary by +-30% between runs; three runs:
+//! [`Layout::Auto`] picks 8-wide nodes where the CPU has AVX2 (detected at run time with
+//! `is_x86_feature_detected!`; no build flag needed) and 4-wide SSE nodes elsewhere. In the
+//! 8-wide layout each node's children sit in octant order, so occlusion rays visit them
+//! near-first without sorting; closest-hit rays sort the hit children by entry distance.
+//! Pushed nodes are prefetched. Against the 4-wide layout on the same rays (1 thread,
+//! 2-core Intel Xeon with AVX-512, 2026-12-15), 8-wide traced shadow rays 1.2-1.5x faster
+//! and primary rays 0.95-1.15x (`whitted bench traversal --layout 4|8`).
 //!
-//! | rays (262,144)        | ours closest | CwBvh closest | ours occluded | CwBvh occluded |
-//! |-----------------------|--------------|---------------|---------------|----------------|
-//! | camera (512x512)      | 1.24-1.78    | 1.28-2.05     | 1.53-2.25     | 1.72-2.81      |
-//! | random (through mesh) | 0.50-0.73    | 0.59-0.84     | 0.67-0.94     | 0.73-1.17      |
-//!
-//! (Mrays/s.) obvhs's 8-wide CwBvh traversal is 5-20% faster on the same runs, but is not
-//! correct for this project (above); ours is within that margin and robust.
-//!
-//! # Against Embree 3 (measured)
-//!
-//! `whitted bench traversal SCENE --light X,Y,Z --threads 1 --repeat 5 --embree --json`
-//! (cargo feature `embree`, Debian's libembree 3.13.5, default scene flags, medium quality),
-//! 2-core AMD EPYC (`nproc` = 2), 2026-12-14, machine loaded by other builds (load 4-6), so
-//! the figures are per CPU-second of the timed passes (`*_mrays_per_cpu_s`, from
-//! `/proc/self/task/*/schedstat`; they varied < 2% between runs, wall clock up to 2x);
-//! medians of 3 runs of 5 passes, the same rays through both. Ours/Embree:
-//!
-//! | scene (triangles)               | binary BVH, scalar | 4-wide + 4-triangle packets |
-//! |---------------------------------|--------------------|-----------------------------|
-//! | Stanford bunny (69,451)         | 0.41 / 0.29        | 0.68 / 0.56                 |
-//! | bumpy icosphere (1,310,720)     | 0.37 / 0.26        | 0.59 / 0.50                 |
-//! | SPD tetra_s6 (4,096)            | 0.50 / 0.40        | 0.86 / 0.81                 |
-//! | SPD gears_s4 (36,610)           | 0.29 / 0.35        | 0.54 / 0.62                 |
-//! | SPD teapot_s12 (9,408)          | 0.44 / 0.35        | 0.74 / 0.65                 |
-//!
-//! (primary / shadow rays; hit and blocked counts equal Embree's on every scene.) The
-//! remaining gap is Embree's 8-wide AVX2 nodes and leaves; an 8-wide node test with AVX2
-//! detected at run time is the next step.
+//! Throughput against Embree 3 is in the README's performance section
+//! (`whitted bench traversal --embree`, cargo feature `embree`).
 
 mod accel;
 mod builder;
