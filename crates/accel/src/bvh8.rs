@@ -7,8 +7,10 @@
 //! octant's diagonal (the slot ordering of Ylitie, Karras and Laine, "Efficient Incoherent
 //! Ray Traversal on GPUs Through Compressed Wide BVHs", HPG 2017, section 3.2, assigned
 //! greedily here instead of by auction). The front-to-back order is then approximate and
-//! free: no distances are sorted. Closest-hit rays still sort the hit children by entry
-//! distance (measured faster on every benchmark scene: a near hit found early culls more).
+//! free: no distances are sorted. Closest-hit rays continue with the nearest hit child by
+//! entry distance and push the rest in octant order (measured against a full sort and
+//! against pure octant order: the full sort cost more than it culled on small scenes,
+//! pure octant order lost on the 1.3M-triangle mesh).
 //!
 //! The node test is the conservative slab test of [`crate::bvh`] with the exit widening
 //! folded into the per-ray inverse direction of the exit planes: `(p - o) * fl(inv * W)`.
@@ -248,43 +250,37 @@ pub(crate) unsafe fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> b
                 }
                 let mut tn = [0.0f32; 8];
                 _mm256_storeu_ps(tn.as_mut_ptr(), t_near);
+                // Closest-hit rays continue with the nearest hit child (by entry distance;
+                // the first in octant order on ties) and push the rest in octant order,
+                // which is nearly front to back already: the near child culls the most,
+                // a full sort measured slower. Occlusion rays keep octant order.
+                let mut next = first;
                 if SORT {
-                    // Insertion into `ids[..k]` by decreasing entry distance; ties keep
-                    // octant order.
-                    let mut ids = [first; 8];
-                    let mut k = 1;
-                    while order != 0 {
-                        let i = order.trailing_zeros() as usize ^ octant;
-                        order &= order - 1;
-                        let mut j = k;
-                        while j > 0 && tn[ids[j - 1]] < tn[i] {
-                            ids[j] = ids[j - 1];
-                            j -= 1;
+                    let mut rest = order;
+                    while rest != 0 {
+                        let i = rest.trailing_zeros() as usize ^ octant;
+                        rest &= rest - 1;
+                        if tn[i] < tn[next] {
+                            next = i;
                         }
-                        ids[j] = i;
-                        k += 1;
                     }
-                    for &i in &ids[..k - 1] {
-                        prefetch(wide, n.index[i], n.meta[i]);
-                        stack[sp].write((n.index[i], n.meta[i], tn[i]));
-                        sp += 1;
+                    if next != first {
+                        // `first` goes back among the pushed ones, `next` leaves them.
+                        order |= 1 << (first ^ octant);
+                        order &= !(1 << (next ^ octant));
                     }
-                    let i = ids[k - 1];
-                    index = n.index[i];
-                    meta = n.meta[i];
-                } else {
-                    // Push the later slots last-first, so they pop in octant order.
-                    while order != 0 {
-                        let bit = 31 - order.leading_zeros();
-                        order &= !(1 << bit);
-                        let i = bit as usize ^ octant;
-                        prefetch(wide, n.index[i], n.meta[i]);
-                        stack[sp].write((n.index[i], n.meta[i], tn[i]));
-                        sp += 1;
-                    }
-                    index = n.index[first];
-                    meta = n.meta[first];
                 }
+                // Push the others last-first, so they pop in octant order.
+                while order != 0 {
+                    let bit = 31 - order.leading_zeros();
+                    order &= !(1 << bit);
+                    let i = bit as usize ^ octant;
+                    prefetch(wide, n.index[i], n.meta[i]);
+                    stack[sp].write((n.index[i], n.meta[i], tn[i]));
+                    sp += 1;
+                }
+                index = n.index[next];
+                meta = n.meta[next];
                 continue;
             }
         }
