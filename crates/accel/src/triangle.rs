@@ -145,7 +145,7 @@ fn t_error_bound(x: [f32; 3], y: [f32; 3], z: [f32; 3], e: [f32; 3], inv_det: f3
 /// Four triangles in SoA order (`v[vertex][axis][lane]`), tested against one ray at once,
 /// with each lane's mesh and triangle ids (read only for the final hit, but from the cache
 /// lines the test just loaded). Unused lanes repeat the first lane.
-#[repr(C, align(64))]
+#[repr(C, align(16))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Triangle4 {
     pub v: [[[f32; 4]; 3]; 3],
