@@ -88,10 +88,12 @@
 //! [`Layout::Auto`] picks 8-wide nodes where the CPU has AVX2 (detected at run time with
 //! `is_x86_feature_detected!`; no build flag needed) and 4-wide SSE nodes elsewhere. In the
 //! 8-wide layout each node's children sit in octant order, so occlusion rays visit them
-//! near-first without sorting; closest-hit rays sort the hit children by entry distance.
+//! near-first without sorting; closest-hit rays continue with the nearest hit child by entry
+//! distance and push the rest in octant order.
 //! Pushed nodes are prefetched. Against the 4-wide layout on the same rays (1 thread,
-//! 2-core Intel Xeon with AVX-512, 2026-12-15), 8-wide traced shadow rays 1.2-1.5x faster
-//! and primary rays 0.95-1.15x (`whitted bench traversal --layout 4|8`).
+//! 2-core Intel Xeon with AVX2 and AVX-512, 2026-12-15, the five scenes of the README's
+//! Embree table), 8-wide traced primary rays 1.11-1.17x and shadow rays 1.19-1.37x faster
+//! (`whitted bench traversal --layout 4|8`).
 //!
 //! Throughput against Embree 3 is in the README's performance section
 //! (`whitted bench traversal --embree`, cargo feature `embree`).
