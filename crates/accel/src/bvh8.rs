@@ -301,8 +301,9 @@ pub(crate) unsafe fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> b
     }
 }
 
-/// Starts loading the box planes of a pushed inner node, which a later pop will test: on
-/// meshes larger than the caches the pop otherwise waits for memory.
+/// Starts loading a pushed inner node (all four cache lines: the box planes and the child
+/// words), which a later pop will test: on meshes larger than the caches the pop otherwise
+/// waits for memory.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn prefetch(wide: &[Node8], index: u32, meta: u32) {
@@ -315,6 +316,7 @@ fn prefetch(wide: &[Node8], index: u32, meta: u32) {
             _mm_prefetch::<_MM_HINT_T0>(p);
             _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
             _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(128));
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(192));
         }
     }
 }
