@@ -22,7 +22,7 @@ use obvhs::{
 };
 
 use crate::bvh8::{self, Node8};
-use crate::collapse::Plan;
+use crate::collapse::WideNode;
 use crate::ray::PreparedRay;
 
 /// Entries of the fixed traversal stack. A tree of depth `D` (root = 1) needs at most
@@ -368,64 +368,13 @@ fn median_split_bvh2(aabbs: &[Aabb]) -> Bvh2 {
     }
 }
 
-/// A 4-wide node: the boxes of up to four children in SoA order (`planes[0..3]` are the min
-/// x, y, z of the four children, `planes[3..6]` the max), and per child the `index` / `meta`
-/// pair of [`Node`] (`meta == 0`: inner, `index` is a [`Node4`]; otherwise a leaf). Unused
-/// slots have an empty box (`min = +inf`, `max = -inf`), which every ray misses.
-#[repr(C, align(64))]
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Node4 {
-    pub planes: [[f32; 4]; 6],
-    pub index: [u32; 4],
-    pub meta: [u32; 4],
-}
-
-impl Node4 {
-    const EMPTY: Node4 = Node4 {
-        planes: [
-            [f32::INFINITY; 4],
-            [f32::INFINITY; 4],
-            [f32::INFINITY; 4],
-            [f32::NEG_INFINITY; 4],
-            [f32::NEG_INFINITY; 4],
-            [f32::NEG_INFINITY; 4],
-        ],
-        index: [0; 4],
-        meta: [0; 4],
-    };
-}
+/// A 4-wide node (two cache lines), children in the order the collapse found them.
+pub(crate) type Node4 = WideNode<4>;
 
 /// Collapses the binary tree into 4-wide nodes chosen by the SAH programme of
-/// [`crate::collapse`]. Every wide child is at least one binary level below its parent, so
-/// the wide tree is no deeper than the binary one.
+/// [`crate::collapse`].
 fn collapse_wide(nodes: &[Node]) -> Vec<Node4> {
-    if nodes.first().is_none_or(|n| n.is_leaf()) {
-        return Vec::new();
-    }
-    let plan = Plan::<4>::new(nodes);
-    let mut wide = vec![Node4::EMPTY];
-    let mut work = vec![(0usize, 0usize)];
-    while let Some((b, w)) = work.pop() {
-        let (kids, k) = plan.children(nodes, b);
-        let mut node = Node4::EMPTY;
-        for (slot, kid) in kids[..k].iter().enumerate() {
-            let n = &nodes[kid.node];
-            for axis in 0..3 {
-                node.planes[axis][slot] = n.min[axis];
-                node.planes[3 + axis][slot] = n.max[axis];
-            }
-            if let Some((index, meta)) = kid.leaf {
-                node.index[slot] = index;
-                node.meta[slot] = meta;
-            } else {
-                node.index[slot] = wide.len() as u32;
-                wide.push(Node4::EMPTY);
-                work.push((kid.node, node.index[slot] as usize));
-            }
-        }
-        wide[w] = node;
-    }
-    wide
+    crate::collapse::collapse::<4>(nodes, |_, _| [0, 1, 2, 3])
 }
 
 impl Bvh {
@@ -496,6 +445,26 @@ impl LeafRef {
     pub fn prim_count(&self) -> usize {
         (self.meta & COUNT_MASK) as usize
     }
+}
+
+/// Pops the traversal stack down to the next subtree whose entry distance is within `tmax`
+/// (farther ones cannot hold a nearer hit) and returns its `(index, meta)`; `None` when the
+/// stack runs empty. Entries `..sp` must have been written.
+#[inline(always)]
+pub(crate) fn pop_in_reach(
+    stack: &[std::mem::MaybeUninit<(u32, u32, f32)>],
+    sp: &mut usize,
+    tmax: f32,
+) -> Option<(u32, u32)> {
+    while *sp > 0 {
+        *sp -= 1;
+        // SAFETY: `stack[*sp]` was written by the push that raised `sp` above it.
+        let (index, meta, t) = unsafe { stack[*sp].assume_init() };
+        if t <= tmax {
+            return Some((index, meta));
+        }
+    }
+    None
 }
 
 /// Entries of the 4-wide traversal stack: at most three siblings are pushed per level of a
@@ -631,20 +600,10 @@ impl Bvh {
                     continue;
                 }
             }
-            // Pop the next subtree still in reach.
-            loop {
-                if sp == 0 {
-                    return;
-                }
-                sp -= 1;
-                // SAFETY: `stack[sp]` was written by the push that raised `sp` above it.
-                let (i, m, t) = unsafe { stack[sp].assume_init() };
-                if t <= tmax {
-                    index = i;
-                    meta = m;
-                    break;
-                }
-            }
+            let Some((i, m)) = pop_in_reach(&stack, &mut sp, tmax) else {
+                return;
+            };
+            (index, meta) = (i, m);
         }
     }
 }

@@ -18,36 +18,12 @@
 //! `W`, the last product) against three for the entry distance, so `W = 1 + 2 gamma(4)`
 //! (`>= (1 + eps)^3 / (1 - eps)^4`) keeps every box whose exact interval is non-empty.
 
-use crate::bvh::{LeafRef, Node, MAX_DEPTH};
-use crate::collapse::Plan;
+use crate::bvh::{pop_in_reach, LeafRef, Node, MAX_DEPTH};
+use crate::collapse::WideNode;
 use crate::ray::PreparedRay;
 
-/// An 8-wide node in SoA order (`planes[0..3]` the min x, y, z of the eight children,
-/// `planes[3..6]` the max), children in octant order (see the module doc), with per child
-/// the `index` / `meta` pair of [`Node`]. Unused slots have an empty box
-/// (`min = +inf`, `max = -inf`), which every ray misses. 256 bytes, four cache lines.
-#[repr(C, align(64))]
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Node8 {
-    pub planes: [[f32; 8]; 6],
-    pub index: [u32; 8],
-    pub meta: [u32; 8],
-}
-
-impl Node8 {
-    const EMPTY: Node8 = Node8 {
-        planes: [
-            [f32::INFINITY; 8],
-            [f32::INFINITY; 8],
-            [f32::INFINITY; 8],
-            [f32::NEG_INFINITY; 8],
-            [f32::NEG_INFINITY; 8],
-            [f32::NEG_INFINITY; 8],
-        ],
-        index: [0; 8],
-        meta: [0; 8],
-    };
-}
+/// An 8-wide node, children in octant order (see the module doc): four cache lines.
+pub(crate) type Node8 = WideNode<8>;
 
 /// Exit-distance widening with the factor folded into the inverse direction (module doc).
 const SLAB_WIDEN8: f32 = {
@@ -80,38 +56,12 @@ static PERMUTE: [[u8; 256]; 8] = {
 };
 
 /// Collapses the binary tree into 8-wide nodes chosen by the SAH programme of
-/// [`crate::collapse`], then places each node's children in octant order. Every wide child is at least one binary level below its parent, so the tree is no
-/// deeper than the binary one.
+/// [`crate::collapse`], each node's children in octant order.
 pub(crate) fn collapse(nodes: &[Node]) -> Vec<Node8> {
-    if nodes.first().is_none_or(|n| n.is_leaf()) {
-        return Vec::new();
-    }
-    let plan = Plan::<8>::new(nodes);
-    let mut wide = vec![Node8::EMPTY];
-    let mut work = vec![(0usize, 0usize)];
-    while let Some((b, w)) = work.pop() {
-        let (kids, k) = plan.children(nodes, b);
-        let ids: Vec<usize> = kids[..k].iter().map(|c| c.node).collect();
-        let slots = octant_slots(nodes, &ids);
-        let mut node = Node8::EMPTY;
-        for (kid, &slot) in kids[..k].iter().zip(&slots[..k]) {
-            let n = &nodes[kid.node];
-            for axis in 0..3 {
-                node.planes[axis][slot] = n.min[axis];
-                node.planes[3 + axis][slot] = n.max[axis];
-            }
-            if let Some((index, meta)) = kid.leaf {
-                node.index[slot] = index;
-                node.meta[slot] = meta;
-            } else {
-                node.index[slot] = wide.len() as u32;
-                wide.push(Node8::EMPTY);
-                work.push((kid.node, node.index[slot] as usize));
-            }
-        }
-        wide[w] = node;
-    }
-    wide
+    crate::collapse::collapse::<8>(nodes, |nodes, kids| {
+        let ids: Vec<usize> = kids.iter().map(|c| c.node).collect();
+        octant_slots(nodes, &ids)
+    })
 }
 
 /// Slot of each child: greedily the cheapest (child, slot) pair first, where placing child
@@ -284,20 +234,10 @@ pub(crate) unsafe fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> b
                 continue;
             }
         }
-        // Pop the next subtree still in reach.
-        loop {
-            if sp == 0 {
-                return;
-            }
-            sp -= 1;
-            // SAFETY: `stack[sp]` was written by the push that raised `sp` above it.
-            let (i, m, t) = unsafe { stack[sp].assume_init() };
-            if t <= tmax {
-                index = i;
-                meta = m;
-                break;
-            }
-        }
+        let Some((i, m)) = pop_in_reach(&stack, &mut sp, tmax) else {
+            return;
+        };
+        (index, meta) = (i, m);
     }
 }
 

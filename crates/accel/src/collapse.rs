@@ -25,6 +25,73 @@ const COST_OTHER: f32 = 1.0;
 /// Most primitives in a leaf the programme forms (obvhs's own leaves are at most 8).
 const MAX_LEAF: u32 = 8;
 
+/// A wide node of up to `N` children in SoA order: `planes[0..3]` are the min x, y, z of the
+/// children, `planes[3..6]` the max, and per child the `index` / `meta` pair of [`Node`]
+/// (`meta == 0`: inner, `index` is another wide node; otherwise a leaf). Unused slots have an
+/// empty box (`min = +inf`, `max = -inf`), which every ray misses. Cache-line aligned: 128
+/// bytes for 4 children, 256 for 8.
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct WideNode<const N: usize> {
+    pub planes: [[f32; N]; 6],
+    pub index: [u32; N],
+    pub meta: [u32; N],
+}
+
+impl<const N: usize> WideNode<N> {
+    /// A node with every slot empty.
+    pub const EMPTY: WideNode<N> = WideNode {
+        planes: [
+            [f32::INFINITY; N],
+            [f32::INFINITY; N],
+            [f32::INFINITY; N],
+            [f32::NEG_INFINITY; N],
+            [f32::NEG_INFINITY; N],
+            [f32::NEG_INFINITY; N],
+        ],
+        index: [0; N],
+        meta: [0; N],
+    };
+}
+
+/// Collapses the binary tree into wide nodes chosen by the programme; `slots(nodes, kids)`
+/// says which slot each child takes (the 8-wide layout orders them by octant). Every wide
+/// child is at least one binary level below its parent, so the wide tree is no deeper than
+/// the binary one. Empty when the binary root is a leaf.
+pub(crate) fn collapse<const N: usize>(
+    nodes: &[Node],
+    slots: impl Fn(&[Node], &[Child]) -> [usize; N],
+) -> Vec<WideNode<N>> {
+    if nodes.first().is_none_or(|n| n.is_leaf()) {
+        return Vec::new();
+    }
+    let plan = Plan::<N>::new(nodes);
+    let mut wide = vec![WideNode::EMPTY];
+    let mut work = vec![(0usize, 0usize)];
+    while let Some((b, w)) = work.pop() {
+        let (kids, k) = plan.children(nodes, b);
+        let slot_of = slots(nodes, &kids[..k]);
+        let mut node = WideNode::EMPTY;
+        for (kid, &slot) in kids[..k].iter().zip(&slot_of[..k]) {
+            let n = &nodes[kid.node];
+            for axis in 0..3 {
+                node.planes[axis][slot] = n.min[axis];
+                node.planes[3 + axis][slot] = n.max[axis];
+            }
+            if let Some((index, meta)) = kid.leaf {
+                node.index[slot] = index;
+                node.meta[slot] = meta;
+            } else {
+                node.index[slot] = wide.len() as u32;
+                wide.push(WideNode::EMPTY);
+                work.push((kid.node, node.index[slot] as usize));
+            }
+        }
+        wide[w] = node;
+    }
+    wide
+}
+
 /// A child slot of a wide node: binary node `node`, either as a leaf (`index`, `meta` as in
 /// [`Node`]) or as the root of another wide node (`leaf` is `None`).
 #[derive(Clone, Copy, Debug)]
