@@ -13,7 +13,8 @@
 //! `WHITTED_FUZZ_SECONDS` sets the budget of the random pass (default 20; `.ci/run` runs 30
 //! more, keeping the suite within 10 minutes), `WHITTED_FUZZ_SEED` its seed (default: from
 //! the clock, printed), and `WHITTED_FUZZ_SAVE` a directory that receives one input per
-//! distinct error class (how `tests/fuzz_corpus/found/` was sampled). `tests/fuzz_corpus/found/` is replayed on every run.
+//! distinct error class (how `tests/fuzz_corpus/found/` was sampled).
+//! `tests/fuzz_corpus/found/` is replayed on every run.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
