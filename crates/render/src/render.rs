@@ -4,7 +4,6 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use glam::Vec3;
 use rayon::prelude::*;
-use whitted_accel::Ray;
 use whitted_shade::{RayStats, Tracer};
 
 use crate::sampling::pixel_offsets;
@@ -103,17 +102,6 @@ pub fn render<F: Fn(u64, u64) + Sync>(
     Ok((fb, stats))
 }
 
-/// Eye rays generated ahead of tracing, per batch (see `render_rows`).
-const RAY_BATCH: usize = 32;
-/// Placeholder entries of a ray batch, always overwritten before use.
-const EMPTY_RAY: Ray = Ray {
-    origin: Vec3::ZERO,
-    dir: Vec3::Z,
-    tmin: 0.0,
-    tmax: 0.0,
-    spawned: false,
-};
-
 fn render_rows<F: Fn(u64, u64) + Sync>(
     tracer: &Tracer,
     camera: &CameraRays,
@@ -139,30 +127,19 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
         }
         let mut stats = RayStats::default();
         let yf = y as f32;
-        // Eye rays are made a batch at a time before any is traced: the camera's f64 divisions
-        // and square roots of independent rays then overlap instead of waiting, one ray at a
-        // time, behind a traversal (measured 1.4x the bare traversal when interleaved).
-        let mut rays = [EMPTY_RAY; RAY_BATCH];
-        let mut sums = [Vec3::ZERO; RAY_BATCH];
-        for x0 in (0..width).step_by(RAY_BATCH) {
-            let count = RAY_BATCH.min(width - x0);
-            sums[..count].fill(Vec3::ZERO);
+        for x in 0..width {
+            let xf = x as f32;
+            let mut sum = Vec3::ZERO;
             for (k, o) in offsets.iter().enumerate() {
-                for (i, ray) in rays[..count].iter_mut().enumerate() {
-                    *ray = camera.ray((x0 + i) as f32 + o.x, yf + o.y);
-                }
-                for (i, ray) in rays[..count].iter().enumerate() {
-                    let s = tracer.trace_primary(ray, &mut stats);
-                    sums[i] += s.color;
-                    if k == 0 {
-                        depth[x0 + i] = s.depth;
-                        normal[x0 + i] = s.normal;
-                    }
+                let ray = camera.ray(xf + o.x, yf + o.y);
+                let s = tracer.trace_primary(&ray, &mut stats);
+                sum += s.color;
+                if k == 0 {
+                    depth[x] = s.depth;
+                    normal[x] = s.normal;
                 }
             }
-            for (i, &sum) in sums[..count].iter().enumerate() {
-                color[x0 + i] = if samples == 1 { sum } else { sum / n };
-            }
+            color[x] = if samples == 1 { sum } else { sum / n };
         }
         progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
         Ok(stats)
