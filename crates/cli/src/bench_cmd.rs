@@ -167,7 +167,8 @@ struct Report {
 /// The diffuse-only, shadowless render of the same view against the bare primary pass.
 #[derive(Debug, Serialize)]
 struct ShadeReport {
-    /// Median wall seconds of the render (camera rays, shading, framebuffer).
+    /// Median wall seconds of the render (camera rays, shading, framebuffer writes), into a
+    /// framebuffer allocated once before the rounds (`render_into`).
     render_s: f64,
     /// Median over rounds of render seconds / bare primary-pass seconds, timed back to back.
     render_over_primary: f64,
@@ -585,13 +586,22 @@ fn shade_overhead(
     let cancel = std::sync::atomic::AtomicBool::new(false);
     let mut hits = vec![f32::NAN; primary.len()];
     let mut stats = whitted_shade::RayStats::default();
+    // Allocated once, as the bare pass's `hits` are: a frame renders into the framebuffer
+    // of the one before.
+    let mut fb = whitted_render::Framebuffer::new(w, h).failed()?;
     let mut render = || -> Result<(), Failure> {
-        let (_, s) = pool
+        stats = pool
             .install(|| {
-                whitted_render::render(&tracer, &camera, w, h, &render_options, &cancel, |_, _| {})
+                whitted_render::render_into(
+                    &tracer,
+                    &camera,
+                    &mut fb,
+                    &render_options,
+                    &cancel,
+                    |_, _| {},
+                )
             })
             .failed()?;
-        stats = s;
         Ok(())
     };
     pool.install(|| closest_pass(accel, primary, &mut hits));

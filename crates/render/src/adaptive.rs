@@ -42,6 +42,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use glam::Vec3;
 use rayon::prelude::*;
+use whitted_accel::Ray;
 use whitted_shade::{RayStats, Sample, Tracer};
 
 use crate::{CameraRays, Framebuffer, RenderError};
@@ -74,19 +75,37 @@ pub fn render_adaptive<F: Fn(u64, u64) + Sync>(
     progress: F,
 ) -> Result<(Framebuffer, RayStats), RenderError> {
     let mut fb = Framebuffer::new(width, height)?;
+    let stats = render_adaptive_into(
+        tracer, camera, &mut fb, threshold, levels, threads, cancel, progress,
+    )?;
+    Ok((fb, stats))
+}
+
+/// [`render_adaptive`] into an existing framebuffer of consistent size (as
+/// [`crate::render::render_into`] checks), which sets the image size.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn render_adaptive_into<F: Fn(u64, u64) + Sync>(
+    tracer: &Tracer,
+    camera: &CameraRays,
+    fb: &mut Framebuffer,
+    threshold: f32,
+    levels: u32,
+    threads: Option<usize>,
+    cancel: &AtomicBool,
+    progress: F,
+) -> Result<RayStats, RenderError> {
     let levels = levels.min(MAX_LEVELS);
     let run = |fb: &mut Framebuffer| {
         render_into(tracer, camera, fb, threshold, levels, cancel, &progress)
     };
-    let stats = match threads {
-        None => run(&mut fb)?,
+    match threads {
+        None => run(fb),
         Some(threads) => rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .map_err(|source| RenderError::ThreadPool { threads, source })?
-            .install(|| run(&mut fb))?,
-    };
-    Ok((fb, stats))
+            .install(|| run(fb)),
+    }
 }
 
 /// Allocates `n` default values, or reports the image as too large.
@@ -120,13 +139,16 @@ fn render_into<F: Fn(u64, u64) + Sync>(
     let mut stats = corners
         .par_chunks_mut(cw)
         .enumerate()
-        .map(|(y, row)| {
+        // Eye rays made a row ahead of tracing, as in `render_rows`.
+        .map_init(Vec::new, |rays: &mut Vec<Ray>, (y, row)| {
             if cancel.load(Ordering::Relaxed) {
                 return Err(RenderError::Cancelled);
             }
             let mut stats = RayStats::default();
-            for (x, slot) in row.iter_mut().enumerate() {
-                *slot = tracer.trace_primary(&camera.ray(x as f32, y as f32), &mut stats);
+            rays.clear();
+            rays.extend((0..row.len()).map(|x| camera.ray(x as f32, y as f32)));
+            for (slot, ray) in row.iter_mut().zip(rays.iter()) {
+                *slot = tracer.trace_primary(ray, &mut stats);
             }
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             Ok(stats)

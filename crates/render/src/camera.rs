@@ -11,7 +11,11 @@ use whitted_scene::Camera;
 /// `s = normalize(f x up)`, `u = s x f`, `t = tan(fov_y / 2)` and `a = width / height`, the
 /// position `(x, y)` (pixels from the top-left corner, x right, y down) has
 /// `ndc = (2x / width - 1, 1 - 2y / height)` and the ray direction is
-/// `normalize(f + ndc.x * t * a * s + ndc.y * t * u)`. The pixel centre `(i + 0.5, j + 0.5)`
+/// `f + ndc.x * t * a * s + ndc.y * t * u`: the offset from the eye to the point the position
+/// projects from on the image plane at unit distance in front of the eye. It is deliberately
+/// not normalised (the BVH takes any direction, and hit distances are then in units of it):
+/// a square root and a division per eye ray cost a fifth of a bare primary-ray traversal,
+/// and only hits need the length. The pixel centre `(i + 0.5, j + 0.5)`
 /// therefore maps to the point OpenGL's rasterizer samples for pixel `(i, j)` (with window
 /// row `height - 1 - j`, since GL counts rows from the bottom).
 ///
@@ -60,14 +64,15 @@ impl CameraRays {
     }
 
     /// The ray through image-plane position `(x, y)`, in pixels from the top-left corner
-    /// (x right, y down; pixel `(i, j)`'s centre is `(i + 0.5, j + 0.5)`). Its direction is
-    /// unit length, `tmin` is 0 and `tmax` infinite.
+    /// (x right, y down; pixel `(i, j)`'s centre is `(i + 0.5, j + 0.5)`). Its direction's
+    /// component along the view axis is 1 (it is not unit length, see the type's doc),
+    /// `tmin` is 0 and `tmax` infinite.
     #[inline]
     pub fn ray(&self, x: f32, y: f32) -> Ray {
         // Reciprocals made once: two f64 divisions per ray were a third of its cost.
         let ndc_x = f64::from(x) * self.two_over_width - 1.0;
         let ndc_y = 1.0 - f64::from(y) * self.two_over_height;
-        let dir = (self.forward + ndc_x * self.right + ndc_y * self.up).normalize();
+        let dir = self.forward + ndc_x * self.right + ndc_y * self.up;
         Ray::new(self.eye.as_vec3(), dir.as_vec3(), 0.0, f32::INFINITY)
     }
 }

@@ -28,6 +28,14 @@ pub enum RenderError {
         /// Bytes the framebuffer would need (saturated at `u64::MAX` on overflow).
         bytes: u64,
     },
+    /// A framebuffer given to render into has buffers of different lengths than its size.
+    #[error("framebuffer {width}x{height} has buffers of the wrong length")]
+    BadFramebuffer {
+        /// Its width.
+        width: u32,
+        /// Its height.
+        height: u32,
+    },
     /// Zero samples per pixel were requested.
     #[error("samples per pixel must be at least 1")]
     NoSamples,

@@ -4,7 +4,8 @@
 //! * [`sampling`]: where a pixel's samples fall.
 //! * [`adaptive`]: Whitted's adaptive supersampling (corner rays, squares split by contrast).
 //! * [`render()`]: traces every pixel in parallel (rayon) into a [`Framebuffer`], bit-identical
-//!   for any thread count, with progress and cancellation.
+//!   for any thread count, with progress and cancellation; [`render_into`] reuses a
+//!   framebuffer across frames.
 //! * [`framebuffer`]: the colour image plus depth and normal AOVs.
 //! * [`compare`]: error metrics (RMSE, PSNR, SSIM, FLIP) and the side-by-side picture of
 //!   two renders with their difference heatmap.
@@ -46,4 +47,4 @@ pub use camera::CameraRays;
 pub use error::{OutputError, RenderError};
 pub use framebuffer::Framebuffer;
 pub use output::{Aov, ImageFormat};
-pub use render::{render, RenderOptions};
+pub use render::{render, render_into, RenderOptions};

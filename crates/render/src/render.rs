@@ -4,6 +4,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use glam::Vec3;
 use rayon::prelude::*;
+use whitted_accel::Ray;
 use whitted_shade::{RayStats, Tracer};
 
 use crate::sampling::pixel_offsets;
@@ -57,7 +58,9 @@ impl Default for RenderOptions {
 /// * **Cancellation**: `cancel` is polled before every row; once it is true no new row starts
 ///   and the result is [`RenderError::Cancelled`].
 ///
-/// Allocation happens once per render (framebuffer, sample pattern), never per pixel.
+/// Allocation happens once per render (framebuffer, sample pattern, a row of eye rays per
+/// worker), never per pixel. To render frames into one framebuffer without allocating it
+/// each time, use [`render_into`].
 pub fn render<F: Fn(u64, u64) + Sync>(
     tracer: &Tracer,
     camera: &CameraRays,
@@ -67,12 +70,49 @@ pub fn render<F: Fn(u64, u64) + Sync>(
     cancel: &AtomicBool,
     progress: F,
 ) -> Result<(Framebuffer, RayStats), RenderError> {
+    if options.samples == 0 && options.adaptive.is_none() {
+        return Err(RenderError::NoSamples);
+    }
+    let mut fb = Framebuffer::new(width, height)?;
+    let stats = render_into(tracer, camera, &mut fb, options, cancel, progress)?;
+    Ok((fb, stats))
+}
+
+/// [`render`] into an existing framebuffer, which sets the image size: every pixel of all
+/// three buffers is overwritten (on error or cancellation some pixels may hold the previous
+/// frame).
+///
+/// Rendering frame after frame into one framebuffer saves allocating it and the kernel
+/// faulting its fresh pages in each time: at 512 x 512 those page faults alone measured
+/// about a sixth of a render's time (2-core Xeon VM, 2026-12-15).
+///
+/// A framebuffer whose buffers are not all `width * height` long
+/// ([`Framebuffer::is_consistent`]) is [`RenderError::BadFramebuffer`].
+pub fn render_into<F: Fn(u64, u64) + Sync>(
+    tracer: &Tracer,
+    camera: &CameraRays,
+    fb: &mut Framebuffer,
+    options: &RenderOptions,
+    cancel: &AtomicBool,
+    progress: F,
+) -> Result<RayStats, RenderError> {
+    if fb.width == 0 || fb.height == 0 {
+        return Err(RenderError::EmptyImage {
+            width: fb.width,
+            height: fb.height,
+        });
+    }
+    if !fb.is_consistent() {
+        return Err(RenderError::BadFramebuffer {
+            width: fb.width,
+            height: fb.height,
+        });
+    }
     if let Some(threshold) = options.adaptive {
-        return crate::adaptive::render_adaptive(
+        return crate::adaptive::render_adaptive_into(
             tracer,
             camera,
-            width,
-            height,
+            fb,
             threshold,
             crate::adaptive::DEFAULT_LEVELS,
             options.threads,
@@ -83,7 +123,6 @@ pub fn render<F: Fn(u64, u64) + Sync>(
     if options.samples == 0 {
         return Err(RenderError::NoSamples);
     }
-    let mut fb = Framebuffer::new(width, height)?;
     let run = |fb: &mut Framebuffer| {
         if options.corners {
             render_corners(tracer, camera, fb, cancel, &progress)
@@ -91,15 +130,14 @@ pub fn render<F: Fn(u64, u64) + Sync>(
             render_rows(tracer, camera, fb, options.samples, cancel, &progress)
         }
     };
-    let stats = match options.threads {
-        None => run(&mut fb)?,
+    match options.threads {
+        None => run(fb),
         Some(threads) => rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .map_err(|source| RenderError::ThreadPool { threads, source })?
-            .install(|| run(&mut fb))?,
-    };
-    Ok((fb, stats))
+            .install(|| run(fb)),
+    }
 }
 
 fn render_rows<F: Fn(u64, u64) + Sync>(
@@ -121,29 +159,39 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
         .zip(fb.depth.par_chunks_mut(width))
         .zip(fb.normal.par_chunks_mut(width))
         .enumerate();
-    rows.map(|(y, ((color, depth), normal))| {
-        if cancel.load(Ordering::Relaxed) {
-            return Err(RenderError::Cancelled);
-        }
-        let mut stats = RayStats::default();
-        let yf = y as f32;
-        for x in 0..width {
-            let xf = x as f32;
-            let mut sum = Vec3::ZERO;
-            for (k, o) in offsets.iter().enumerate() {
-                let ray = camera.ray(xf + o.x, yf + o.y);
-                let s = tracer.trace_primary(&ray, &mut stats);
-                sum += s.color;
-                if k == 0 {
-                    depth[x] = s.depth;
-                    normal[x] = s.normal;
-                }
+    // Each worker keeps one buffer of a row's eye rays, made before any is traced: traced as
+    // they are made, the row cost 1.2-1.3x its bare traversal (the camera's arithmetic
+    // waits behind each traversal); made ahead, it costs nothing measurable.
+    let row_rays = width * offsets.len();
+    rows.map_init(
+        || Vec::with_capacity(row_rays),
+        |rays: &mut Vec<Ray>, (y, ((color, depth), normal))| {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(RenderError::Cancelled);
             }
-            color[x] = if samples == 1 { sum } else { sum / n };
-        }
-        progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-        Ok(stats)
-    })
+            let mut stats = RayStats::default();
+            let yf = y as f32;
+            rays.clear();
+            for x in 0..width {
+                let xf = x as f32;
+                rays.extend(offsets.iter().map(|o| camera.ray(xf + o.x, yf + o.y)));
+            }
+            for (x, pixel) in rays.chunks_exact(offsets.len()).enumerate() {
+                let mut sum = Vec3::ZERO;
+                for (k, ray) in pixel.iter().enumerate() {
+                    let s = tracer.trace_primary(ray, &mut stats);
+                    sum += s.color;
+                    if k == 0 {
+                        depth[x] = s.depth;
+                        normal[x] = s.normal;
+                    }
+                }
+                color[x] = if samples == 1 { sum } else { sum / n };
+            }
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            Ok(stats)
+        },
+    )
     .try_reduce(RayStats::default, |mut a, b| {
         a.add(&b);
         Ok(a)
@@ -175,13 +223,16 @@ fn render_corners<F: Fn(u64, u64) + Sync>(
     let stats = corners
         .par_chunks_mut(cw)
         .enumerate()
-        .map(|(y, row)| {
+        // Eye rays made a row ahead of tracing, as in `render_rows`.
+        .map_init(Vec::new, |rays: &mut Vec<Ray>, (y, row)| {
             if cancel.load(Ordering::Relaxed) {
                 return Err(RenderError::Cancelled);
             }
             let mut stats = RayStats::default();
-            for (x, slot) in row.iter_mut().enumerate() {
-                *slot = tracer.trace_primary(&camera.ray(x as f32, y as f32), &mut stats);
+            rays.clear();
+            rays.extend((0..row.len()).map(|x| camera.ray(x as f32, y as f32)));
+            for (slot, ray) in row.iter_mut().zip(rays.iter()) {
+                *slot = tracer.trace_primary(ray, &mut stats);
             }
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             Ok(stats)

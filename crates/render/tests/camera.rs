@@ -92,7 +92,10 @@ fn pixel_centres_match_gl_projection() {
             for (i, j) in pixels {
                 let (x, y) = (i as f32 + 0.5, j as f32 + 0.5);
                 let r = rays.ray(x, y);
-                assert!((r.dir.length() - 1.0).abs() < 1e-6);
+                // Not unit length: the view-axis component is 1 (the image plane at unit
+                // distance), so origin + dir is the point that projects to (x, y).
+                let forward = (cam.look_at.as_dvec3() - cam.eye.as_dvec3()).normalize();
+                assert!((r.dir.as_dvec3().dot(forward) - 1.0).abs() < 1e-6);
                 assert_eq!((r.tmin, r.tmax), (0.0, f32::INFINITY));
                 let p = r.origin.as_dvec3() + r.dir.as_dvec3();
                 let (wx, wy) = gl_window(&m, p, w, h);
@@ -124,7 +127,8 @@ fn image_edges_span_fov_and_aspect() {
     let right = rays.ray(200.0, 50.0).dir.as_dvec3();
     assert!((right.angle_between(fwd) - 2f64.atan()).abs() < 1e-6);
     assert!(right.x > 0.0, "x right in the image is s = f x up");
-    // Exact direction of the top-left corner: (-2, 1, -1) normalised.
+    // Exact direction of the top-left corner: (-2, 1, -1), the image-plane point at unit
+    // distance.
     let corner = rays.ray(0.0, 0.0).dir.as_dvec3();
-    assert!((corner - DVec3::new(-2.0, 1.0, -1.0).normalize()).length() < 1e-7);
+    assert!((corner - DVec3::new(-2.0, 1.0, -1.0)).length() < 1e-7);
 }

@@ -6,7 +6,7 @@ use std::sync::Mutex;
 
 use glam::Vec3;
 use whitted_accel::BuildOptions;
-use whitted_render::{render, CameraRays, Framebuffer, RenderError, RenderOptions};
+use whitted_render::{render, render_into, CameraRays, Framebuffer, RenderError, RenderOptions};
 use whitted_scene::{
     Camera, Encoding, ImageSettings, Light, Lighting, Material, MaterialId, Object, Scene, Shape,
     Sphere,
@@ -250,4 +250,75 @@ fn zero_samples_and_zero_size_are_errors() {
         |_, _| {},
     );
     assert!(matches!(r, Err(RenderError::EmptyImage { .. })), "{r:?}");
+}
+
+/// Every sampling mode overwrites every pixel of all three buffers: rendering into a
+/// framebuffer full of a previous frame's garbage gives the fresh render's image exactly.
+#[test]
+fn render_into_overwrites_a_used_framebuffer() {
+    let s = scene(13, 9);
+    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let camera = CameraRays::new(&s.camera, 13, 9);
+    let cancel = AtomicBool::new(false);
+    let modes = [
+        RenderOptions::default(),
+        RenderOptions {
+            samples: 4,
+            ..Default::default()
+        },
+        RenderOptions {
+            corners: true,
+            ..Default::default()
+        },
+        RenderOptions {
+            adaptive: Some(0.05),
+            ..Default::default()
+        },
+    ];
+    for options in modes {
+        let (fresh, fresh_stats) =
+            render(&tracer, &camera, 13, 9, &options, &cancel, |_, _| {}).unwrap();
+        let mut used = Framebuffer::new(13, 9).unwrap();
+        used.color.fill(Vec3::splat(f32::NAN));
+        used.depth.fill(-7.0);
+        used.normal.fill(Vec3::splat(3.0));
+        let stats = render_into(&tracer, &camera, &mut used, &options, &cancel, |_, _| {}).unwrap();
+        assert_eq!(stats, fresh_stats, "{options:?}");
+        // Bit patterns, so that a NaN left behind fails too.
+        let bits = |fb: &Framebuffer| {
+            let mut b: Vec<u32> = fb.depth.iter().map(|d| d.to_bits()).collect();
+            for v in fb.color.iter().chain(&fb.normal) {
+                b.extend(v.to_array().map(f32::to_bits));
+            }
+            b
+        };
+        assert_eq!(bits(&used), bits(&fresh), "{options:?}");
+    }
+}
+
+#[test]
+fn render_into_rejects_an_inconsistent_framebuffer() {
+    let s = scene(4, 4);
+    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let camera = CameraRays::new(&s.camera, 4, 4);
+    let mut fb = Framebuffer::new(4, 4).unwrap();
+    fb.depth.pop();
+    let r = render_into(
+        &tracer,
+        &camera,
+        &mut fb,
+        &RenderOptions::default(),
+        &AtomicBool::new(false),
+        |_, _| {},
+    );
+    assert!(
+        matches!(
+            r,
+            Err(RenderError::BadFramebuffer {
+                width: 4,
+                height: 4
+            })
+        ),
+        "{r:?}"
+    );
 }

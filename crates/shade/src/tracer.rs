@@ -322,7 +322,10 @@ impl<'s> Tracer<'s> {
                 let shading =
                     (weights[0] * normals[0] + weights[1] * normals[1] + weights[2] * normals[2])
                         .normalize_or(hit.ng);
-                let shadow_point = if smooth && self.scene.lighting.shadow_terminator {
+                // Only shadow rays leave from the lifted point: without shadows it is not
+                // worth its three projections.
+                let lighting = &self.scene.lighting;
+                let shadow_point = if smooth && lighting.shadow_terminator && lighting.shadows {
                     terminator_point(point, weights, vertices, normals)
                 } else {
                     point
@@ -363,10 +366,14 @@ impl<'s> Tracer<'s> {
         if smooth {
             // An interpolated normal can face away from the viewer near silhouettes; tilt it
             // back into the viewer's hemisphere so it never shades a visible point black.
-            let to_viewer = -ray.dir.normalize();
-            let facing = shading.dot(to_viewer);
-            if facing < 0.0 && shading.dot(geometric) > 0.0 {
-                shading = (shading - (facing - 1e-2) * to_viewer).normalize_or(geometric);
+            // The sign test needs no unit vector; only a normal that does turn away pays
+            // for the normalisation.
+            if shading.dot(ray.dir) > 0.0 && shading.dot(geometric) > 0.0 {
+                let to_viewer = -ray.dir.normalize();
+                let facing = shading.dot(to_viewer);
+                if facing < 0.0 {
+                    shading = (shading - (facing - 1e-2) * to_viewer).normalize_or(geometric);
+                }
             }
         }
         let incident = if shading.dot(geometric) >= 0.0 {
