@@ -152,6 +152,10 @@ impl<'s> Tracer<'s> {
 
     /// Traces one eye ray: `I = I_local + kr I_reflected + kt I_transmitted`, recursively, to
     /// `max_depth` (the eye ray is depth 1).
+    // Inlined into the pixel loop, the sample stays in registers: returned through memory,
+    // its colour was stored a float at a time and loaded back in pairs, a store-forwarding
+    // stall per pixel (render 1.53x -> 1.47x its bare traversal on the tetrahedra).
+    #[inline(always)]
     pub fn trace_primary(&self, ray: &Ray, stats: &mut RayStats) -> Sample {
         stats.eye += 1;
         let Some(hit) = self.closest_visible(ray) else {
