@@ -172,6 +172,9 @@ struct ShadeReport {
     render_s: f64,
     /// Median over rounds of render seconds / bare primary-pass seconds, timed back to back.
     render_over_primary: f64,
+    /// The same ratio of CPU seconds (0 where unavailable): steadier on a shared machine,
+    /// since time the cores spend on other processes does not count.
+    render_over_primary_cpu: f64,
     /// Ray counts of the render: shadow and secondary rays must be 0.
     eye_rays: u64,
     shadow_rays: u64,
@@ -606,20 +609,30 @@ fn shade_overhead(
     };
     pool.install(|| closest_pass(accel, primary, &mut hits));
     render()?;
-    let (mut render_s, mut ratio) = (Vec::new(), Vec::new());
+    let (mut render_s, mut ratio, mut ratio_cpu) = (Vec::new(), Vec::new(), Vec::new());
+    let cpu_s = |a: Option<u64>, b: Option<u64>| {
+        a.zip(b)
+            .map_or(0.0, |(a, b)| b.saturating_sub(a) as f64 * 1e-9)
+    };
     for _ in 0..repeat {
+        let c0 = process_cpu_ns();
         let start = Instant::now();
         pool.install(|| closest_pass(accel, primary, &mut hits));
         let p = start.elapsed().as_secs_f64();
+        let c1 = process_cpu_ns();
         let start = Instant::now();
         render()?;
         let r = start.elapsed().as_secs_f64();
+        let c2 = process_cpu_ns();
         render_s.push(r);
         ratio.push(r / p);
+        let (pc, rc) = (cpu_s(c0, c1), cpu_s(c1, c2));
+        ratio_cpu.push(if pc > 0.0 { rc / pc } else { 0.0 });
     }
     Ok(ShadeReport {
         render_s: median(&mut render_s),
         render_over_primary: median(&mut ratio),
+        render_over_primary_cpu: median(&mut ratio_cpu),
         eye_rays: stats.eye,
         shadow_rays: stats.shadow,
         secondary_rays: stats.reflection + stats.refraction,
@@ -692,9 +705,10 @@ fn print_text(r: &Report) {
     }
     if let Some(s) = &r.shade {
         println!(
-            "diffuse-only shadowless render: {:.3} ms, {:.3}x the bare primary pass ({} eye, {} shadow, {} secondary rays)",
+            "diffuse-only shadowless render: {:.3} ms, {:.3}x the bare primary pass (CPU time: {:.3}x) ({} eye, {} shadow, {} secondary rays)",
             s.render_s * 1e3,
             s.render_over_primary,
+            s.render_over_primary_cpu,
             s.eye_rays,
             s.shadow_rays,
             s.secondary_rays

@@ -2,7 +2,7 @@
 //! hot loop does no arithmetic a light does not need (no spot cosine for a non-spot, no
 //! attenuation division for a light with attenuation [1, 0, 0]).
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use whitted_scene::Light;
 
 /// Where a light is, decided once per light.
@@ -100,6 +100,12 @@ impl PreparedLight {
     /// (OpenGL: then the light contributes nothing, not even its ambient term).
     #[inline]
     pub fn sample(&self, point: Vec3) -> Option<LightSample> {
+        self.sample_a(point.into())
+    }
+
+    /// [`PreparedLight::sample`] on a SIMD vector: the same operations in the same order.
+    #[inline]
+    pub(crate) fn sample_a(&self, point: Vec3A) -> Option<LightSample> {
         match self.kind {
             LightKind::Directional { to_light } => Some(LightSample {
                 to_light,
@@ -111,13 +117,13 @@ impl PreparedLight {
                 attenuation,
                 spot,
             } => {
-                let offset = position - point;
+                let offset = Vec3A::from(position) - point;
                 let distance = offset.length();
                 // A point exactly on the light has no direction to it; any unit vector gives
                 // the same N.L-free ambient, and diffuse is then ill-defined, so take the normal
                 // side by convention of the caller (it clamps N.L).
                 let to_light = if distance > 0.0 {
-                    offset / distance
+                    Vec3::from(offset / distance)
                 } else {
                     Vec3::Z
                 };

@@ -9,7 +9,7 @@
 //! coordinates, so there is no epsilon tied to the scene's scale: the same scene scaled by 1e-4
 //! or 1e5 offsets by the same number of ULPs.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 /// `gamma(n) = n eps / (1 - n eps)` with `eps = 2^-24`, the bound on the relative error of `n`
 /// successive f32 operations (Higham, "Accuracy and Stability of Numerical Algorithms", 3.1).
@@ -22,9 +22,9 @@ pub const fn gamma(n: u32) -> f32 {
 /// The error bound of a point interpolated from three vertices.
 #[inline]
 pub fn interpolation_error(weights: [f32; 3], vertices: [Vec3; 3]) -> Vec3 {
-    gamma(7) * (weights[0] * vertices[0]).abs()
-        + gamma(7) * (weights[1] * vertices[1]).abs()
-        + gamma(7) * (weights[2] * vertices[2]).abs()
+    let [a, b, c] = vertices.map(Vec3A::from);
+    let g = gamma(7);
+    Vec3::from(g * (weights[0] * a).abs() + g * (weights[1] * b).abs() + g * (weights[2] * c).abs())
 }
 
 /// Moves `point` (with error bound `error`) off its surface along `normal`, a unit vector

@@ -10,7 +10,7 @@
 //! the ray tracer (shadow rays), the Gouraud vertex cache and the tests.
 
 use crate::light::{LightSample, PreparedLight};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use whitted_scene::{FaceMaterial, SpecularModel};
 
 /// The lighting-model switches the reflection model reads.
@@ -28,6 +28,10 @@ pub struct ModelParams {
 /// with N.L > 0 that can add diffuse or specular light, and returns the light's transmittance
 /// to the point: 1 where nothing is in the way, 0 where an opaque object blocks it (leaving
 /// only the light's ambient term), a filter colour through transparent occluders.
+///
+/// The arithmetic runs on glam's 16-byte SIMD vectors (`Vec3A`): the same IEEE operations in
+/// the same order as on `Vec3`, so the result is bit-identical, in a third of the instructions
+/// (one `mulps` instead of three `mulss` and the shuffles between them).
 #[inline]
 pub fn evaluate(
     point: Vec3,
@@ -38,51 +42,57 @@ pub fn evaluate(
     params: &ModelParams,
     mut visible: impl FnMut(usize, &LightSample) -> Vec3,
 ) -> Vec3 {
-    let mut color = material.emission + material.ambient * params.global_ambient;
-    if material.ambient == Vec3::ZERO
-        && material.diffuse == Vec3::ZERO
-        && material.specular == Vec3::ZERO
-    {
+    let ambient = Vec3A::from(material.ambient);
+    let diffuse = Vec3A::from(material.diffuse);
+    let specular = Vec3A::from(material.specular);
+    let mut color = Vec3A::from(material.emission) + ambient * Vec3A::from(params.global_ambient);
+    if ambient == Vec3A::ZERO && diffuse == Vec3A::ZERO && specular == Vec3A::ZERO {
         // Nothing any light could add: no light loop, no shadow rays.
-        return color;
+        return color.into();
     }
-    let has_specular = material.specular != Vec3::ZERO;
+    let point = Vec3A::from(point);
+    let normal = Vec3A::from(normal);
+    let to_viewer = Vec3A::from(to_viewer);
+    let has_specular = specular != Vec3A::ZERO;
     for (index, light) in lights.iter().enumerate() {
-        let Some(sample) = light.sample(point) else {
+        let Some(sample) = light.sample_a(point) else {
             continue;
         };
-        let mut term = material.ambient * light.ambient;
-        let n_dot_l = normal.dot(sample.to_light);
+        let light_diffuse = Vec3A::from(light.diffuse);
+        let light_specular = Vec3A::from(light.specular);
+        let mut term = ambient * Vec3A::from(light.ambient);
+        let to_light = Vec3A::from(sample.to_light);
+        let n_dot_l = normal.dot(to_light);
         // A shadow ray only where the light could add diffuse or specular light to this
         // material: never for an ambient-only light or a purely ambient/emissive material.
-        let direct_possible = (material.diffuse * light.diffuse) != Vec3::ZERO
-            || (material.specular * light.specular) != Vec3::ZERO;
+        let direct_possible =
+            (diffuse * light_diffuse) != Vec3A::ZERO || (specular * light_specular) != Vec3A::ZERO;
         let through = if n_dot_l > 0.0 && direct_possible {
-            visible(index, &sample)
+            Vec3A::from(visible(index, &sample))
         } else {
-            Vec3::ZERO
+            Vec3A::ZERO
         };
-        if through != Vec3::ZERO {
-            let mut direct = material.diffuse * light.diffuse * n_dot_l;
-            if has_specular && light.specular != Vec3::ZERO {
+        if through != Vec3A::ZERO {
+            let mut direct = diffuse * light_diffuse * n_dot_l;
+            if has_specular && light_specular != Vec3A::ZERO {
                 let cosine = match params.specular {
                     SpecularModel::Blinn => {
-                        let half = (sample.to_light + to_viewer).normalize_or_zero();
+                        let half = (to_light + to_viewer).normalize_or_zero();
                         normal.dot(half)
                     }
                     SpecularModel::Phong => {
-                        let reflected = 2.0 * n_dot_l * normal - sample.to_light;
+                        let reflected = 2.0 * n_dot_l * normal - to_light;
                         reflected.dot(to_viewer)
                     }
                 };
                 let power = specular_power(cosine, material.shininess);
-                direct += material.specular * light.specular * power;
+                direct += specular * light_specular * power;
             }
             term += through * direct;
         }
         color += sample.factor * term;
     }
-    color
+    color.into()
 }
 
 /// `max(cosine, 0)^shininess` with OpenGL's convention 0^0 = 1.

@@ -6,7 +6,7 @@ use crate::optics::{fresnel, reflect, refract};
 use crate::reflection::{clamp_color, evaluate, ModelParams};
 use crate::stats::RayStats;
 use crate::ShadeError;
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use whitted_accel::{Accel, AccelBuilder, BuildOptions, Hit, Ray};
 use whitted_scene::{FaceMaterial, Material, Mesh, Object, Scene, ShadingMode, Shape};
 
@@ -320,12 +320,13 @@ impl<'s> Tracer<'s> {
                 let vertices = [i0, i1, i2].map(|i| mesh.positions[i as usize]);
                 let normals = [i0, i1, i2].map(|i| mesh.normals[i as usize]);
                 // Recomputed from the barycentrics rather than origin + t*dir: its error is
-                // bounded by the vertices alone, whatever the ray's length.
-                let point =
-                    weights[0] * vertices[0] + weights[1] * vertices[1] + weights[2] * vertices[2];
-                let shading =
-                    (weights[0] * normals[0] + weights[1] * normals[1] + weights[2] * normals[2])
-                        .normalize_or(hit.ng);
+                // bounded by the vertices alone, whatever the ray's length. (On SIMD vectors:
+                // the same operations in the same order as on Vec3, in fewer instructions.)
+                let [w0, w1, w2] = weights;
+                let [p0, p1, p2] = vertices.map(Vec3A::from);
+                let [n0, n1, n2] = normals.map(Vec3A::from);
+                let point = Vec3::from(w0 * p0 + w1 * p1 + w2 * p2);
+                let shading = Vec3::from((w0 * n0 + w1 * n1 + w2 * n2).normalize_or(hit.ng.into()));
                 // Only shadow rays leave from the lifted point: without shadows it is not
                 // worth its three projections.
                 let lighting = &self.scene.lighting;
