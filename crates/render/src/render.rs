@@ -174,7 +174,9 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
             rays.clear();
             for x in 0..width {
                 let xf = x as f32;
-                rays.extend(offsets.iter().map(|o| camera.ray(xf + o.x, yf + o.y)));
+                for o in &offsets {
+                    rays.push(camera.ray(xf + o.x, yf + o.y));
+                }
             }
             for (x, pixel) in rays.chunks_exact(offsets.len()).enumerate() {
                 let mut sum = Vec3::ZERO;

@@ -69,6 +69,8 @@ pub struct Tracer<'s> {
     caches: Vec<ColorCache>,
     /// The infinite viewer's V: the camera's backward axis.
     backward: Vec3,
+    /// What an eye ray that misses shows: the background, clamped once instead of per pixel.
+    background: Vec3,
     setup_stats: RayStats,
     build_options: BuildOptions,
     /// Some material transmits: shadow rays must look for transparent occluders.
@@ -111,6 +113,7 @@ impl<'s> Tracer<'s> {
             },
             caches: Vec::new(),
             backward: (camera.eye - camera.look_at).normalize_or(Vec3::Z),
+            background: clamp_color(scene.image.background),
             setup_stats: RayStats::default(),
             build_options: *build_options,
             any_transparent: scene.materials.iter().any(|m| m.transparency != Vec3::ZERO),
@@ -160,7 +163,7 @@ impl<'s> Tracer<'s> {
         stats.eye += 1;
         let Some(hit) = self.closest_visible(ray) else {
             return Sample {
-                color: clamp_color(self.scene.image.background),
+                color: self.background,
                 depth: 0.0,
                 normal: Vec3::ZERO,
             };
@@ -264,12 +267,20 @@ impl<'s> Tracer<'s> {
     /// The nearest hit the ray can see. Shapes with NFF's negative radii show only their
     /// inside: a ray arriving from outside passes through them (at most
     /// [`MAX_SHADOW_CROSSINGS`] such surfaces per ray, so no ray can loop).
-    #[inline]
+    #[inline(always)]
     fn closest_visible(&self, ray: &Ray) -> Option<Hit> {
         let hit = self.accel.closest_hit(ray)?;
         if !self.any_inside_only || !self.inside_only(&hit) || ray.dir.dot(hit.ng) > 0.0 {
             return Some(hit);
         }
+        self.beyond_inside_only(ray, hit)
+    }
+
+    /// [`Tracer::closest_visible`] once the first hit is the outside of an inside-only shape,
+    /// kept out of line: most scenes have none.
+    #[cold]
+    #[inline(never)]
+    fn beyond_inside_only(&self, ray: &Ray, hit: Hit) -> Option<Hit> {
         let mut ray = *ray;
         let mut hit = hit;
         for _ in 0..MAX_SHADOW_CROSSINGS {
