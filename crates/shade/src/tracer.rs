@@ -440,8 +440,10 @@ impl<'s> Tracer<'s> {
                 }
             }
             ColorCache::PerHit => {
-                let to_viewer = if primary {
-                    self.to_viewer(surface.point, -ray.dir.normalize())
+                // V of OpenGL's infinite viewer for eye rays (`to_viewer`), decided before
+                // the direction is normalised, which only the other cases need.
+                let to_viewer = if primary && !self.scene.lighting.local_viewer {
+                    self.backward
                 } else {
                     -ray.dir.normalize()
                 };
