@@ -178,6 +178,19 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
                     rays.push(camera.ray(xf + o.x, yf + o.y));
                 }
             }
+            if samples == 1 {
+                // One sample, no sum: the common case gets a loop without index checks.
+                let pixels = color
+                    .iter_mut()
+                    .zip(depth.iter_mut())
+                    .zip(normal.iter_mut());
+                for (ray, ((c, d), nrm)) in rays.iter().zip(pixels) {
+                    let s = tracer.trace_primary(ray, &mut stats);
+                    (*c, *d, *nrm) = (s.color, s.depth, s.normal);
+                }
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                return Ok(stats);
+            }
             for (x, pixel) in rays.chunks_exact(offsets.len()).enumerate() {
                 let mut sum = Vec3::ZERO;
                 for (k, ray) in pixel.iter().enumerate() {
