@@ -322,3 +322,63 @@ fn render_into_rejects_an_inconsistent_framebuffer() {
         "{r:?}"
     );
 }
+
+/// The one-sample loop runs each eye ray's trace and shade two rays apart (prefetching in
+/// between); every pixel and every count must still be what `trace_primary` gives that ray
+/// on its own. A mesh is in view so that the prefetched path is taken.
+#[test]
+fn one_sample_pixels_equal_trace_primary_ray_by_ray() {
+    let mut s = scene(23, 17);
+    // A bumpy 12 x 12 grid behind the spheres, with per-vertex normals.
+    let (mut positions, mut normals, mut indices) = (Vec::new(), Vec::new(), Vec::new());
+    let n = 12u32;
+    for j in 0..=n {
+        for i in 0..=n {
+            let (u, v) = (i as f32 / n as f32 - 0.5, j as f32 / n as f32 - 0.5);
+            positions.push(Vec3::new(6.0 * u, 6.0 * v, -1.5 + 0.2 * (7.0 * u).sin()));
+            normals.push(Vec3::new(-0.2 * (7.0 * u).cos(), 0.0, 1.0).normalize());
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            indices.push([a, a + 1, a + n + 2]);
+            indices.push([a, a + n + 2, a + n + 1]);
+        }
+    }
+    s.objects.push(Object {
+        shape: Shape::Mesh(whitted_scene::Mesh {
+            positions,
+            normals,
+            indices,
+        }),
+        material: MaterialId(0),
+    });
+    let (w, h) = (s.image.width, s.image.height);
+    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let camera = CameraRays::new(&s.camera, w, h);
+    let cancel = AtomicBool::new(false);
+    let (fb, stats) = render(
+        &tracer,
+        &camera,
+        w,
+        h,
+        &RenderOptions::default(),
+        &cancel,
+        |_, _| {},
+    )
+    .unwrap();
+    let mut alone = RayStats::default();
+    for y in 0..h {
+        for x in 0..w {
+            let ray = camera.ray(x as f32 + 0.5, y as f32 + 0.5);
+            let sample = tracer.trace_primary(&ray, &mut alone);
+            let i = fb.index(x, y);
+            let got = (fb.color[i], fb.depth[i], fb.normal[i]);
+            let want = (sample.color, sample.depth, sample.normal);
+            assert_eq!(got, want, "pixel ({x}, {y})");
+        }
+    }
+    assert_eq!(stats, alone);
+    assert!(stats.eye_hits > u64::from(w * h) / 2, "{stats:?}");
+}

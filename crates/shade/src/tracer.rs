@@ -155,13 +155,31 @@ impl<'s> Tracer<'s> {
 
     /// Traces one eye ray: `I = I_local + kr I_reflected + kt I_transmitted`, recursively, to
     /// `max_depth` (the eye ray is depth 1).
+    ///
+    /// It is [`Tracer::primary_hit`] followed by [`Tracer::shade_primary`]; a loop over many
+    /// eye rays can run the two halves some rays apart and prefetch in between (see
+    /// [`Tracer::prefetch_indices`]), for the same samples and counts.
     // Inlined into the pixel loop, the sample stays in registers: returned through memory,
     // its colour was stored a float at a time and loaded back in pairs, a store-forwarding
     // stall per pixel (render 1.53x -> 1.47x its bare traversal on the tetrahedra).
     #[inline(always)]
     pub fn trace_primary(&self, ray: &Ray, stats: &mut RayStats) -> Sample {
+        let hit = self.primary_hit(ray, stats);
+        self.shade_primary(ray, hit, stats)
+    }
+
+    /// The first half of [`Tracer::trace_primary`]: the eye ray's nearest visible hit.
+    #[inline(always)]
+    pub fn primary_hit(&self, ray: &Ray, stats: &mut RayStats) -> Option<Hit> {
         stats.eye += 1;
-        let Some(hit) = self.closest_visible(ray) else {
+        self.closest_visible(ray)
+    }
+
+    /// The second half of [`Tracer::trace_primary`]: the sample of the eye ray `ray` whose
+    /// [`Tracer::primary_hit`] is `hit`.
+    #[inline(always)]
+    pub fn shade_primary(&self, ray: &Ray, hit: Option<Hit>, stats: &mut RayStats) -> Sample {
+        let Some(hit) = hit else {
             return Sample {
                 color: self.background,
                 depth: 0.0,
@@ -176,6 +194,50 @@ impl<'s> Tracer<'s> {
             color: clamp_color(color),
             depth: hit.t * ray.dir.length(),
             normal: surface.shading,
+        }
+    }
+
+    /// Starts loading the vertex indices of a mesh hit, the first thing shading it reads (a
+    /// hint only: it changes no result). Shading a hit reads the indices, then the vertices
+    /// they name; on meshes larger than the caches each is a miss the traversal never had,
+    /// and the second cannot start before the first ends. A loop that prefetches a hit's
+    /// indices, traces the next ray, prefetches the first hit's vertices
+    /// ([`Tracer::prefetch_vertices`]), traces another and only then shades the first hides
+    /// both misses behind traversals.
+    #[inline]
+    pub fn prefetch_indices(&self, hit: &Hit) {
+        if let Some(Shape::Mesh(mesh)) = self
+            .scene
+            .objects
+            .get(hit.geom.0 as usize)
+            .map(|o| &o.shape)
+        {
+            if let Some(tri) = mesh.indices.get(hit.prim as usize) {
+                prefetch(tri);
+            }
+        }
+    }
+
+    /// Starts loading the positions and normals of a mesh hit's vertices (a hint, like
+    /// [`Tracer::prefetch_indices`], whose loads this one waits for).
+    #[inline]
+    pub fn prefetch_vertices(&self, hit: &Hit) {
+        if let Some(Shape::Mesh(mesh)) = self
+            .scene
+            .objects
+            .get(hit.geom.0 as usize)
+            .map(|o| &o.shape)
+        {
+            if let Some(tri) = mesh.indices.get(hit.prim as usize) {
+                for &i in tri {
+                    if let (Some(p), Some(n)) =
+                        (mesh.positions.get(i as usize), mesh.normals.get(i as usize))
+                    {
+                        prefetch(p);
+                        prefetch(n);
+                    }
+                }
+            }
         }
     }
 
@@ -682,4 +744,18 @@ fn reproject_onto_cone(cone: &whitted_scene::Cone, point: Vec3) -> (Vec3, Vec3) 
     };
     let error = gamma(7) * (cone.base.abs() + (h * a).abs() + radial.abs() + projected.abs());
     (projected, error)
+}
+
+/// Asks the CPU to start loading the cache line holding `value` (no effect on results; a no-op
+/// off x86-64).
+#[inline(always)]
+fn prefetch<T>(value: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch only hints the cache; the pointer comes from a live reference.
+    unsafe {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        _mm_prefetch::<_MM_HINT_T0>(value as *const T as *const i8);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = value;
 }
