@@ -147,9 +147,7 @@ fn render_into<F: Fn(u64, u64) + Sync>(
             let mut stats = RayStats::default();
             rays.clear();
             rays.extend((0..row.len()).map(|x| camera.ray(x as f32, y as f32)));
-            for (slot, ray) in row.iter_mut().zip(rays.iter()) {
-                *slot = tracer.trace_primary(ray, &mut stats);
-            }
+            tracer.trace_primaries(rays, &mut stats, |x, s| row[x] = s);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             Ok(stats)
         })

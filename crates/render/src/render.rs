@@ -4,7 +4,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use glam::Vec3;
 use rayon::prelude::*;
-use whitted_accel::{Hit, Ray};
+use whitted_accel::Ray;
 use whitted_shade::{RayStats, Tracer};
 
 use crate::sampling::pixel_offsets;
@@ -178,23 +178,20 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
                     rays.push(camera.ray(xf + o.x, yf + o.y));
                 }
             }
-            if samples == 1 {
-                primary_pipelined(tracer, rays, color, depth, normal, &mut stats);
-                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-                return Ok(stats);
-            }
-            for (x, pixel) in rays.chunks_exact(offsets.len()).enumerate() {
-                let mut sum = Vec3::ZERO;
-                for (k, ray) in pixel.iter().enumerate() {
-                    let s = tracer.trace_primary(ray, &mut stats);
-                    sum += s.color;
-                    if k == 0 {
-                        depth[x] = s.depth;
-                        normal[x] = s.normal;
-                    }
+            let spp = offsets.len();
+            tracer.trace_primaries(rays, &mut stats, |j, s| {
+                let (x, k) = (j / spp, j % spp);
+                if k == 0 {
+                    color[x] = Vec3::ZERO;
+                    depth[x] = s.depth;
+                    normal[x] = s.normal;
                 }
-                color[x] = if samples == 1 { sum } else { sum / n };
-            }
+                // Summed in sample order from zero, then divided once: the mean.
+                color[x] += s.color;
+                if k + 1 == spp && samples > 1 {
+                    color[x] /= n;
+                }
+            });
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             Ok(stats)
         },
@@ -203,47 +200,6 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
         a.add(&b);
         Ok(a)
     })
-}
-
-/// One eye ray per pixel, software-pipelined: ray `i` is traced and its vertex indices
-/// prefetched, then ray `i - 1`'s vertices are prefetched and ray `i - 2` is shaded, so the
-/// shading point's cache misses (the indices, then the vertices they name) overlap the
-/// traversals in between (see `Tracer::prefetch_indices`). Samples and counts are exactly
-/// `trace_primary`'s: each ray's two halves run in order, two rays apart.
-fn primary_pipelined(
-    tracer: &Tracer,
-    rays: &[Ray],
-    color: &mut [Vec3],
-    depth: &mut [f32],
-    normal: &mut [Vec3],
-    stats: &mut RayStats,
-) {
-    const LAG: usize = 2;
-    let n = rays
-        .len()
-        .min(color.len())
-        .min(depth.len())
-        .min(normal.len());
-    let mut hits: [Option<Hit>; LAG + 1] = [None; LAG + 1];
-    for i in 0..n + LAG {
-        if i < n {
-            let hit = tracer.primary_hit(&rays[i], stats);
-            if let Some(hit) = &hit {
-                tracer.prefetch_indices(hit);
-            }
-            hits[i % (LAG + 1)] = hit;
-        }
-        if (1..=n).contains(&i) {
-            if let Some(hit) = &hits[(i - 1) % (LAG + 1)] {
-                tracer.prefetch_vertices(hit);
-            }
-        }
-        if i >= LAG {
-            let j = i - LAG;
-            let s = tracer.shade_primary(&rays[j], hits[j % (LAG + 1)].take(), stats);
-            (color[j], depth[j], normal[j]) = (s.color, s.depth, s.normal);
-        }
-    }
 }
 
 /// SPD sampling: one eye ray per pixel corner, shared by the four pixels that meet there.
@@ -279,9 +235,7 @@ fn render_corners<F: Fn(u64, u64) + Sync>(
             let mut stats = RayStats::default();
             rays.clear();
             rays.extend((0..row.len()).map(|x| camera.ray(x as f32, y as f32)));
-            for (slot, ray) in row.iter_mut().zip(rays.iter()) {
-                *slot = tracer.trace_primary(ray, &mut stats);
-            }
+            tracer.trace_primaries(rays, &mut stats, |x, s| row[x] = s);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             Ok(stats)
         })

@@ -323,7 +323,8 @@ fn render_into_rejects_an_inconsistent_framebuffer() {
     );
 }
 
-/// The one-sample loop runs each eye ray's trace and shade two rays apart (prefetching in
+/// The render traces a row's eye rays as one software-pipelined batch
+/// (`Tracer::trace_primaries`: each ray shaded two rays after it is traced, prefetching in
 /// between); every pixel and every count must still be what `trace_primary` gives that ray
 /// on its own. A mesh is in view so that the prefetched path is taken.
 #[test]

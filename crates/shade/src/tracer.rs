@@ -156,9 +156,7 @@ impl<'s> Tracer<'s> {
     /// Traces one eye ray: `I = I_local + kr I_reflected + kt I_transmitted`, recursively, to
     /// `max_depth` (the eye ray is depth 1).
     ///
-    /// It is [`Tracer::primary_hit`] followed by [`Tracer::shade_primary`]; a loop over many
-    /// eye rays can run the two halves some rays apart and prefetch in between (see
-    /// [`Tracer::prefetch_indices`]), for the same samples and counts.
+    /// For many eye rays, [`Tracer::trace_primaries`] gives the same samples faster.
     // Inlined into the pixel loop, the sample stays in registers: returned through memory,
     // its colour was stored a float at a time and loaded back in pairs, a store-forwarding
     // stall per pixel (render 1.53x -> 1.47x its bare traversal on the tetrahedra).
@@ -168,9 +166,49 @@ impl<'s> Tracer<'s> {
         self.shade_primary(ray, hit, stats)
     }
 
+    /// [`Tracer::trace_primary`] of every ray in `rays`, in order, handing each sample to
+    /// `out(index, sample)`: the same samples and counts, software-pipelined.
+    ///
+    /// Shading a mesh hit reads the triangle's vertex indices, then the vertices they name:
+    /// on meshes larger than the caches, two misses in a row that the traversal never had.
+    /// Here ray `i` is traced and its indices prefetched, then ray `i - 1`'s vertices are
+    /// prefetched and ray `i - 2` is shaded, so both misses overlap traversals (render over
+    /// bare traversal on the 1.3M-triangle sphere: 1.55x before, 1.24x after).
+    pub fn trace_primaries(
+        &self,
+        rays: &[Ray],
+        stats: &mut RayStats,
+        mut out: impl FnMut(usize, Sample),
+    ) {
+        const LAG: usize = 2;
+        let n = rays.len();
+        let mut hits: [Option<Hit>; LAG + 1] = [None; LAG + 1];
+        for i in 0..n + LAG {
+            if i < n {
+                let hit = self.primary_hit(&rays[i], stats);
+                if let Some(hit) = &hit {
+                    self.prefetch_indices(hit);
+                }
+                hits[i % (LAG + 1)] = hit;
+            }
+            if (1..=n).contains(&i) {
+                if let Some(hit) = &hits[(i - 1) % (LAG + 1)] {
+                    self.prefetch_vertices(hit);
+                }
+            }
+            if i >= LAG {
+                let j = i - LAG;
+                out(
+                    j,
+                    self.shade_primary(&rays[j], hits[j % (LAG + 1)].take(), stats),
+                );
+            }
+        }
+    }
+
     /// The first half of [`Tracer::trace_primary`]: the eye ray's nearest visible hit.
     #[inline(always)]
-    pub fn primary_hit(&self, ray: &Ray, stats: &mut RayStats) -> Option<Hit> {
+    fn primary_hit(&self, ray: &Ray, stats: &mut RayStats) -> Option<Hit> {
         stats.eye += 1;
         self.closest_visible(ray)
     }
@@ -178,7 +216,7 @@ impl<'s> Tracer<'s> {
     /// The second half of [`Tracer::trace_primary`]: the sample of the eye ray `ray` whose
     /// [`Tracer::primary_hit`] is `hit`.
     #[inline(always)]
-    pub fn shade_primary(&self, ray: &Ray, hit: Option<Hit>, stats: &mut RayStats) -> Sample {
+    fn shade_primary(&self, ray: &Ray, hit: Option<Hit>, stats: &mut RayStats) -> Sample {
         let Some(hit) = hit else {
             return Sample {
                 color: self.background,
@@ -198,14 +236,9 @@ impl<'s> Tracer<'s> {
     }
 
     /// Starts loading the vertex indices of a mesh hit, the first thing shading it reads (a
-    /// hint only: it changes no result). Shading a hit reads the indices, then the vertices
-    /// they name; on meshes larger than the caches each is a miss the traversal never had,
-    /// and the second cannot start before the first ends. A loop that prefetches a hit's
-    /// indices, traces the next ray, prefetches the first hit's vertices
-    /// ([`Tracer::prefetch_vertices`]), traces another and only then shades the first hides
-    /// both misses behind traversals.
+    /// hint only: it changes no result; see [`Tracer::trace_primaries`]).
     #[inline]
-    pub fn prefetch_indices(&self, hit: &Hit) {
+    fn prefetch_indices(&self, hit: &Hit) {
         if let Some(Shape::Mesh(mesh)) = self
             .scene
             .objects
@@ -221,7 +254,7 @@ impl<'s> Tracer<'s> {
     /// Starts loading the positions and normals of a mesh hit's vertices (a hint, like
     /// [`Tracer::prefetch_indices`], whose loads this one waits for).
     #[inline]
-    pub fn prefetch_vertices(&self, hit: &Hit) {
+    fn prefetch_vertices(&self, hit: &Hit) {
         if let Some(Shape::Mesh(mesh)) = self
             .scene
             .objects
