@@ -179,8 +179,17 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
                 }
             }
             let spp = offsets.len();
-            tracer.trace_primaries(rays, &mut stats, |j, s| {
-                let (x, k) = (j / spp, j % spp);
+            if spp == 1 {
+                tracer.trace_primaries(rays, &mut stats, |x, s| {
+                    // `ZERO +`: the one-sample mean, summed from zero as below.
+                    (color[x], depth[x], normal[x]) = (Vec3::ZERO + s.color, s.depth, s.normal);
+                });
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                return Ok(stats);
+            }
+            // Samples arrive in order, so the pixel and sample are counted, not divided out.
+            let (mut x, mut k) = (0, 0);
+            tracer.trace_primaries(rays, &mut stats, |_, s| {
                 if k == 0 {
                     color[x] = Vec3::ZERO;
                     depth[x] = s.depth;
@@ -188,8 +197,10 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
                 }
                 // Summed in sample order from zero, then divided once: the mean.
                 color[x] += s.color;
-                if k + 1 == spp && samples > 1 {
+                k += 1;
+                if k == spp {
                     color[x] /= n;
+                    (x, k) = (x + 1, 0);
                 }
             });
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);

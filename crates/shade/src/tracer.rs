@@ -181,27 +181,25 @@ impl<'s> Tracer<'s> {
         mut out: impl FnMut(usize, Sample),
     ) {
         const LAG: usize = 2;
+        // A ring of the last hits, a power of two long so slots are a mask, not a division.
+        const RING: usize = 4;
         let n = rays.len();
-        let mut hits: [Option<Hit>; LAG + 1] = [None; LAG + 1];
+        let mut hits: [Option<Hit>; RING] = [None; RING];
         for i in 0..n + LAG {
-            if i < n {
-                let hit = self.primary_hit(&rays[i], stats);
+            if let Some(ray) = rays.get(i) {
+                let hit = self.primary_hit(ray, stats);
                 if let Some(hit) = &hit {
                     self.prefetch_indices(hit);
                 }
-                hits[i % (LAG + 1)] = hit;
+                hits[i % RING] = hit;
             }
             if (1..=n).contains(&i) {
-                if let Some(hit) = &hits[(i - 1) % (LAG + 1)] {
+                if let Some(hit) = &hits[(i - 1) % RING] {
                     self.prefetch_vertices(hit);
                 }
             }
-            if i >= LAG {
-                let j = i - LAG;
-                out(
-                    j,
-                    self.shade_primary(&rays[j], hits[j % (LAG + 1)].take(), stats),
-                );
+            if let Some(j) = i.checked_sub(LAG) {
+                out(j, self.shade_primary(&rays[j], hits[j % RING], stats));
             }
         }
     }
