@@ -112,6 +112,25 @@ impl PreparedLight {
                 distance: f32::INFINITY,
                 factor: 1.0,
             }),
+            // The common light (no attenuation, no cone) needs no factor arithmetic at all.
+            LightKind::Positional {
+                position,
+                attenuation: None,
+                spot: None,
+            } => {
+                let offset = Vec3A::from(position) - point;
+                let distance = offset.length();
+                let to_light = if distance > 0.0 {
+                    Vec3::from(offset / distance)
+                } else {
+                    Vec3::Z
+                };
+                Some(LightSample {
+                    to_light,
+                    distance,
+                    factor: 1.0,
+                })
+            }
             LightKind::Positional {
                 position,
                 attenuation,
