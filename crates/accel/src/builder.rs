@@ -334,14 +334,12 @@ impl AccelBuilder {
         let lanes = built.bvh.pack_triangle_leaves();
         let [tri, sph, cone] = &built.order;
         let source = |lane: &Option<u32>| lane.map(|k| tri[k as usize] as usize);
-        let triangles = lanes
-            .chunks_exact(4)
-            .map(|packet| {
+        let triangles =
+            crate::huge::collect(lanes.chunks_exact(4).map(|packet| {
                 Triangle4::new([0, 1, 2, 3].map(|i| {
                     source(&packet[i]).map(|k| (self.triangles[k], self.triangle_info[k]))
                 }))
-            })
-            .collect();
+            }));
         Accel::new(
             built.bvh,
             layout,

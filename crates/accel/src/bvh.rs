@@ -183,13 +183,15 @@ fn finish(binary: Binary, wide8: bool, used_fallback: bool) -> Built {
     Built {
         bvh: Bvh {
             root: nodes.first().copied(),
+            // Copied onto huge pages: the collapse grows its array as it goes, the copy
+            // costs a few milliseconds against the build's seconds.
             wide: if wide8 {
                 Vec::new()
             } else {
-                collapse_wide(&nodes)
+                crate::huge::collect(collapse_wide(&nodes).into_iter())
             },
             wide8: if wide8 {
-                bvh8::collapse(&nodes)
+                crate::huge::collect(bvh8::collapse(&nodes).into_iter())
             } else {
                 Vec::new()
             },

@@ -105,6 +105,7 @@ mod bvh8;
 mod collapse;
 mod cone;
 mod error;
+mod huge;
 mod ray;
 mod sphere;
 mod triangle;

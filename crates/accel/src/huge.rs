@@ -1,0 +1,87 @@
+//! Node and packet arrays on transparent huge pages.
+//!
+//! On a mesh larger than the caches nearly every leaf a ray reaches is a cache miss, and with
+//! 4 KiB pages it is also a TLB miss: the 1.3M-triangle mesh's packets and nodes span
+//! ~100 MB, some 25,000 pages, far beyond the second-level TLB (a few thousand entries,
+//! ~8 MB), so each miss waits for a page walk as well. 2 MiB pages cover the same memory
+//! with ~50 entries. Linux hands them out for regions advised with `MADV_HUGEPAGE` when
+//! transparent huge pages are in `madvise` mode (the common default, and this machine's);
+//! Embree advises its allocations the same way. The advice is only a hint: where the kernel
+//! refuses it (or on other systems) the arrays are ordinary allocations, equally valid.
+
+/// Bytes of a transparent huge page on x86-64 and aarch64 with 4 KiB base pages.
+#[cfg(target_os = "linux")]
+const HUGE_PAGE: usize = 2 << 20;
+
+/// Arrays smaller than this stay as they are: they cover few pages, and advising them would
+/// round their memory up to whole 2 MiB pages.
+#[cfg(target_os = "linux")]
+const MIN_BYTES: usize = 4 * HUGE_PAGE;
+
+/// `items` collected into an allocation whose whole 2 MiB pages are advised as huge pages
+/// before they are first written (the kernel then backs them with huge pages when it faults
+/// them in, instead of collapsing 4 KiB pages later, if ever).
+pub(crate) fn collect<T>(items: impl ExactSizeIterator<Item = T>) -> Vec<T> {
+    let mut v = Vec::with_capacity(items.len());
+    #[cfg(target_os = "linux")]
+    advise(
+        v.as_mut_ptr() as usize,
+        v.capacity() * std::mem::size_of::<T>(),
+    );
+    v.extend(items);
+    v
+}
+
+/// Advises the 2 MiB pages wholly inside `[start, start + bytes)`.
+#[cfg(target_os = "linux")]
+fn advise(start: usize, bytes: usize) {
+    if let Some((first, len)) = whole_pages(start, bytes) {
+        // SAFETY: the range lies inside one live allocation of ours (the Vec's buffer), and
+        // MADV_HUGEPAGE changes only how the kernel backs it, never its contents. A failure
+        // (e.g. THP disabled) leaves ordinary pages, which is fine: the result is ignored.
+        unsafe {
+            libc::madvise(first as *mut libc::c_void, len, libc::MADV_HUGEPAGE);
+        }
+    }
+}
+
+/// Start and length of the 2 MiB pages wholly inside `[start, start + bytes)`; `None` for a
+/// range under [`MIN_BYTES`] or holding no whole page.
+#[cfg(target_os = "linux")]
+fn whole_pages(start: usize, bytes: usize) -> Option<(usize, usize)> {
+    if bytes < MIN_BYTES {
+        return None;
+    }
+    let first = start.next_multiple_of(HUGE_PAGE);
+    let end = (start + bytes) / HUGE_PAGE * HUGE_PAGE;
+    (end > first).then(|| (first, end - first))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn collect_keeps_every_item_in_order() {
+        let v = collect((0..3_000_000u32).map(|i| i ^ 0x5555));
+        assert_eq!(v.len(), 3_000_000);
+        assert!(v.iter().enumerate().all(|(i, &x)| x == i as u32 ^ 0x5555));
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn advised_pages_lie_inside_the_buffer() {
+        const MB: usize = 1 << 20;
+        // 16 bytes past a page boundary, 9 MiB long: the whole pages run from the next
+        // boundary (base + 2 MiB) to the last one inside (base + 8 MiB), three of them.
+        let base = 1000 * HUGE_PAGE;
+        assert_eq!(
+            whole_pages(base + 16, 9 * MB),
+            Some((base + HUGE_PAGE, 3 * HUGE_PAGE))
+        );
+        // Aligned: every page.
+        assert_eq!(whole_pages(base, 8 * MB), Some((base, 4 * HUGE_PAGE)));
+        // Too small to advise.
+        assert_eq!(whole_pages(base, 8 * MB - 1), None);
+    }
+}
