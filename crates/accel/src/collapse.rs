@@ -16,14 +16,23 @@
 
 use crate::bvh::{Node, KIND_SHIFT, TRIANGLE};
 
-/// Cost of one wide-node test, relative to one packet of four triangles.
+/// Cost of one wide-node test, the unit of the costs below.
 const COST_NODE: f32 = 1.0;
-/// Cost of one 4-triangle packet test.
-const COST_PACKET: f32 = 1.0;
+/// Cost of one 4-triangle packet test, relative to a node test. Measured, not counted: a
+/// node test also pays for ordering and pushing its hit children, and a node is four cache
+/// lines against a packet's three, while a leaf's further packets are consecutive in memory
+/// (prefetched as a stream). Against Embree (ours/Embree, primary/shadow, medians of 3), the
+/// 1.3M-triangle bumpy sphere went from 0.69/0.61 at 1.0 (leaves of at most 8) through
+/// 0.72/0.66 at 0.5 to 0.77/0.69 at 0.35, and the small scenes did not lose.
+const COST_PACKET: f32 = 0.25;
 /// Cost of one sphere or cone test.
 const COST_OTHER: f32 = 1.0;
-/// Most primitives in a leaf the programme forms (obvhs's own leaves are at most 8).
-const MAX_LEAF: u32 = 8;
+/// Most primitives in a leaf the programme forms (obvhs's own leaves are at most 8, and it
+/// builds down to single primitives, so every size up to this is available). With cheap
+/// packets the programme wants larger leaves than 8: at `COST_PACKET = 0.25`, a limit of 8 /
+/// 12 / 16 / 24 / 32 measured bumpy 0.77/0.69, 0.85/0.76, 0.88/0.76, 0.89/0.79, 0.88/0.78
+/// and gears (sliver triangles) 0.67/0.72, 0.70/0.73, 0.70/0.76, 0.73/0.83, 0.75/0.81.
+const MAX_LEAF: u32 = 24;
 
 /// A wide node of up to `N` children in SoA order: `planes[0..3]` are the min x, y, z of the
 /// children, `planes[3..6]` the max, and per child the `index` / `meta` pair of [`Node`]
@@ -244,15 +253,16 @@ mod tests {
         }
     }
 
-    /// Root over (inner A over two leaves of two triangles, leaf B of one triangle): A as
-    /// one leaf costs area(A) * 1 packet; as a wide node area(A) + 2 * area(leaf) packets,
-    /// so A becomes a leaf of the four triangles, first at A's first leaf.
+    /// Root over (inner A over two leaves of two triangles, leaf B of `MAX_LEAF` triangles,
+    /// so the root holds too many to be a leaf itself): A as one leaf costs area(A) * 1
+    /// packet; as a wide node area(A) + 2 * area(leaf) packets, so A becomes a leaf of the
+    /// four triangles, first at A's first leaf.
     #[test]
     fn merges_a_subtree_into_one_packet_when_cheaper() {
         let nodes = vec![
             inner([0.0; 3], [3.0; 3], 1),
             inner([0.0; 3], [1.0; 3], 3),
-            leaf([2.0; 3], [3.0; 3], 4, 1),
+            leaf([2.0; 3], [3.0; 3], 4, MAX_LEAF),
             leaf([0.0; 3], [0.5, 1.0, 1.0], 0, 2),
             leaf([0.5, 0.0, 0.0], [1.0; 3], 2, 2),
         ];
@@ -261,18 +271,21 @@ mod tests {
         assert_eq!(k, 2);
         assert_eq!(kids[0].node, 1);
         assert_eq!(kids[0].leaf, Some((0, 4 | (TRIANGLE << KIND_SHIFT))));
-        assert_eq!(kids[1].leaf, Some((4, 1 | (TRIANGLE << KIND_SHIFT))));
-        // Root cost: its area (27 half-area) + area(A) * 1 + area(B) * 1 (half areas 3, 3).
-        let expected = 27.0 * COST_NODE + 3.0 * COST_PACKET + 3.0 * COST_PACKET;
+        assert_eq!(kids[1].leaf, Some((4, MAX_LEAF | (TRIANGLE << KIND_SHIFT))));
+        // Root cost: its area (27 half-area) + area(A) * 1 packet + area(B) * its packets
+        // (half areas 3, 3).
+        let b_packets = MAX_LEAF.div_ceil(4) as f32;
+        let expected = 27.0 * COST_NODE + 3.0 * COST_PACKET + 3.0 * b_packets * COST_PACKET;
         assert_eq!(plan.cost[0][0], expected);
     }
 
-    /// A chain of inner nodes with leaves of nine triangles (above the merge limit): the
-    /// programme must open the chain into one wide node of four leaf children, the least
+    /// A chain of inner nodes with leaves of `MAX_LEAF + 1` triangles (above the merge
+    /// limit): the programme must open the chain into one wide node of four leaf children, the least
     /// cost (one node test) and what no merge can beat.
     #[test]
     fn opens_inner_children_up_to_the_width() {
-        let big = |i: u32| leaf([i as f32; 3], [i as f32 + 1.0; 3], 9 * i, 9);
+        let n = MAX_LEAF + 1;
+        let big = |i: u32| leaf([i as f32; 3], [i as f32 + 1.0; 3], n * i, n);
         let nodes = vec![
             inner([0.0; 3], [4.0; 3], 1),
             inner([0.0; 3], [3.0; 3], 3),
@@ -287,6 +300,6 @@ mod tests {
         assert_eq!(k, 4);
         let mut leaves: Vec<u32> = kids[..k].iter().map(|c| c.leaf.unwrap().0).collect();
         leaves.sort();
-        assert_eq!(leaves, [0, 9, 18, 27]);
+        assert_eq!(leaves, [0, n, 2 * n, 3 * n]);
     }
 }

@@ -81,7 +81,9 @@
 //! fallback split into single-kind ones), then collapsed by the SAH-optimal dynamic
 //! programme of Ylitie, Karras and Laine (HPG 2017) into nodes of up to 8 (or 4) children;
 //! the programme also forms the leaves, counting a triangle leaf's cost in packets of four,
-//! which cut the packets tested per ray by 15-30% against obvhs's own leaves. Triangles are
+//! which cut the packets tested per ray by 15-30% against obvhs's own leaves. The programme
+//! prices a packet test at a quarter of a node test and allows leaves of up to 24 triangles,
+//! constants measured against Embree rather than counted (see `collapse`). Triangles are
 //! stored in leaf order as SoA packets of four with their mesh and triangle ids (padding
 //! lanes repeat the first triangle), so a hit reads no other array.
 //!
@@ -90,7 +92,8 @@
 //! 8-wide layout each node's children sit in octant order, so occlusion rays visit them
 //! near-first without sorting; closest-hit rays continue with the nearest hit child by entry
 //! distance and push the rest in octant order.
-//! Pushed nodes are prefetched. Against the 4-wide layout on the same rays (1 thread,
+//! Pushed nodes are prefetched, and node and packet arrays over 8 MiB are advised as
+//! transparent huge pages, so a leaf's cache miss is not also a TLB miss. Against the 4-wide layout on the same rays (1 thread,
 //! 2-core Intel Xeon with AVX2 and AVX-512, 2026-12-15, the five scenes of the README's
 //! Embree table), 8-wide traced primary rays 1.11-1.17x and shadow rays 1.19-1.37x faster
 //! (`whitted bench traversal --layout 4|8`).
