@@ -118,7 +118,12 @@ impl PreparedRay {
         if d[kz] < 0.0 {
             std::mem::swap(&mut kx, &mut ky);
         }
-        let (sx, sy, sz) = (d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]);
+        // The shear from the slab test's reciprocal instead of three more divisions: any
+        // constants serve, as long as every triangle a ray meets is sheared with the same
+        // ones (that is what keeps shared edges watertight), and `d[kz]`, the largest
+        // component, is never 0 here.
+        let sz = inv_dir[kz];
+        let (sx, sy) = (d[kx] * sz, d[ky] * sz);
         Some(PreparedRay {
             origin,
             dir,
