@@ -155,7 +155,7 @@ impl Accel {
                     prim: packet.prim[lane],
                     u,
                     v,
-                    ng: packet.lane(lane).unit_normal().unwrap_or(Vec3::Z),
+                    ng: packet.lane(lane).hit_normal().unwrap_or(Vec3::Z),
                 })
             }
             Best::Sphere(i) => Some(Hit {

@@ -49,6 +49,31 @@ impl Triangle {
         n.is_finite().then_some(n)
     }
 
+    /// [`Triangle::unit_normal`] for a hit: in f32 where that is accurate, in f64 otherwise.
+    /// Each component of the f32 cross product `e1 x e2` (rounded edges, rounded products and
+    /// difference) is off by at most `2 gamma(3) |e1| |e2|` (Higham's bound), so
+    /// `|err(n)| <= 2 sqrt(3) gamma(3) |e1| |e2|`. Where that is at most `2^-14 |n|` (the
+    /// edges meet at more than about 1.2 degrees) the f32 direction is kept, within 6e-5 of
+    /// the exact one; thinner triangles take the f64 path. A hit needs its normal once per
+    /// ray, and the f64 square root and division were a measurable part of a primary ray.
+    #[inline]
+    pub fn hit_normal(&self) -> Option<Vec3> {
+        let [a, b, c] = self.v;
+        let (e1, e2) = (b - a, c - a);
+        let n = e1.cross(e2);
+        let len2 = n.length_squared();
+        // |err(n)| <= sqrt(3) * 2 gamma(3) |e1| |e2|; ask for |err| <= 2^-14 |n|.
+        let bound = 2.0 * 3f32.sqrt() * gamma(3) * 16384.0;
+        let scale2 = e1.length_squared() * e2.length_squared();
+        if len2.is_normal() && len2 >= bound * bound * scale2 && scale2.is_finite() {
+            let unit = n / len2.sqrt();
+            if unit.is_finite() {
+                return Some(unit);
+            }
+        }
+        self.unit_normal()
+    }
+
     /// The triangle's axis-aligned bounds (exact: min/max of the vertices).
     pub fn bounds(&self) -> (Vec3, Vec3) {
         let [a, b, c] = self.v;
@@ -378,5 +403,54 @@ mod tests {
             v: [Vec3::ZERO, Vec3::X, Vec3::Y],
         };
         assert_eq!(tri.unit_normal(), Some(Vec3::Z));
+    }
+
+    /// The f32 fast path agrees with the exact normal (an f64 cross product of the f32
+    /// vertices, computed here) to its documented 6e-5, on triangles from fat to slivers
+    /// (edge angles down to 1e-6 rad, where the f64 path takes over) and far from the origin;
+    /// degenerate ones have none on either path.
+    #[test]
+    fn hit_normal_is_within_its_bound_of_the_exact_normal() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut unit = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut worst = 0.0f64;
+        for i in 0..20_000 {
+            let offset = [0.0, 1e3, -1e5][i % 3];
+            let thin = [1.0, 1e-2, 1e-3, 1e-4, 1e-6][i % 5];
+            let a = Vec3::new(unit(), unit(), unit()) + Vec3::splat(offset);
+            let e1 = Vec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5);
+            let side = Vec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5);
+            let tri = Triangle {
+                v: [a, a + e1, a + e1 * unit() + side * thin],
+            };
+            let [p, q, r] = tri.v.map(|p| p.as_dvec3());
+            let exact = (q - p).cross(r - p);
+            match tri.hit_normal() {
+                None => assert!(exact.length() == 0.0 || !exact.is_finite(), "{tri:?}"),
+                Some(n) => {
+                    let exact = exact.normalize();
+                    let n = n.as_dvec3();
+                    assert!((n.length() - 1.0).abs() < 1e-6, "{tri:?}");
+                    worst = worst.max((n - exact).length());
+                }
+            }
+        }
+        assert!(worst <= 6.2e-5, "worst direction error {worst}");
+    }
+
+    #[test]
+    fn hit_normal_of_a_degenerate_triangle_is_none() {
+        for v in [
+            [Vec3::ZERO, Vec3::X, Vec3::X * 2.0],
+            [Vec3::ONE; 3],
+            [Vec3::ZERO, Vec3::splat(1e-30), Vec3::new(1e-30, 2e-30, 0.0)],
+        ] {
+            assert_eq!(Triangle { v }.hit_normal(), Triangle { v }.unit_normal());
+        }
     }
 }
