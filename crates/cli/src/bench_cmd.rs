@@ -469,7 +469,8 @@ fn incoherent_rays(primary: &[Ray], hits: &[f32]) -> Vec<Ray> {
             let phi = std::f32::consts::TAU * unit(&mut s);
             let r = (1.0 - z * z).max(0.0).sqrt();
             let dir = Vec3::new(r * phi.cos(), r * phi.sin(), z);
-            Ray::new(ray.at(t), dir, 1e-4 * t, f32::INFINITY)
+            // Eye rays are not unit length: 1e-4 of the distance to the hit, not of t.
+            Ray::new(ray.at(t), dir, 1e-4 * t * ray.dir.length(), f32::INFINITY)
         })
         .collect()
 }
