@@ -237,15 +237,18 @@ impl<'s> Tracer<'s> {
     /// hint only: it changes no result; see [`Tracer::trace_primaries`]).
     #[inline]
     fn prefetch_indices(&self, hit: &Hit) {
-        if let Some(Shape::Mesh(mesh)) = self
-            .scene
-            .objects
-            .get(hit.geom.0 as usize)
-            .map(|o| &o.shape)
-        {
-            if let Some(tri) = mesh.indices.get(hit.prim as usize) {
-                prefetch(tri);
-            }
+        if let Some((_, tri)) = self.mesh_triangle(hit) {
+            prefetch(tri);
+        }
+    }
+
+    /// The mesh and vertex indices of a triangle hit; `None` for analytic shapes (and, for
+    /// the prefetches' sake, never a panic).
+    #[inline]
+    fn mesh_triangle(&self, hit: &Hit) -> Option<(&'s Mesh, &'s [u32; 3])> {
+        match &self.scene.objects.get(hit.geom.0 as usize)?.shape {
+            Shape::Mesh(mesh) => Some((mesh, mesh.indices.get(hit.prim as usize)?)),
+            _ => None,
         }
     }
 
@@ -253,20 +256,13 @@ impl<'s> Tracer<'s> {
     /// [`Tracer::prefetch_indices`], whose loads this one waits for).
     #[inline]
     fn prefetch_vertices(&self, hit: &Hit) {
-        if let Some(Shape::Mesh(mesh)) = self
-            .scene
-            .objects
-            .get(hit.geom.0 as usize)
-            .map(|o| &o.shape)
-        {
-            if let Some(tri) = mesh.indices.get(hit.prim as usize) {
-                for &i in tri {
-                    if let (Some(p), Some(n)) =
-                        (mesh.positions.get(i as usize), mesh.normals.get(i as usize))
-                    {
-                        prefetch(p);
-                        prefetch(n);
-                    }
+        if let Some((mesh, tri)) = self.mesh_triangle(hit) {
+            for &i in tri {
+                if let (Some(p), Some(n)) =
+                    (mesh.positions.get(i as usize), mesh.normals.get(i as usize))
+                {
+                    prefetch(p);
+                    prefetch(n);
                 }
             }
         }
