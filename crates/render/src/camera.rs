@@ -13,9 +13,8 @@ use whitted_scene::Camera;
 /// `ndc = (2x / width - 1, 1 - 2y / height)` and the ray direction is
 /// `f + ndc.x * t * a * s + ndc.y * t * u`: the offset from the eye to the point the position
 /// projects from on the image plane at unit distance in front of the eye. It is deliberately
-/// not normalised (the BVH takes any direction, and hit distances are then in units of it):
-/// a square root and a division per eye ray cost a fifth of a bare primary-ray traversal,
-/// and only hits need the length. The pixel centre `(i + 0.5, j + 0.5)`
+/// not normalised (the BVH takes any direction, and hit distances are then in units of it),
+/// which saves a square root and a division per eye ray: only hits need the length. The pixel centre `(i + 0.5, j + 0.5)`
 /// therefore maps to the point OpenGL's rasterizer samples for pixel `(i, j)` (with window
 /// row `height - 1 - j`, since GL counts rows from the bottom).
 ///
