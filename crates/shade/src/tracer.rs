@@ -159,7 +159,7 @@ impl<'s> Tracer<'s> {
     /// For many eye rays, [`Tracer::trace_primaries`] gives the same samples faster.
     // Inlined into the pixel loop, the sample stays in registers: returned through memory,
     // its colour was stored a float at a time and loaded back in pairs, a store-forwarding
-    // stall per pixel (render 1.53x -> 1.47x its bare traversal on the tetrahedra).
+    // stall per pixel (half the pixel loop's own samples in a profile of the tetrahedra).
     #[inline(always)]
     pub fn trace_primary(&self, ray: &Ray, stats: &mut RayStats) -> Sample {
         let hit = self.primary_hit(ray, stats);
