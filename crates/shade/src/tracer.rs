@@ -67,6 +67,10 @@ pub struct Tracer<'s> {
     lights: Vec<PreparedLight>,
     params: ModelParams,
     caches: Vec<ColorCache>,
+    /// Per material, the reflectances of a front face and of a two-sided back face, made
+    /// once: read in place, not copied out of the material at every hit (where the copy's
+    /// piecewise stores stalled the model's vector loads).
+    faces: Vec<[FaceMaterial; 2]>,
     /// The infinite viewer's V: the camera's backward axis.
     backward: Vec3,
     /// What an eye ray that misses shows: the background, clamped once instead of per pixel.
@@ -77,11 +81,21 @@ pub struct Tracer<'s> {
     any_transparent: bool,
     /// Some shape shows only its inside (NFF's negative radii): hits need a visibility check.
     any_inside_only: bool,
+    /// See [`Tracer::is_local_only`]: eye rays take [`Tracer::shade_local`].
+    local_only: bool,
 }
 
 /// Shadow rays cross at most this many transparent surfaces before the light counts as
 /// blocked, so a pathological stack of glass cannot stall a pixel.
 const MAX_SHADOW_CROSSINGS: u32 = 64;
+
+/// Eye rays traced before any of them is shaded, in [`Tracer::trace_primaries`]: enough for
+/// the hits' memory loads to overlap, few enough that the hits stay in L1 (64 x 36 bytes).
+const BATCH: usize = 64;
+
+/// How many hits ahead of the one being shaded [`Tracer::trace_primaries`] prefetches
+/// vertices: about the shading time of that many hits covers a load from memory.
+const PREFETCH_AHEAD: usize = 8;
 
 impl<'s> Tracer<'s> {
     /// Builds the BVH over the scene's objects and precomputes the Gouraud or flat colours.
@@ -112,6 +126,11 @@ impl<'s> Tracer<'s> {
                 specular: scene.lighting.specular,
             },
             caches: Vec::new(),
+            faces: scene
+                .materials
+                .iter()
+                .map(|m| [m.face(false), m.face(true)])
+                .collect(),
             backward: (camera.eye - camera.look_at).normalize_or(Vec3::Z),
             background: clamp_color(scene.image.background),
             setup_stats: RayStats::default(),
@@ -122,7 +141,15 @@ impl<'s> Tracer<'s> {
                 Shape::Cone(cone) => cone.inside,
                 Shape::Mesh(_) => false,
             }),
+            local_only: false,
         };
+        tracer.local_only = !scene.lighting.shadows
+            && !tracer.any_inside_only
+            && (scene.lighting.max_depth <= 1
+                || scene
+                    .materials
+                    .iter()
+                    .all(|m| m.reflectivity == Vec3::ZERO && m.transparency == Vec3::ZERO));
         let mut stats = RayStats::default();
         tracer.caches = scene
             .objects
@@ -136,6 +163,13 @@ impl<'s> Tracer<'s> {
     /// The acceleration structure.
     pub fn accel(&self) -> &Accel {
         &self.accel
+    }
+
+    /// True when no hit can spawn a ray: shadows are off, nothing reflects or transmits
+    /// within `max_depth`, and no shape shows only its inside. Eye rays then skip the work
+    /// only spawned rays need; the samples are bit-identical either way.
+    pub fn is_local_only(&self) -> bool {
+        self.local_only
     }
 
     /// The options the BVH was built with.
@@ -167,39 +201,61 @@ impl<'s> Tracer<'s> {
     }
 
     /// [`Tracer::trace_primary`] of every ray in `rays`, in order, handing each sample to
-    /// `out(index, sample)`: the same samples and counts, software-pipelined.
+    /// `out(index, sample)`: the same samples and counts, in batches.
     ///
-    /// Shading a mesh hit reads the triangle's vertex indices, then the vertices they name:
-    /// on meshes larger than the caches, two misses in a row that the traversal never had.
-    /// Here ray `i` is traced and its indices prefetched, then ray `i - 1`'s vertices are
-    /// prefetched and ray `i - 2` is shaded, so both misses overlap traversals (render over
-    /// bare traversal on the 1.3M-triangle sphere: 1.55x before, 1.24x after).
+    /// [`BATCH`] rays are traced (each hit's vertex indices prefetched), then the batch is
+    /// shaded (the vertices of the hit [`PREFETCH_AHEAD`] places on prefetched). Shading a
+    /// mesh hit reads its indices, then the vertices they name: on meshes larger than the
+    /// caches, misses the traversal never had. Batched, they overlap one another and the
+    /// shading of other hits instead of waiting behind a traversal each, and the traversal
+    /// and shading loops each keep their own code and branch history warm.
+    ///
+    /// In a [`Tracer::is_local_only`] scene the batch is shaded without the work only
+    /// spawned rays need (error bounds, shadow-ray origins, the recursion).
     pub fn trace_primaries(
+        &self,
+        rays: &[Ray],
+        stats: &mut RayStats,
+        out: impl FnMut(usize, Sample),
+    ) {
+        // Decided once per call, so no loop tests it per ray.
+        if self.local_only {
+            self.batches::<true>(rays, stats, out);
+        } else {
+            self.batches::<false>(rays, stats, out);
+        }
+    }
+
+    /// [`Tracer::trace_primaries`]' loop; `LOCAL` is [`Tracer::local_only`]'s value.
+    #[inline(always)]
+    fn batches<const LOCAL: bool>(
         &self,
         rays: &[Ray],
         stats: &mut RayStats,
         mut out: impl FnMut(usize, Sample),
     ) {
-        const LAG: usize = 2;
-        // A ring of the last hits, a power of two long so slots are a mask, not a division.
-        const RING: usize = 4;
-        let n = rays.len();
-        let mut hits: [Option<Hit>; RING] = [None; RING];
-        for i in 0..n + LAG {
-            if let Some(ray) = rays.get(i) {
-                let hit = self.primary_hit(ray, stats);
-                if let Some(hit) = &hit {
+        let mut hits: [Option<Hit>; BATCH] = [None; BATCH];
+        for (b, batch) in rays.chunks(BATCH).enumerate() {
+            for (ray, slot) in batch.iter().zip(&mut hits) {
+                *slot = self.primary_hit(ray, stats);
+                if let Some(hit) = slot {
                     self.prefetch_indices(hit);
                 }
-                hits[i % RING] = hit;
             }
-            if (1..=n).contains(&i) {
-                if let Some(hit) = &hits[(i - 1) % RING] {
-                    self.prefetch_vertices(hit);
+            let hits = &hits[..batch.len()];
+            for hit in hits.iter().take(PREFETCH_AHEAD).flatten() {
+                self.prefetch_vertices(hit);
+            }
+            for (k, (ray, hit)) in batch.iter().zip(hits).enumerate() {
+                if let Some(Some(ahead)) = hits.get(k + PREFETCH_AHEAD) {
+                    self.prefetch_vertices(ahead);
                 }
-            }
-            if let Some(j) = i.checked_sub(LAG) {
-                out(j, self.shade_primary(&rays[j], hits[j % RING], stats));
+                let sample = if LOCAL {
+                    self.shade_local(ray, *hit, stats)
+                } else {
+                    self.shade_primary(ray, *hit, stats)
+                };
+                out(b * BATCH + k, sample);
             }
         }
     }
@@ -226,6 +282,46 @@ impl<'s> Tracer<'s> {
         let surface = self.surface(ray, &hit);
         let color = self.radiance(ray, &hit, &surface, 1, Vec3::ONE, stats);
         debug_assert!(!color.is_nan(), "NaN colour for ray {ray:?}");
+        Sample {
+            color: clamp_color(color),
+            depth: hit.t * ray.dir.length(),
+            normal: surface.shading,
+        }
+    }
+
+    /// [`Tracer::shade_primary`] for a [`Tracer::local_only`] scene: the same sample (a unit
+    /// test pins every bit), without the work only spawned rays need.
+    #[inline(always)]
+    fn shade_local(&self, ray: &Ray, hit: Option<Hit>, stats: &mut RayStats) -> Sample {
+        let Some(hit) = hit else {
+            return Sample {
+                color: self.background,
+                depth: 0.0,
+                normal: Vec3::ZERO,
+            };
+        };
+        stats.eye_hits += 1;
+        let surface = self.surface_with::<false>(ray, &hit);
+        let color = match &self.caches[hit.geom.0 as usize] {
+            ColorCache::PerHit => {
+                let object = self.object(&hit);
+                let to_viewer = if self.scene.lighting.local_viewer {
+                    -ray.dir.normalize()
+                } else {
+                    self.backward
+                };
+                evaluate(
+                    surface.point,
+                    surface.shading,
+                    to_viewer,
+                    &self.faces[object.material.0 as usize][usize::from(surface.back_lit)],
+                    &self.lights,
+                    &self.params,
+                    |_, _| Vec3::ONE,
+                )
+            }
+            ColorCache::Cached { .. } => self.shade(ray, &hit, &surface, true, stats),
+        };
         Sample {
             color: clamp_color(color),
             depth: hit.t * ray.dir.length(),
@@ -410,6 +506,13 @@ impl<'s> Tracer<'s> {
     }
 
     fn surface(&self, ray: &Ray, hit: &Hit) -> SurfacePoint {
+        self.surface_with::<true>(ray, hit)
+    }
+
+    /// The surface point of a hit. Without `SPAWNS` (no ray will leave it) `error` is zero,
+    /// `shadow_point` is `point` and `incident` is `shading`: nothing reads them.
+    #[inline(always)]
+    fn surface_with<const SPAWNS: bool>(&self, ray: &Ray, hit: &Hit) -> SurfacePoint {
         let object = self.object(hit);
         let mut outward = hit.ng;
         let smooth = self.scene.lighting.shading == ShadingMode::Phong;
@@ -430,17 +533,18 @@ impl<'s> Tracer<'s> {
                 // Only shadow rays leave from the lifted point: without shadows it is not
                 // worth its three projections.
                 let lighting = &self.scene.lighting;
-                let shadow_point = if smooth && lighting.shadow_terminator && lighting.shadows {
-                    terminator_point(point, weights, vertices, normals)
+                let shadow_point =
+                    if SPAWNS && smooth && lighting.shadow_terminator && lighting.shadows {
+                        terminator_point(point, weights, vertices, normals)
+                    } else {
+                        point
+                    };
+                let error = if SPAWNS {
+                    interpolation_error(weights, vertices)
                 } else {
-                    point
+                    Vec3::ZERO
                 };
-                (
-                    point,
-                    interpolation_error(weights, vertices),
-                    shading,
-                    shadow_point,
-                )
+                (point, error, shading, shadow_point)
             }
             Shape::Sphere(sphere) => {
                 let along = ray.origin + hit.t * ray.dir - sphere.center;
@@ -481,7 +585,7 @@ impl<'s> Tracer<'s> {
                 }
             }
         }
-        let incident = if shading.dot(geometric) >= 0.0 {
+        let incident = if !SPAWNS || shading.dot(geometric) >= 0.0 {
             shading
         } else {
             -shading
@@ -543,7 +647,7 @@ impl<'s> Tracer<'s> {
                     surface.error,
                     surface.shading,
                     to_viewer,
-                    &self.material(object).face(surface.back_lit),
+                    &self.faces[object.material.0 as usize][usize::from(surface.back_lit)],
                     stats,
                     |sample| {
                         // Leave from the side of the surface the light is on.
@@ -785,4 +889,115 @@ fn prefetch<T>(value: &T) {
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = value;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+    use whitted_scene::SpecularModel;
+
+    /// Eye rays from the scene's camera over a `n` x `n` grid spanning its field of view (and
+    /// somewhat beyond, so silhouettes and misses are included).
+    fn eye_rays(scene: &Scene, n: usize) -> Vec<Ray> {
+        let c = &scene.camera;
+        let forward = (c.look_at - c.eye).normalize();
+        let right = forward.cross(c.up).normalize();
+        let up = right.cross(forward);
+        let half = (c.fov_y.to_radians() * 0.6).tan();
+        let mut rays = Vec::new();
+        for y in 0..n {
+            for x in 0..n {
+                let sx = (2.0 * (x as f32 + 0.5) / n as f32 - 1.0) * half;
+                let sy = (1.0 - 2.0 * (y as f32 + 0.5) / n as f32) * half;
+                rays.push(Ray::new(
+                    c.eye,
+                    forward + sx * right + sy * up,
+                    0.0,
+                    f32::INFINITY,
+                ));
+            }
+        }
+        rays
+    }
+
+    /// The samples and counts of `rays` through `tracer`, with its local-only path on or off.
+    fn samples(tracer: &mut Tracer, local: bool, rays: &[Ray]) -> (Vec<Sample>, RayStats) {
+        tracer.local_only = local;
+        let mut stats = RayStats::default();
+        let mut out = vec![Sample::default(); rays.len()];
+        tracer.trace_primaries(rays, &mut stats, |i, s| out[i] = s);
+        (out, stats)
+    }
+
+    /// Every bit of every sample, so a difference in the last place fails.
+    fn bits(samples: &[Sample]) -> Vec<[u32; 7]> {
+        samples
+            .iter()
+            .map(|s| {
+                let (c, n) = (s.color, s.normal);
+                [c.x, c.y, c.z, s.depth, n.x, n.y, n.z].map(f32::to_bits)
+            })
+            .collect()
+    }
+
+    /// The reference is the general path (error bounds, shadow origins, the recursion test),
+    /// which the Mesa parity suite and the reflection-rule tests pin; the local-only path
+    /// must agree with it to the bit on every scene it serves, in every lighting variant.
+    #[test]
+    fn local_only_samples_equal_the_general_path_bit_for_bit() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+        let mut files: Vec<_> = std::fs::read_dir(&dir)
+            .expect("scenes/")
+            .map(|e| e.expect("entry").path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml" || e == "nff"))
+            .collect();
+        files.sort();
+        let mut compared = 0;
+        let mut hits = 0;
+        for file in &files {
+            let mut base = whitted_scene::load(file).expect("scene loads");
+            base.lighting.shadows = false;
+            for m in &mut base.materials {
+                m.reflectivity = Vec3::ZERO;
+                m.transparency = Vec3::ZERO;
+            }
+            for variant in 0..4 {
+                let mut scene = base.clone();
+                scene.lighting.two_sided = variant & 1 != 0;
+                scene.lighting.local_viewer = variant & 2 != 0;
+                if variant == 3 {
+                    scene.lighting.specular = match scene.lighting.specular {
+                        SpecularModel::Blinn => SpecularModel::Phong,
+                        SpecularModel::Phong => SpecularModel::Blinn,
+                    };
+                }
+                let mut tracer = Tracer::new(&scene, &BuildOptions::default()).expect("builds");
+                if !tracer.is_local_only() {
+                    continue;
+                }
+                let rays = eye_rays(&scene, 48);
+                let (fast, fast_stats) = samples(&mut tracer, true, &rays);
+                let (general, general_stats) = samples(&mut tracer, false, &rays);
+                assert_eq!(
+                    fast_stats,
+                    general_stats,
+                    "{} variant {variant}",
+                    file.display()
+                );
+                let (fast, general) = (bits(&fast), bits(&general));
+                for (i, (f, g)) in fast.iter().zip(&general).enumerate() {
+                    assert_eq!(f, g, "{} variant {variant}, ray {i}", file.display());
+                }
+                compared += 1;
+                hits += general_stats.eye_hits;
+            }
+        }
+        // Every scene in scenes/ qualifies once its mirrors and glass are cleared.
+        assert!(
+            compared >= 4 * 10,
+            "only {compared} scene variants compared"
+        );
+        assert!(hits > 10_000, "only {hits} hits compared");
+    }
 }
