@@ -10,6 +10,8 @@ use glam::{Vec3, Vec3A};
 use whitted_accel::{Accel, AccelBuilder, BuildOptions, Hit, Ray};
 use whitted_scene::{FaceMaterial, Material, Mesh, Object, Scene, ShadingMode, Shape};
 
+mod lanes;
+
 /// What one eye ray yields: the colour and the AOVs of its primary hit.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Sample {
@@ -83,6 +85,8 @@ pub struct Tracer<'s> {
     any_inside_only: bool,
     /// See [`Tracer::is_local_only`]: eye rays take [`Tracer::shade_local`].
     local_only: bool,
+    /// The lights as [`lanes`] shades with them, where the scene is that module's case.
+    lane_lights: Option<Vec<lanes::LaneLight>>,
 }
 
 /// Shadow rays cross at most this many transparent surfaces before the light counts as
@@ -142,6 +146,7 @@ impl<'s> Tracer<'s> {
                 Shape::Mesh(_) => false,
             }),
             local_only: false,
+            lane_lights: None,
         };
         tracer.local_only = !scene.lighting.shadows
             && !tracer.any_inside_only
@@ -150,6 +155,7 @@ impl<'s> Tracer<'s> {
                     .materials
                     .iter()
                     .all(|m| m.reflectivity == Vec3::ZERO && m.transparency == Vec3::ZERO));
+        tracer.lane_lights = lanes::lane_lights(&tracer);
         let mut stats = RayStats::default();
         tracer.caches = scene
             .objects
@@ -243,6 +249,11 @@ impl<'s> Tracer<'s> {
                 }
             }
             let hits = &hits[..batch.len()];
+            if let (true, Some(lights)) = (LOCAL, &self.lane_lights) {
+                let base = b * BATCH;
+                self.shade_lanes(lights, batch, hits, stats, |k, s| out(base + k, s));
+                continue;
+            }
             for hit in hits.iter().take(PREFETCH_AHEAD).flatten() {
                 self.prefetch_vertices(hit);
             }
@@ -955,6 +966,7 @@ mod tests {
         files.sort();
         let mut compared = 0;
         let mut hits = 0;
+        let mut in_lanes = 0;
         for file in &files {
             let mut base = whitted_scene::load(file).expect("scene loads");
             base.lighting.shadows = false;
@@ -962,10 +974,20 @@ mod tests {
                 m.reflectivity = Vec3::ZERO;
                 m.transparency = Vec3::ZERO;
             }
-            for variant in 0..4 {
+            for variant in 0..8 {
                 let mut scene = base.clone();
                 scene.lighting.two_sided = variant & 1 != 0;
                 scene.lighting.local_viewer = variant & 2 != 0;
+                if variant & 4 != 0 {
+                    // Diffuse only, in Phong mode: the case `lanes` shades eight at a time.
+                    scene.lighting.shading = ShadingMode::Phong;
+                    for m in &mut scene.materials {
+                        m.specular = Vec3::ZERO;
+                        if let Some(back) = &mut m.back {
+                            back.specular = Vec3::ZERO;
+                        }
+                    }
+                }
                 if variant == 3 {
                     scene.lighting.specular = match scene.lighting.specular {
                         SpecularModel::Blinn => SpecularModel::Phong,
@@ -991,13 +1013,15 @@ mod tests {
                 }
                 compared += 1;
                 hits += general_stats.eye_hits;
+                in_lanes += usize::from(tracer.lane_lights.is_some());
             }
         }
         // Every scene in scenes/ qualifies once its mirrors and glass are cleared.
         assert!(
-            compared >= 4 * 10,
+            compared >= 8 * 10,
             "only {compared} scene variants compared"
         );
+        assert!(in_lanes >= 10, "only {in_lanes} variants shaded in lanes");
         assert!(hits > 10_000, "only {hits} hits compared");
     }
 }
