@@ -85,8 +85,8 @@ pub struct Tracer<'s> {
     any_inside_only: bool,
     /// See [`Tracer::is_local_only`]: eye rays take [`Tracer::shade_local`].
     local_only: bool,
-    /// The lights as [`lanes`] shades with them, where the scene is that module's case.
-    lane_lights: Option<Vec<lanes::LaneLight>>,
+    /// What [`lanes`] shades with, where the scene is that module's case.
+    lane_setup: Option<lanes::LaneSetup>,
 }
 
 /// Shadow rays cross at most this many transparent surfaces before the light counts as
@@ -94,8 +94,12 @@ pub struct Tracer<'s> {
 const MAX_SHADOW_CROSSINGS: u32 = 64;
 
 /// Eye rays traced before any of them is shaded, in [`Tracer::trace_primaries`]: enough for
-/// the hits' memory loads to overlap, few enough that the hits stay in L1 (64 x 36 bytes).
-const BATCH: usize = 64;
+/// the hits' memory loads to overlap and for the traversal loop to run long between shading
+/// runs, few enough that the hits and the lanes' samples stay in L1 (256 x 36 + 256 x 28
+/// bytes). Against 64 and 1024 on the bench's five scenes (diffuse-only render over bare
+/// traversal, 2-core Xeon VM, 2026-12-16), 256 was at least as fast as either nearly
+/// everywhere, by up to 0.1 of a traversal against 64.
+const BATCH: usize = 256;
 
 /// How many hits ahead of the one being shaded [`Tracer::trace_primaries`] prefetches
 /// vertices: about the shading time of that many hits covers a load from memory.
@@ -146,7 +150,7 @@ impl<'s> Tracer<'s> {
                 Shape::Mesh(_) => false,
             }),
             local_only: false,
-            lane_lights: None,
+            lane_setup: None,
         };
         tracer.local_only = !scene.lighting.shadows
             && !tracer.any_inside_only
@@ -155,7 +159,7 @@ impl<'s> Tracer<'s> {
                     .materials
                     .iter()
                     .all(|m| m.reflectivity == Vec3::ZERO && m.transparency == Vec3::ZERO));
-        tracer.lane_lights = lanes::lane_lights(&tracer);
+        tracer.lane_setup = lanes::lane_setup(&tracer);
         let mut stats = RayStats::default();
         tracer.caches = scene
             .objects
@@ -249,9 +253,9 @@ impl<'s> Tracer<'s> {
                 }
             }
             let hits = &hits[..batch.len()];
-            if let (true, Some(lights)) = (LOCAL, &self.lane_lights) {
+            if let (true, Some(setup)) = (LOCAL, &self.lane_setup) {
                 let base = b * BATCH;
-                self.shade_lanes(lights, batch, hits, stats, |k, s| out(base + k, s));
+                self.shade_lanes(setup, batch, hits, stats, |k, s| out(base + k, s));
                 continue;
             }
             for hit in hits.iter().take(PREFETCH_AHEAD).flatten() {
@@ -1013,7 +1017,7 @@ mod tests {
                 }
                 compared += 1;
                 hits += general_stats.eye_hits;
-                in_lanes += usize::from(tracer.lane_lights.is_some());
+                in_lanes += usize::from(tracer.lane_setup.is_some());
             }
         }
         // Every scene in scenes/ qualifies once its mirrors and glass are cleared.

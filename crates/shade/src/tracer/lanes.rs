@@ -18,7 +18,7 @@ use crate::light::LightKind;
 use crate::stats::RayStats;
 use glam::{BVec4A, Vec3, Vec4};
 use whitted_accel::{Hit, Ray};
-use whitted_scene::{ShadingMode, Shape};
+use whitted_scene::{FaceMaterial, ShadingMode, Shape};
 
 /// Hits per group: the four lanes of a glam `Vec4` (one SSE register on x86-64).
 const W: usize = 4;
@@ -46,8 +46,19 @@ pub(super) struct LaneLight {
     diffuse: [f32; 3],
 }
 
-/// Whether `tracer`'s eye-ray hits can be shaded in lanes, and the lights if so.
-pub(super) fn lane_lights(tracer: &Tracer) -> Option<Vec<LaneLight>> {
+/// What the lanes need of a scene they can shade.
+#[derive(Clone, Debug)]
+pub(super) struct LaneSetup {
+    /// The lights, in the scene's order.
+    lights: Vec<LaneLight>,
+    /// Per face (`2 * material + back`, as [`Tracer::faces`] holds them): whether any
+    /// reflectance is non-zero. An unlit face's `evaluate` returns before the light loop,
+    /// where adding the loop's zeros could still turn a -0 emission into +0.
+    lit: Vec<bool>,
+}
+
+/// Whether `tracer`'s eye-ray hits can be shaded in lanes, and what they need if so.
+pub(super) fn lane_setup(tracer: &Tracer) -> Option<LaneSetup> {
     let lighting = &tracer.scene.lighting;
     if !tracer.local_only || lighting.shading != ShadingMode::Phong {
         return None;
@@ -61,7 +72,7 @@ pub(super) fn lane_lights(tracer: &Tracer) -> Option<Vec<LaneLight>> {
     if any_specular_light && any_specular_face {
         return None;
     }
-    tracer
+    let lights = tracer
         .lights
         .iter()
         .map(|l| {
@@ -84,7 +95,14 @@ pub(super) fn lane_lights(tracer: &Tracer) -> Option<Vec<LaneLight>> {
                 diffuse: l.diffuse.to_array(),
             })
         })
-        .collect()
+        .collect::<Option<Vec<_>>>()?;
+    let lit = tracer
+        .faces
+        .iter()
+        .flatten()
+        .map(|f| f.ambient != Vec3::ZERO || f.diffuse != Vec3::ZERO || f.specular != Vec3::ZERO)
+        .collect();
+    Some(LaneSetup { lights, lit })
 }
 
 /// The inputs of one group, gathered hit by hit.
@@ -104,10 +122,8 @@ struct Group {
     back: Lanes,
     /// -1 where a two-sided back face is lit (shading normal flipped), else 1.
     back_lit: Lanes,
-    /// The lit face's reflectances.
-    ambient: Lanes3,
-    diffuse: Lanes3,
-    emission: Lanes3,
+    /// The lit face, as an index into the flattened [`Tracer::faces`].
+    face: [usize; W],
     /// The global ambient light the material's ambient reflects.
     global: [f32; 3],
 }
@@ -122,13 +138,14 @@ impl Tracer<'_> {
     #[inline(never)]
     pub(super) fn shade_lanes(
         &self,
-        lights: &[LaneLight],
+        setup: &LaneSetup,
         rays: &[Ray],
         hits: &[Option<Hit>],
         stats: &mut RayStats,
         mut out: impl FnMut(usize, Sample),
     ) {
         debug_assert!(rays.len() <= BATCH && hits.len() == rays.len());
+        let faces = self.faces.as_flattened();
         let mut samples = [Sample::default(); BATCH];
         let mut done = [false; BATCH];
         // Made once per batch: a group's unused lanes keep an earlier hit's inputs, whose
@@ -141,20 +158,30 @@ impl Tracer<'_> {
         let mut filled = 0;
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
             if let Some(hit) = hit {
-                if self.gather(ray, hit, filled, &mut group) {
+                if self.gather(&setup.lit, ray, hit, filled, &mut group) {
                     members[filled] = k;
                     filled += 1;
                     if filled == W {
-                        finish(&group, lights, &members, rays, &mut samples, &mut done);
+                        finish(
+                            &group,
+                            faces,
+                            &setup.lights,
+                            &members,
+                            rays,
+                            &mut samples,
+                            &mut done,
+                        );
                         filled = 0;
                     }
                 }
             }
         }
+        let members = &members[..filled];
         finish(
             &group,
-            lights,
-            &members[..filled],
+            faces,
+            &setup.lights,
+            members,
             rays,
             &mut samples,
             &mut done,
@@ -173,7 +200,7 @@ impl Tracer<'_> {
     /// Gathers one hit into `lane` of `group`; false where the hit is not a mesh hit shaded
     /// per hit with a lit material (the per-hit path takes it).
     #[inline(always)]
-    fn gather(&self, ray: &Ray, hit: &Hit, lane: usize, group: &mut Group) -> bool {
+    fn gather(&self, lit: &[bool], ray: &Ray, hit: &Hit, lane: usize, group: &mut Group) -> bool {
         let Some(object) = self.scene.objects.get(hit.geom.0 as usize) else {
             return false;
         };
@@ -188,10 +215,8 @@ impl Tracer<'_> {
         };
         let back_face = ray.dir.dot(hit.ng) > 0.0;
         let back_lit = back_face && self.two_sided(object);
-        let face = &self.faces[object.material.0 as usize][usize::from(back_lit)];
-        if face.ambient == Vec3::ZERO && face.diffuse == Vec3::ZERO && face.specular == Vec3::ZERO {
-            // `evaluate` returns before the light loop; adding the loop's zeros could still
-            // turn a -0 emission into +0.
+        let face = 2 * object.material.0 as usize + usize::from(back_lit);
+        if !lit.get(face).copied().unwrap_or(false) {
             return false;
         }
         for (slot, &i) in [i0, i1, i2].iter().enumerate() {
@@ -207,13 +232,11 @@ impl Tracer<'_> {
         for axis in 0..3 {
             group.ng[axis][lane] = hit.ng[axis];
             group.dir[axis][lane] = ray.dir[axis];
-            group.ambient[axis][lane] = face.ambient[axis];
-            group.diffuse[axis][lane] = face.diffuse[axis];
-            group.emission[axis][lane] = face.emission[axis];
         }
         group.u[lane] = hit.u;
         group.v[lane] = hit.v;
         group.t[lane] = hit.t;
+        group.face[lane] = face;
         group.back[lane] = if back_face { -1.0 } else { 1.0 };
         group.back_lit[lane] = if back_lit { -1.0 } else { 1.0 };
         true
@@ -226,6 +249,7 @@ impl Tracer<'_> {
 #[inline(always)]
 fn finish(
     group: &Group,
+    faces: &[FaceMaterial],
     lights: &[LaneLight],
     members: &[usize],
     rays: &[Ray],
@@ -235,7 +259,7 @@ fn finish(
     if members.is_empty() {
         return;
     }
-    let (color, normal, tilted) = shade_group(group, lights);
+    let (color, normal, tilted) = shade_group(group, faces, lights);
     for (lane, &k) in members.iter().enumerate() {
         if tilted[lane] {
             continue;
@@ -279,7 +303,11 @@ fn load(lanes: &Lanes3) -> V3 {
 /// The clamped colours, the shading normals, and which lanes' normals face away from the
 /// viewer at a silhouette (those need the per-hit path's tilt).
 #[inline(always)]
-fn shade_group(g: &Group, lights: &[LaneLight]) -> (Lanes3, Lanes3, [bool; W]) {
+fn shade_group(
+    g: &Group,
+    faces: &[FaceMaterial],
+    lights: &[LaneLight],
+) -> (Lanes3, Lanes3, [bool; W]) {
     let (u, v) = (Vec4::from_array(g.u), Vec4::from_array(g.v));
     let w0 = Vec4::ONE - u - v;
     let blend = |q: &[Lanes3; 3]| -> V3 {
@@ -300,8 +328,19 @@ fn shade_group(g: &Group, lights: &[LaneLight]) -> (Lanes3, Lanes3, [bool; W]) {
     let dir = load(&g.dir);
     let tilted = dot(&normal, &dir).cmpgt(Vec4::ZERO) & dot(&normal, &geometric).cmpgt(Vec4::ZERO);
 
-    let (ambient, diffuse) = (load(&g.ambient), load(&g.diffuse));
-    let emission = load(&g.emission);
+    // The faces' reflectances: one splat where the lanes share a face, as they mostly do.
+    let reflectance = |of: fn(&FaceMaterial) -> Vec3| -> V3 {
+        let first = of(&faces[g.face[0]]);
+        if g.face.iter().all(|&f| f == g.face[0]) {
+            first.to_array().map(Vec4::splat)
+        } else {
+            let lanes = g.face.map(|f| of(&faces[f]));
+            [0, 1, 2].map(|a| Vec4::from_array(lanes.map(|c| c[a])))
+        }
+    };
+    let ambient = reflectance(|f| f.ambient);
+    let diffuse = reflectance(|f| f.diffuse);
+    let emission = reflectance(|f| f.emission);
     // emission + ambient * global ambient, then each light's term.
     let mut color = [0, 1, 2].map(|a| emission[a] + ambient[a] * Vec4::splat(g.global[a]));
     for light in lights {
