@@ -74,4 +74,80 @@ impl CameraRays {
         let dir = self.forward + ndc_x * self.right + ndc_y * self.up;
         Ray::new(self.eye.as_vec3(), dir.as_vec3(), 0.0, f32::INFINITY)
     }
+
+    /// The rays at height `y` ([`CameraRays::ray`]'s coordinates), with what they share made
+    /// once: `row(y).ray(x)` is `ray(x, y)`, bit for bit.
+    #[inline]
+    pub fn row(&self, y: f32) -> RowRays<'_> {
+        let ndc_y = 1.0 - f64::from(y) * self.two_over_height;
+        RowRays {
+            camera: self,
+            eye: self.eye.as_vec3(),
+            up: ndc_y * self.up,
+        }
+    }
+}
+
+/// The rays of one image row, from [`CameraRays::row`].
+#[derive(Clone, Copy, Debug)]
+pub struct RowRays<'c> {
+    camera: &'c CameraRays,
+    eye: Vec3,
+    /// The row's `ndc_y * up`, the product [`CameraRays::ray`] forms for every ray.
+    up: DVec3,
+}
+
+impl RowRays<'_> {
+    /// [`CameraRays::ray`] through `(x, y)` for this row's `y`.
+    #[inline]
+    pub fn ray(&self, x: f32) -> Ray {
+        let c = self.camera;
+        let ndc_x = f64::from(x) * c.two_over_width - 1.0;
+        // The same operations in the same order as `ray`, the row's product made once.
+        let dir = c.forward + ndc_x * c.right + self.up;
+        Ray::new(self.eye, dir.as_vec3(), 0.0, f32::INFINITY)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The row form shares only a product the per-ray form computes identically, so every
+    /// ray must match to the bit, on odd sizes and fields of view as on even ones.
+    #[test]
+    fn row_rays_equal_single_rays_bit_for_bit() {
+        let cameras = [
+            Camera {
+                eye: Vec3::new(0.3, -2.0, 7.5),
+                look_at: Vec3::new(0.1, 0.2, -1.0),
+                up: Vec3::new(0.1, 1.0, 0.05),
+                fov_y: 47.0,
+            },
+            Camera {
+                eye: Vec3::new(1e4, 3e3, -2e4),
+                look_at: Vec3::new(1e4 + 1.0, 3e3, -2e4 - 3.0),
+                up: Vec3::Z,
+                fov_y: 120.0,
+            },
+        ];
+        let bits = |r: &Ray| {
+            [r.origin.to_array(), r.dir.to_array()]
+                .concat()
+                .iter()
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>()
+        };
+        for camera in &cameras {
+            for (w, h) in [(37, 23), (640, 480)] {
+                let rays = CameraRays::new(camera, w, h);
+                for y in [0.0, 0.5, 11.25, h as f32 - 0.5, h as f32] {
+                    let row = rays.row(y);
+                    for x in [0.0, 0.5, 3.75, w as f32 * 0.5, w as f32 - 0.5, w as f32] {
+                        assert_eq!(bits(&row.ray(x)), bits(&rays.ray(x, y)), "({x}, {y})");
+                    }
+                }
+            }
+        }
+    }
 }

@@ -86,7 +86,7 @@ pub struct Tracer<'s> {
     /// See [`Tracer::is_local_only`]: eye rays take [`Tracer::shade_local`].
     local_only: bool,
     /// What [`lanes`] shades with, where the scene is that module's case.
-    lane_setup: Option<lanes::LaneSetup>,
+    lane_setup: Option<lanes::LaneSetup<'s>>,
 }
 
 /// Shadow rays cross at most this many transparent surfaces before the light counts as
@@ -159,7 +159,6 @@ impl<'s> Tracer<'s> {
                     .materials
                     .iter()
                     .all(|m| m.reflectivity == Vec3::ZERO && m.transparency == Vec3::ZERO));
-        tracer.lane_setup = lanes::lane_setup(&tracer);
         let mut stats = RayStats::default();
         tracer.caches = scene
             .objects
@@ -167,6 +166,8 @@ impl<'s> Tracer<'s> {
             .map(|object| tracer.build_cache(object, &mut stats))
             .collect();
         tracer.setup_stats = stats;
+        // After the caches: which objects the lanes take depends on them.
+        tracer.lane_setup = lanes::lane_setup(&tracer);
         Ok(tracer)
     }
 
@@ -1017,7 +1018,7 @@ mod tests {
                 }
                 compared += 1;
                 hits += general_stats.eye_hits;
-                in_lanes += usize::from(tracer.lane_setup.is_some());
+                in_lanes += tracer.lane_setup.as_ref().map_or(0, |s| s.meshes());
             }
         }
         // Every scene in scenes/ qualifies once its mirrors and glass are cleared.
@@ -1025,7 +1026,7 @@ mod tests {
             compared >= 8 * 10,
             "only {compared} scene variants compared"
         );
-        assert!(in_lanes >= 10, "only {in_lanes} variants shaded in lanes");
+        assert!(in_lanes >= 10, "only {in_lanes} meshes shaded in lanes");
         assert!(hits > 10_000, "only {hits} hits compared");
     }
 }

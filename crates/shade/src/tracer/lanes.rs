@@ -18,7 +18,7 @@ use crate::light::LightKind;
 use crate::stats::RayStats;
 use glam::{BVec4A, Vec3, Vec4};
 use whitted_accel::{Hit, Ray};
-use whitted_scene::{FaceMaterial, ShadingMode, Shape};
+use whitted_scene::{FaceMaterial, Mesh, ShadingMode, Shape};
 
 /// Hits per group: the four lanes of a glam `Vec4` (one SSE register on x86-64).
 const W: usize = 4;
@@ -48,17 +48,38 @@ pub(super) struct LaneLight {
 
 /// What the lanes need of a scene they can shade.
 #[derive(Clone, Debug)]
-pub(super) struct LaneSetup {
+pub(super) struct LaneSetup<'s> {
     /// The lights, in the scene's order.
     lights: Vec<LaneLight>,
-    /// Per face (`2 * material + back`, as [`Tracer::faces`] holds them): whether any
-    /// reflectance is non-zero. An unlit face's `evaluate` returns before the light loop,
-    /// where adding the loop's zeros could still turn a -0 emission into +0.
-    lit: Vec<bool>,
+    /// Per object, what shading one of its hits in a lane takes; `None` for the objects
+    /// whose hits take the per-hit path (analytic shapes, colour caches).
+    objects: Vec<Option<LaneMesh<'s>>>,
+}
+
+impl LaneSetup<'_> {
+    /// How many objects' hits the lanes shade.
+    #[cfg(test)]
+    pub(super) fn meshes(&self) -> usize {
+        self.objects.iter().flatten().count()
+    }
+}
+
+/// A mesh whose hits the lanes shade.
+#[derive(Clone, Copy, Debug)]
+struct LaneMesh<'s> {
+    mesh: &'s Mesh,
+    /// Its front face's index in the flattened [`Tracer::faces`]; the back face is next.
+    front: usize,
+    /// Back faces are lit with the back face's reflectances and the normal negated.
+    two_sided: bool,
+    /// Per side (front, lit back): whether any reflectance is non-zero. An unlit face's
+    /// `evaluate` returns before the light loop, where adding the loop's zeros could still
+    /// turn a -0 emission into +0, so its hits take the per-hit path.
+    lit: [bool; 2],
 }
 
 /// Whether `tracer`'s eye-ray hits can be shaded in lanes, and what they need if so.
-pub(super) fn lane_setup(tracer: &Tracer) -> Option<LaneSetup> {
+pub(super) fn lane_setup<'s>(tracer: &Tracer<'s>) -> Option<LaneSetup<'s>> {
     let lighting = &tracer.scene.lighting;
     if !tracer.local_only || lighting.shading != ShadingMode::Phong {
         return None;
@@ -96,13 +117,28 @@ pub(super) fn lane_setup(tracer: &Tracer) -> Option<LaneSetup> {
             })
         })
         .collect::<Option<Vec<_>>>()?;
-    let lit = tracer
-        .faces
+    let lit = |f: &FaceMaterial| {
+        f.ambient != Vec3::ZERO || f.diffuse != Vec3::ZERO || f.specular != Vec3::ZERO
+    };
+    let objects = tracer
+        .scene
+        .objects
         .iter()
-        .flatten()
-        .map(|f| f.ambient != Vec3::ZERO || f.diffuse != Vec3::ZERO || f.specular != Vec3::ZERO)
+        .zip(&tracer.caches)
+        .map(|(object, cache)| match (&object.shape, cache) {
+            (Shape::Mesh(mesh), ColorCache::PerHit) => {
+                let m = object.material.0 as usize;
+                Some(LaneMesh {
+                    mesh,
+                    front: 2 * m,
+                    two_sided: tracer.two_sided(object),
+                    lit: tracer.faces[m].each_ref().map(lit),
+                })
+            }
+            _ => None,
+        })
         .collect();
-    Some(LaneSetup { lights, lit })
+    Some(LaneSetup { lights, objects })
 }
 
 /// The inputs of one group, gathered hit by hit.
@@ -158,7 +194,7 @@ impl Tracer<'_> {
         let mut filled = 0;
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
             if let Some(hit) = hit {
-                if self.gather(&setup.lit, ray, hit, filled, &mut group) {
+                if Self::gather(setup, ray, hit, filled, &mut group) {
                     members[filled] = k;
                     filled += 1;
                     if filled == W {
@@ -200,25 +236,20 @@ impl Tracer<'_> {
     /// Gathers one hit into `lane` of `group`; false where the hit is not a mesh hit shaded
     /// per hit with a lit material (the per-hit path takes it).
     #[inline(always)]
-    fn gather(&self, lit: &[bool], ray: &Ray, hit: &Hit, lane: usize, group: &mut Group) -> bool {
-        let Some(object) = self.scene.objects.get(hit.geom.0 as usize) else {
+    fn gather(setup: &LaneSetup, ray: &Ray, hit: &Hit, lane: usize, group: &mut Group) -> bool {
+        let Some(Some(object)) = setup.objects.get(hit.geom.0 as usize) else {
             return false;
         };
-        let Shape::Mesh(mesh) = &object.shape else {
-            return false;
-        };
-        if !matches!(self.caches[hit.geom.0 as usize], ColorCache::PerHit) {
-            return false;
-        }
+        let mesh = object.mesh;
         let Some(&[i0, i1, i2]) = mesh.indices.get(hit.prim as usize) else {
             return false;
         };
         let back_face = ray.dir.dot(hit.ng) > 0.0;
-        let back_lit = back_face && self.two_sided(object);
-        let face = 2 * object.material.0 as usize + usize::from(back_lit);
-        if !lit.get(face).copied().unwrap_or(false) {
+        let back_lit = back_face && object.two_sided;
+        if !object.lit[usize::from(back_lit)] {
             return false;
         }
+        let face = object.front + usize::from(back_lit);
         for (slot, &i) in [i0, i1, i2].iter().enumerate() {
             let (Some(p), Some(n)) = (mesh.positions.get(i as usize), mesh.normals.get(i as usize))
             else {
