@@ -89,6 +89,23 @@ impl Accel {
 
     /// The nearest hit with `t` in `[ray.tmin, ray.tmax]`, or `None`.
     pub fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
+        self.nearest(ray)
+    }
+
+    /// [`Accel::closest_hit`], written into `out`.
+    ///
+    /// For a caller that keeps hits in memory (a batch of them, say): the hit is stored
+    /// field by field where it is kept. Returned, it is stored the same way into a temporary
+    /// that the caller then copies in 16-byte pieces, each load waiting for the stores it
+    /// spans to reach the cache (a store-forwarding stall, most of the batch loop's own time
+    /// in a profile of the renderer).
+    pub fn closest_hit_into(&self, ray: &Ray, out: &mut Option<Hit>) {
+        *out = self.nearest(ray);
+    }
+
+    /// The body of [`Accel::closest_hit`] and [`Accel::closest_hit_into`].
+    #[inline(always)]
+    fn nearest(&self, ray: &Ray) -> Option<Hit> {
         let r = PreparedRay::new(ray)?;
         let mut best = Best::None;
         let mut best_t = r.tmax;

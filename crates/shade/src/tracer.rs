@@ -248,7 +248,8 @@ impl<'s> Tracer<'s> {
         let mut hits: [Option<Hit>; BATCH] = [None; BATCH];
         for (b, batch) in rays.chunks(BATCH).enumerate() {
             for (ray, slot) in batch.iter().zip(&mut hits) {
-                *slot = self.primary_hit(ray, stats);
+                stats.eye += 1;
+                self.closest_visible_into(ray, slot);
                 if let Some(hit) = slot {
                     self.prefetch_indices(hit);
                 }
@@ -349,17 +350,20 @@ impl<'s> Tracer<'s> {
     /// hint only: it changes no result; see [`Tracer::trace_primaries`]).
     #[inline]
     fn prefetch_indices(&self, hit: &Hit) {
-        if let Some((_, tri)) = self.mesh_triangle(hit) {
+        // Two fields read alone: a hit just stored is not copied whole (see
+        // `Accel::closest_hit_into`).
+        if let Some((_, tri)) = self.mesh_triangle(hit.geom.0, hit.prim) {
             prefetch(tri);
         }
     }
 
-    /// The mesh and vertex indices of a triangle hit; `None` for analytic shapes (and, for
+    /// The mesh and vertex indices of triangle `prim` of object `geom`; `None` for analytic
+    /// shapes (and, for
     /// the prefetches' sake, never a panic).
     #[inline]
-    fn mesh_triangle(&self, hit: &Hit) -> Option<(&'s Mesh, &'s [u32; 3])> {
-        match &self.scene.objects.get(hit.geom.0 as usize)?.shape {
-            Shape::Mesh(mesh) => Some((mesh, mesh.indices.get(hit.prim as usize)?)),
+    fn mesh_triangle(&self, geom: u32, prim: u32) -> Option<(&'s Mesh, &'s [u32; 3])> {
+        match &self.scene.objects.get(geom as usize)?.shape {
+            Shape::Mesh(mesh) => Some((mesh, mesh.indices.get(prim as usize)?)),
             _ => None,
         }
     }
@@ -368,7 +372,7 @@ impl<'s> Tracer<'s> {
     /// [`Tracer::prefetch_indices`], whose loads this one waits for).
     #[inline]
     fn prefetch_vertices(&self, hit: &Hit) {
-        if let Some((mesh, tri)) = self.mesh_triangle(hit) {
+        if let Some((mesh, tri)) = self.mesh_triangle(hit.geom.0, hit.prim) {
             for &i in tri {
                 if let (Some(p), Some(n)) =
                     (mesh.positions.get(i as usize), mesh.normals.get(i as usize))
@@ -475,6 +479,28 @@ impl<'s> Tracer<'s> {
             return Some(hit);
         }
         self.beyond_inside_only(ray, hit)
+    }
+
+    /// [`Tracer::closest_visible`], written into `out` (see [`Accel::closest_hit_into`]).
+    #[inline(always)]
+    fn closest_visible_into(&self, ray: &Ray, out: &mut Option<Hit>) {
+        self.accel.closest_hit_into(ray, out);
+        if self.any_inside_only {
+            self.visible_into(ray, out);
+        }
+    }
+
+    /// The rest of [`Tracer::closest_visible_into`] for scenes with inside-only shapes, out of
+    /// line so the common loop never copies the hit it has just stored.
+    #[cold]
+    #[inline(never)]
+    fn visible_into(&self, ray: &Ray, out: &mut Option<Hit>) {
+        if let Some(hit) = *out {
+            let visible = !self.inside_only(&hit) || ray.dir.dot(hit.ng) > 0.0;
+            if !visible {
+                *out = self.beyond_inside_only(ray, hit);
+            }
+        }
     }
 
     /// [`Tracer::closest_visible`] once the first hit is the outside of an inside-only shape,
