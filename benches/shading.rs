@@ -1,11 +1,11 @@
 //! Shading eye rays, one thread. `cargo bench --bench shading`.
 //!
 //! * `shading_default_scene`: `Tracer::trace_primary` (Phong shading with shadow rays) on the
-//!   embedded Red Book lit sphere, 128 x 128 pixel centres, ray by ray and as one
-//!   software-pipelined batch (`Tracer::trace_primaries`).
+//!   embedded Red Book lit sphere, 128 x 128 pixel centres, ray by ray and in batches
+//!   (`Tracer::trace_primaries`).
 //! * `shading_icosphere_1.3m`: the same two on a 1.3M-triangle icosphere with vertex normals
-//!   (Phong, no shadows), where the batch's prefetches of the shading point's vertex data
-//!   have misses to hide.
+//!   (Phong, no shadows: the batches' local-only, four-lane case), where the shading point's
+//!   vertex data misses the caches.
 
 mod common;
 

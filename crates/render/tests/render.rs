@@ -323,10 +323,10 @@ fn render_into_rejects_an_inconsistent_framebuffer() {
     );
 }
 
-/// The render traces a row's eye rays as one software-pipelined batch
-/// (`Tracer::trace_primaries`: each ray shaded two rays after it is traced, prefetching in
-/// between); every pixel and every count must still be what `trace_primary` gives that ray
-/// on its own. A mesh is in view so that the prefetched path is taken.
+/// The render traces a row's eye rays in batches (`Tracer::trace_primaries`: a batch traced,
+/// prefetching, then shaded); every pixel and every count must still be what
+/// `trace_primary` gives that ray on its own. A mesh is in view so that the prefetched path
+/// is taken.
 #[test]
 fn one_sample_pixels_equal_trace_primary_ray_by_ray() {
     let mut s = scene(23, 17);

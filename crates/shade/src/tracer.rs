@@ -85,6 +85,8 @@ pub struct Tracer<'s> {
     any_inside_only: bool,
     /// See [`Tracer::is_local_only`]: eye rays take [`Tracer::shade_local`].
     local_only: bool,
+    /// The meshes' vertex data exceeds [`LARGE_MESH_BYTES`]: worth prefetching per hit.
+    large_meshes: bool,
     /// What [`lanes`] shades with, where the scene is that module's case.
     lane_setup: Option<lanes::LaneSetup<'s>>,
 }
@@ -101,8 +103,16 @@ const MAX_SHADOW_CROSSINGS: u32 = 64;
 /// everywhere, by up to 0.1 of a traversal against 64.
 const BATCH: usize = 256;
 
-/// How many hits ahead of the one being shaded [`Tracer::trace_primaries`] prefetches
-/// vertices: about the shading time of that many hits covers a load from memory.
+/// Vertex data beyond which [`Tracer::trace_primaries`] prefetches each hit's vertices while
+/// tracing: about a last-level cache share. Below it the data stays cached and the
+/// prefetches are only instructions (on the bench's 70k-triangle bunny and SPD scenes they
+/// measured no gain; on the 1.3M-triangle sphere the diffuse-only render went from 1.27 to
+/// 1.17 of the bare traversal, medians of 4 runs side by side, 2-core Xeon VM, 2026-12-16).
+const LARGE_MESH_BYTES: usize = 8 << 20;
+
+/// How many hits apart [`Tracer::trace_primaries`] prefetches a hit's indices and its
+/// vertices (and, shading per hit, the vertices ahead of the hit being shaded): a few
+/// traversals or shadings cover a load from memory.
 const PREFETCH_AHEAD: usize = 8;
 
 impl<'s> Tracer<'s> {
@@ -151,6 +161,15 @@ impl<'s> Tracer<'s> {
             }),
             local_only: false,
             lane_setup: None,
+            large_meshes: scene
+                .objects
+                .iter()
+                .map(|o| match &o.shape {
+                    Shape::Mesh(m) => 12 * (m.positions.len() + m.normals.len() + m.indices.len()),
+                    _ => 0,
+                })
+                .sum::<usize>()
+                > LARGE_MESH_BYTES,
         };
         tracer.local_only = !scene.lighting.shadows
             && !tracer.any_inside_only
@@ -214,15 +233,17 @@ impl<'s> Tracer<'s> {
     /// [`Tracer::trace_primary`] of every ray in `rays`, in order, handing each sample to
     /// `out(index, sample)`: the same samples and counts, in batches.
     ///
-    /// [`BATCH`] rays are traced (each hit's vertex indices prefetched), then the batch is
-    /// shaded (the vertices of the hit [`PREFETCH_AHEAD`] places on prefetched). Shading a
-    /// mesh hit reads its indices, then the vertices they name: on meshes larger than the
-    /// caches, misses the traversal never had. Batched, they overlap one another and the
-    /// shading of other hits instead of waiting behind a traversal each, and the traversal
-    /// and shading loops each keep their own code and branch history warm.
+    /// [`BATCH`] rays are traced, each hit's vertex indices prefetched (and, on meshes
+    /// larger than [`LARGE_MESH_BYTES`], the vertices of the hit [`PREFETCH_AHEAD`] rays
+    /// back, whose indices have had time to arrive), then the batch is shaded. Shading a mesh
+    /// hit reads its indices, then the vertices they name: on meshes larger than the caches,
+    /// misses the traversal never had. Batched, they overlap one another and the shading of
+    /// other hits instead of waiting behind a traversal each, and the traversal and shading
+    /// loops each keep their own code and branch history warm.
     ///
     /// In a [`Tracer::is_local_only`] scene the batch is shaded without the work only
-    /// spawned rays need (error bounds, shadow-ray origins, the recursion).
+    /// spawned rays need (error bounds, shadow-ray origins, the recursion), its diffuse
+    /// hits four at a time in SIMD lanes where the scene allows (see `tracer/lanes.rs`).
     pub fn trace_primaries(
         &self,
         rays: &[Ray],
@@ -247,11 +268,18 @@ impl<'s> Tracer<'s> {
     ) {
         let mut hits: [Option<Hit>; BATCH] = [None; BATCH];
         for (b, batch) in rays.chunks(BATCH).enumerate() {
-            for (ray, slot) in batch.iter().zip(&mut hits) {
+            for k in 0..batch.len() {
                 stats.eye += 1;
-                self.closest_visible_into(ray, slot);
-                if let Some(hit) = slot {
+                self.closest_visible_into(&batch[k], &mut hits[k]);
+                if let Some(hit) = &hits[k] {
                     self.prefetch_indices(hit);
+                }
+                // The vertices of a hit whose indices had a few traversals to arrive, where
+                // they are likely to be out of the caches.
+                if self.large_meshes {
+                    if let Some(Some(earlier)) = k.checked_sub(PREFETCH_AHEAD).map(|j| &hits[j]) {
+                        self.prefetch_vertices(earlier);
+                    }
                 }
             }
             let hits = &hits[..batch.len()];
