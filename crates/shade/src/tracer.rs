@@ -317,11 +317,7 @@ impl<'s> Tracer<'s> {
     #[inline(always)]
     fn shade_primary(&self, ray: &Ray, hit: Option<Hit>, stats: &mut RayStats) -> Sample {
         let Some(hit) = hit else {
-            return Sample {
-                color: self.background,
-                depth: 0.0,
-                normal: Vec3::ZERO,
-            };
+            return self.missed();
         };
         stats.eye_hits += 1;
         let surface = self.surface(ray, &hit);
@@ -334,16 +330,22 @@ impl<'s> Tracer<'s> {
         }
     }
 
-    /// [`Tracer::shade_primary`] for a [`Tracer::local_only`] scene: the same sample (a unit
-    /// test pins every bit), without the work only spawned rays need.
+    /// What an eye ray that hits nothing shows: the background, depth and normal 0.
+    #[inline(always)]
+    fn missed(&self) -> Sample {
+        Sample {
+            color: self.background,
+            depth: 0.0,
+            normal: Vec3::ZERO,
+        }
+    }
+
+    /// [`Tracer::shade_primary`] for a [`Tracer::is_local_only`] scene: the same sample (a
+    /// unit test pins every bit), without the work only spawned rays need.
     #[inline(always)]
     fn shade_local(&self, ray: &Ray, hit: Option<Hit>, stats: &mut RayStats) -> Sample {
         let Some(hit) = hit else {
-            return Sample {
-                color: self.background,
-                depth: 0.0,
-                normal: Vec3::ZERO,
-            };
+            return self.missed();
         };
         stats.eye_hits += 1;
         let surface = self.surface_with::<false>(ray, &hit);
