@@ -180,6 +180,19 @@ impl<'a> Parser<'a> {
 
     /// The next token of an entity that started at `start` (for the end-of-file message).
     fn next(&mut self, key: &str, start: usize, what: &str) -> Result<Tok<'a>, SceneError> {
+        self.next_part(key, start, what, "")
+    }
+
+    /// [`Parser::next`] for component `part` (" x", " r", ...) of `what`: the label is only
+    /// formatted for an error (formatted per number, it was two fifths of the SPD teapot's
+    /// load instructions; the load went from 30 to 17 ms).
+    fn next_part(
+        &mut self,
+        key: &str,
+        start: usize,
+        what: &str,
+        part: &str,
+    ) -> Result<Tok<'a>, SceneError> {
         match self.peek() {
             Some(t) => {
                 self.pos += 1;
@@ -188,38 +201,53 @@ impl<'a> Parser<'a> {
             None => Err(self.err(
                 start,
                 key,
-                format!("unexpected end of file: expected {what}"),
+                format!("unexpected end of file: expected {what}{part}"),
             )),
         }
     }
 
     fn num(&mut self, key: &str, start: usize, what: &str) -> Result<f32, SceneError> {
-        let t = self.next(key, start, what)?;
+        self.num_part(key, start, what, "")
+    }
+
+    /// [`Parser::num`] for component `part` of `what` (see [`Parser::next_part`]).
+    fn num_part(
+        &mut self,
+        key: &str,
+        start: usize,
+        what: &str,
+        part: &str,
+    ) -> Result<f32, SceneError> {
+        let t = self.next_part(key, start, what, part)?;
         match t.text.parse::<f32>() {
             Ok(x) if x.is_finite() => Ok(x),
             Ok(_) => Err(self.err(
                 t.line,
                 key,
-                format!("{what}: not a finite number: '{}'", t.text),
+                format!("{what}{part}: not a finite number: '{}'", t.text),
             )),
-            Err(_) => Err(self.err(t.line, key, format!("{what}: bad number '{}'", t.text))),
+            Err(_) => Err(self.err(
+                t.line,
+                key,
+                format!("{what}{part}: bad number '{}'", t.text),
+            )),
         }
     }
 
     fn vec3(&mut self, key: &str, start: usize, what: &str) -> Result<Vec3, SceneError> {
         Ok(Vec3::new(
-            self.num(key, start, &format!("{what} x"))?,
-            self.num(key, start, &format!("{what} y"))?,
-            self.num(key, start, &format!("{what} z"))?,
+            self.num_part(key, start, what, " x")?,
+            self.num_part(key, start, what, " y")?,
+            self.num_part(key, start, what, " z")?,
         ))
     }
 
     fn color(&mut self, key: &str, start: usize, what: &str) -> Result<Vec3, SceneError> {
         let line = self.peek().map_or(start, |t| t.line);
         let c = Vec3::new(
-            self.num(key, start, &format!("{what} r"))?,
-            self.num(key, start, &format!("{what} g"))?,
-            self.num(key, start, &format!("{what} b"))?,
+            self.num_part(key, start, what, " r")?,
+            self.num_part(key, start, what, " g")?,
+            self.num_part(key, start, what, " b")?,
         );
         if c.min_element() < 0.0 {
             return Err(self.err(line, key, format!("{what} must not be negative, got {c}")));
