@@ -43,7 +43,7 @@ pub mod output;
 mod render;
 pub mod sampling;
 
-pub use camera::{CameraRays, RowRays};
+pub use camera::CameraRays;
 pub use error::{OutputError, RenderError};
 pub use framebuffer::Framebuffer;
 pub use output::{Aov, ImageFormat};

@@ -172,18 +172,13 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
             let mut stats = RayStats::default();
             let yf = y as f32;
             rays.clear();
-            let spp = offsets.len();
-            if spp == 1 {
-                let (o, row) = (offsets[0], camera.row(yf + offsets[0].y));
-                rays.extend((0..width).map(|x| row.ray(x as f32 + o.x)));
-            } else {
-                for x in 0..width {
-                    let xf = x as f32;
-                    for o in &offsets {
-                        rays.push(camera.ray(xf + o.x, yf + o.y));
-                    }
+            for x in 0..width {
+                let xf = x as f32;
+                for o in &offsets {
+                    rays.push(camera.ray(xf + o.x, yf + o.y));
                 }
             }
+            let spp = offsets.len();
             if spp == 1 {
                 tracer.trace_primaries(rays, &mut stats, |x, s| {
                     // `ZERO +`: the one-sample mean, summed from zero as below.
