@@ -111,8 +111,8 @@ const BATCH: usize = 256;
 const LARGE_MESH_BYTES: usize = 8 << 20;
 
 /// How many hits apart [`Tracer::trace_primaries`] prefetches a hit's indices and its
-/// vertices (and, shading per hit, the vertices ahead of the hit being shaded): a few
-/// traversals or shadings cover a load from memory.
+/// vertices (the batch's last few get theirs once it is traced): a few traversals cover a
+/// load from memory.
 const PREFETCH_AHEAD: usize = 8;
 
 impl<'s> Tracer<'s> {
@@ -283,18 +283,18 @@ impl<'s> Tracer<'s> {
                 }
             }
             let hits = &hits[..batch.len()];
+            if self.large_meshes {
+                let tail = hits.len().saturating_sub(PREFETCH_AHEAD);
+                for hit in hits[tail..].iter().flatten() {
+                    self.prefetch_vertices(hit);
+                }
+            }
             if let (true, Some(setup)) = (LOCAL, &self.lane_setup) {
                 let base = b * BATCH;
                 self.shade_lanes(setup, batch, hits, stats, |k, s| out(base + k, s));
                 continue;
             }
-            for hit in hits.iter().take(PREFETCH_AHEAD).flatten() {
-                self.prefetch_vertices(hit);
-            }
             for (k, (ray, hit)) in batch.iter().zip(hits).enumerate() {
-                if let Some(Some(ahead)) = hits.get(k + PREFETCH_AHEAD) {
-                    self.prefetch_vertices(ahead);
-                }
                 let sample = if LOCAL {
                     self.shade_local(ray, *hit, stats)
                 } else {
@@ -349,26 +349,8 @@ impl<'s> Tracer<'s> {
         };
         stats.eye_hits += 1;
         let surface = self.surface_with::<false>(ray, &hit);
-        let color = match &self.caches[hit.geom.0 as usize] {
-            ColorCache::PerHit => {
-                let object = self.object(&hit);
-                let to_viewer = if self.scene.lighting.local_viewer {
-                    -ray.dir.normalize()
-                } else {
-                    self.backward
-                };
-                evaluate(
-                    surface.point,
-                    surface.shading,
-                    to_viewer,
-                    &self.faces[object.material.0 as usize][usize::from(surface.back_lit)],
-                    &self.lights,
-                    &self.params,
-                    |_, _| Vec3::ONE,
-                )
-            }
-            ColorCache::Cached { .. } => self.shade(ray, &hit, &surface, true, stats),
-        };
+        // `shade` with shadows off asks no visibility and spawns nothing.
+        let color = self.shade(ray, &hit, &surface, true, stats);
         Sample {
             color: clamp_color(color),
             depth: hit.t * ray.dir.length(),
@@ -388,8 +370,7 @@ impl<'s> Tracer<'s> {
     }
 
     /// The mesh and vertex indices of triangle `prim` of object `geom`; `None` for analytic
-    /// shapes (and, for
-    /// the prefetches' sake, never a panic).
+    /// shapes (and, for the prefetches' sake, never a panic).
     #[inline]
     fn mesh_triangle(&self, geom: u32, prim: u32) -> Option<(&'s Mesh, &'s [u32; 3])> {
         match &self.scene.objects.get(geom as usize)?.shape {
@@ -1040,7 +1021,7 @@ mod tests {
                 scene.lighting.two_sided = variant & 1 != 0;
                 scene.lighting.local_viewer = variant & 2 != 0;
                 if variant & 4 != 0 {
-                    // Diffuse only, in Phong mode: the case `lanes` shades eight at a time.
+                    // Diffuse only, in Phong mode: the case `lanes` shades four at a time.
                     scene.lighting.shading = ShadingMode::Phong;
                     for m in &mut scene.materials {
                         m.specular = Vec3::ZERO;

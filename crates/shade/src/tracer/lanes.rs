@@ -23,7 +23,7 @@ use whitted_scene::{FaceMaterial, Mesh, ShadingMode, Shape};
 /// Hits per group: the four lanes of a glam `Vec4` (one SSE register on x86-64).
 const W: usize = 4;
 
-/// One quantity for the eight hits of a group.
+/// One quantity for the four hits of a group.
 type Lanes = [f32; W];
 
 /// Three components (x, y, z), each over the lanes.
