@@ -16,8 +16,10 @@ use crate::{
 };
 
 /// How much effort the BVH build spends; maps to the obvhs `BvhBuildParams` preset of the
-/// same name. obvhs's spatial pre-splits (part of its slow presets) are not used: this crate
-/// builds over primitive boxes of mixed triangles, spheres and cones.
+/// same name. obvhs's spatial pre-splits (part of its slow presets) are not used: obvhs
+/// builds over primitive boxes of mixed triangles, spheres and cones here, and every preset
+/// gets our own pre-split of slivers first (`crate::presplit`), which bounds its boxes
+/// conservatively.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum BuildPreset {
     /// `BvhBuildParams::fastest_build` (one primitive per leaf, no reinsertion).
@@ -314,16 +316,15 @@ impl AccelBuilder {
     pub fn build(self, options: &BuildOptions) -> Accel {
         let layout = options.layout.resolve();
         let to_aabb = |(min, max): (Vec3, Vec3)| Aabb::new(min.into(), max.into());
-        let aabbs: Vec<Aabb> = self
-            .triangles
-            .iter()
-            .map(|t| to_aabb(t.bounds()))
+        let (triangle_boxes, owner) = crate::presplit::references(&self.triangles);
+        let aabbs: Vec<Aabb> = triangle_boxes
+            .into_iter()
             .chain(self.spheres.iter().map(|s| to_aabb(s.bounds())))
             .chain(self.cones.iter().map(|c| to_aabb(c.bounds())))
             .collect();
         let mut built = bvh::build(
             aabbs,
-            [self.triangles.len(), self.spheres.len()],
+            [owner.len(), self.spheres.len()],
             options.preset.params(),
             self.force_fallback,
             layout == Layout::Wide8,
@@ -333,7 +334,7 @@ impl AccelBuilder {
         }
         let lanes = built.bvh.pack_triangle_leaves();
         let [tri, sph, cone] = &built.order;
-        let source = |lane: &Option<u32>| lane.map(|k| tri[k as usize] as usize);
+        let source = |lane: &Option<u32>| lane.map(|k| owner[tri[k as usize] as usize] as usize);
         let triangles =
             crate::huge::collect(lanes.chunks_exact(4).map(|packet| {
                 Triangle4::new([0, 1, 2, 3].map(|i| {

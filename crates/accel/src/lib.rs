@@ -77,7 +77,10 @@
 //! `tmin` and rejects boxes whose exit distance is below a fixed 1e-4 (a scale-dependent
 //! epsilon), a `-0.0` direction component makes it miss everything, and its 32-entry stack
 //! overwrites silently on deep trees. So the BVH is obvhs's `Bvh2` (PLOC + reinsertion),
-//! built down to single primitives and converted to binary nodes (mixed-kind leaves of the
+//! built over the triangles' boxes after slivers are split into several (early split
+//! clipping, `presplit`: the SPD gears' fan-triangulated faces went from an SAH cost of 67
+//! to 47 and 10-14% faster rays; no other scene of the README's tables has a triangle that
+//! qualifies, bar 4 of the bunny's), down to single primitives and converted to binary nodes (mixed-kind leaves of the
 //! fallback split into single-kind ones), then collapsed by the SAH-optimal dynamic
 //! programme of Ylitie, Karras and Laine (HPG 2017) into nodes of up to 8 (or 4) children;
 //! the programme also forms the leaves, counting a triangle leaf's cost in packets of four,
@@ -109,6 +112,7 @@ mod collapse;
 mod cone;
 mod error;
 mod huge;
+mod presplit;
 mod ray;
 mod sphere;
 mod triangle;

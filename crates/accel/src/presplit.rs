@@ -1,0 +1,373 @@
+//! Early split clipping: long, thin triangles enter the build as several boxes.
+//!
+//! A sliver's bounding box is mostly empty space, so every ray through that space visits
+//! its leaf for nothing. Ernst and Greiner ("Early Split Clipping for Bounding Volume
+//! Hierarchies", IEEE Symposium on Interactive Ray Tracing 2007) split such a triangle's
+//! box before the build: the triangle is clipped against a plane through the middle of its
+//! box's longest axis, each side gets the bounds of its part, and the halves are split again
+//! while they are still large. The BVH is then built over these references; a triangle may
+//! sit in several leaves, and a ray that meets it in any of them reports the same hit.
+//!
+//! Conservative by construction: the clipping runs in f64 on the f32 vertices, each part's
+//! bounds are widened by a bound on the f64 rounding of the crossing points and then rounded
+//! outward to f32, so the boxes of a triangle's parts always cover the whole triangle (a ray
+//! that hits it is always sent to one of its leaves). Only the boxes are split: the
+//! intersection test always runs on the original triangle.
+
+use glam::{DVec3, Vec3, Vec3A};
+use obvhs::aabb::Aabb;
+
+use crate::triangle::Triangle;
+
+/// A triangle is split when its box's half area is more than this many times its own
+/// area, and above the mesh's mean box. A well-shaped triangle's box has a half area of one
+/// to about five times the triangle's area (an equilateral triangle facing (1, 1, 1) has
+/// 4.6), a sliver's far more. At 4, well-shaped tilted triangles of the bunny and the
+/// bumpy sphere were split too and those scenes measured 5-11% slower against Embree; at 16
+/// only slivers are: 4 of the bunny's 69,451 triangles, none of the sphere's, tetra's or
+/// teapot's, and the gears' fans (SAH cost 67 -> 52, ours/Embree +10% on both ray kinds,
+/// medians of 3).
+const SLIVER_RATIO: f64 = 16.0;
+/// The same test for the parts of a triangle already found to be a sliver, which keep
+/// splitting until they are nearer to well-shaped: gears 0.70 / 0.77 -> 0.79 / 0.88
+/// against 16 (ours/Embree primary / shadow, medians of 5; SAH cost 52 -> 47).
+const PART_RATIO: f64 = 8.0;
+/// Deepest recursion: a triangle enters the build as at most `2^MAX_DEPTH` boxes.
+const MAX_DEPTH: u32 = 3;
+/// At most this many extra references per triangle of the mesh, so memory stays bounded.
+const BUDGET: f64 = 0.5;
+
+/// The boxes the build sees for `triangles`, and for each the index of its triangle.
+/// Triangles that are not slivers keep their single box.
+pub(crate) fn references(triangles: &[Triangle]) -> (Vec<Aabb>, Vec<u32>) {
+    let mut boxes = Vec::with_capacity(triangles.len());
+    let mut owner = Vec::with_capacity(triangles.len());
+    if triangles.is_empty() {
+        return (boxes, owner);
+    }
+    let half_area = |t: &Triangle| {
+        let (lo, hi) = t.bounds();
+        let e = hi.as_dvec3() - lo.as_dvec3();
+        e.x * e.y + e.y * e.z + e.z * e.x
+    };
+    // Only boxes above the mean are worth splitting: a small sliver is rarely visited.
+    let mean = triangles.iter().map(half_area).sum::<f64>() / triangles.len() as f64;
+    let mut budget = (BUDGET * triangles.len() as f64) as usize;
+    for (i, t) in triangles.iter().enumerate() {
+        let (lo, hi) = t.bounds();
+        let hb = half_area(t);
+        let [a, b, c] = t.v.map(|p| p.as_dvec3());
+        // The area only where the box could qualify: most triangles are below the mean.
+        let large = budget > 0 && hb > mean && hb.is_finite();
+        let area = if large {
+            0.5 * (b - a).cross(c - a).length()
+        } else {
+            0.0
+        };
+        let split = large && hb > SLIVER_RATIO * area;
+        if !split {
+            boxes.push(Aabb::new(lo.into(), hi.into()));
+            owner.push(i as u32);
+            continue;
+        }
+        let before = boxes.len();
+        let polygon = Polygon::from_triangle([a, b, c]);
+        let magnitude = a.abs().max(b.abs()).max(c.abs()).max_element();
+        split_part(
+            &polygon,
+            0,
+            mean,
+            area,
+            magnitude,
+            &mut |part_lo, part_hi| {
+                // The triangle's own box is exact and holds every part: clamping to it keeps
+                // the parts tight and finite (rounding outward near f32::MAX could reach inf).
+                let (lo, hi) = (Vec3A::from(lo), Vec3A::from(hi));
+                boxes.push(Aabb::new(part_lo.max(lo).min(hi), part_hi.min(hi).max(lo)));
+                owner.push(i as u32);
+            },
+        );
+        budget = budget.saturating_sub(boxes.len() - before - 1);
+    }
+    (boxes, owner)
+}
+
+/// A convex polygon, the part of a triangle inside the cells split so far: at most the
+/// triangle's three vertices plus one per clipping plane.
+#[derive(Clone, Copy)]
+struct Polygon {
+    v: [DVec3; 3 + MAX_DEPTH as usize],
+    n: usize,
+}
+
+impl Polygon {
+    fn from_triangle(v: [DVec3; 3]) -> Polygon {
+        let mut p = Polygon {
+            v: [DVec3::ZERO; 3 + MAX_DEPTH as usize],
+            n: 3,
+        };
+        p.v[..3].copy_from_slice(&v);
+        p
+    }
+
+    fn vertices(&self) -> &[DVec3] {
+        &self.v[..self.n]
+    }
+
+    fn bounds(&self) -> (DVec3, DVec3) {
+        let vs = self.vertices();
+        vs.iter()
+            .fold((vs[0], vs[0]), |(lo, hi), &p| (lo.min(p), hi.max(p)))
+    }
+
+    /// The parts on the `<= s` and `>= s` sides of the plane `x[axis] = s` (Sutherland and
+    /// Hodgman; a vertex on the plane belongs to both). Crossing points get exactly `s` on
+    /// the split axis.
+    fn clip(&self, axis: usize, s: f64) -> (Polygon, Polygon) {
+        let empty = Polygon {
+            v: [DVec3::ZERO; 3 + MAX_DEPTH as usize],
+            n: 0,
+        };
+        let (mut below, mut above) = (empty, empty);
+        let vs = self.vertices();
+        for (k, &p) in vs.iter().enumerate() {
+            let q = vs[(k + 1) % vs.len()];
+            if p[axis] <= s {
+                below.push(p);
+            }
+            if p[axis] >= s {
+                above.push(p);
+            }
+            if (p[axis] < s && q[axis] > s) || (p[axis] > s && q[axis] < s) {
+                let t = (s - p[axis]) / (q[axis] - p[axis]);
+                let mut x = p + (q - p) * t;
+                x[axis] = s;
+                below.push(x);
+                above.push(x);
+            }
+        }
+        (below, above)
+    }
+
+    fn push(&mut self, p: DVec3) {
+        // A convex polygon cut by one more plane gains at most one vertex; the capacity
+        // covers the recursion depth.
+        if self.n < self.v.len() {
+            self.v[self.n] = p;
+            self.n += 1;
+        }
+    }
+}
+
+/// Emits the boxes of `part` (split further while it is large and the depth allows).
+fn split_part(
+    part: &Polygon,
+    depth: u32,
+    mean: f64,
+    area: f64,
+    magnitude: f64,
+    emit: &mut impl FnMut(Vec3A, Vec3A),
+) {
+    let (lo, hi) = part.bounds();
+    let e = hi - lo;
+    let half_area = e.x * e.y + e.y * e.z + e.z * e.x;
+    // The part's own area halves per split on average (the plane halves its box).
+    let part_area = area / f64::from(1u32 << depth);
+    let large = half_area > mean && half_area > PART_RATIO * part_area;
+    if depth < MAX_DEPTH && large {
+        let axis = if e.x >= e.y && e.x >= e.z {
+            0
+        } else if e.y >= e.z {
+            1
+        } else {
+            2
+        };
+        let s = 0.5 * (lo[axis] + hi[axis]);
+        let (below, above) = part.clip(axis, s);
+        if below.n >= 3 && above.n >= 3 {
+            split_part(&below, depth + 1, mean, area, magnitude, emit);
+            split_part(&above, depth + 1, mean, area, magnitude, emit);
+            return;
+        }
+    }
+    let (lo, hi) = outward(lo, hi, magnitude);
+    emit(lo, hi);
+}
+
+/// Bounds `(lo, hi)` computed in f64 from clipped vertices, as f32 bounds that contain the
+/// exact ones. Every clipped vertex is a convex combination of the triangle's vertices, so
+/// its coordinates are at most `magnitude` (the triangle's largest); each clip computes a
+/// crossing point with a subtraction, a division, a product and a sum, each within 2^-53
+/// of its result, so after `MAX_DEPTH` clips the error is far below the `2^-44 magnitude`
+/// the bounds are widened by before they are rounded outward to f32 (whose own ulp at
+/// `magnitude` is 2^-23 of it: the widening costs nothing visible).
+fn outward(lo: DVec3, hi: DVec3, magnitude: f64) -> (Vec3A, Vec3A) {
+    let slack = DVec3::splat(magnitude * f64::powi(2.0, -44));
+    let down = |x: f64| {
+        let f = x as f32;
+        if f64::from(f) > x {
+            f.next_down()
+        } else {
+            f
+        }
+    };
+    let up = |x: f64| {
+        let f = x as f32;
+        if f64::from(f) < x {
+            f.next_up()
+        } else {
+            f
+        }
+    };
+    let lo = lo - slack;
+    let hi = hi + slack;
+    (
+        Vec3::new(down(lo.x), down(lo.y), down(lo.z)).into(),
+        Vec3::new(up(hi.x), up(hi.y), up(hi.z)).into(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// SplitMix64 in [0, 1).
+    fn rng(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A fan over a regular polygon of `n` vertices in a tilted plane around `centre`,
+    /// triangulated from vertex 0 as polygon files are: long slivers. Plus a few small
+    /// well-shaped triangles, so the slivers' boxes are above the mean.
+    fn fan(n: usize, centre: Vec3, radius: f32) -> Vec<Triangle> {
+        let (u, v) = (Vec3::new(1.0, 0.3, 0.2), Vec3::new(-0.2, 1.0, 0.5));
+        let at = |k: usize| {
+            let a = std::f32::consts::TAU * k as f32 / n as f32;
+            centre + (u * a.cos() + v * a.sin()) * radius
+        };
+        let mut tris: Vec<Triangle> = (1..n - 1)
+            .map(|k| Triangle {
+                v: [at(0), at(k), at(k + 1)],
+            })
+            .collect();
+        let small = 0.01 * radius;
+        for k in 0..3 * n {
+            let p = centre + Vec3::splat(small * k as f32);
+            tris.push(Triangle {
+                v: [p, p + Vec3::X * small, p + Vec3::Y * small],
+            });
+        }
+        tris
+    }
+
+    fn contains(b: &Aabb, p: DVec3) -> bool {
+        let (lo, hi) = (b.min.as_dvec3(), b.max.as_dvec3());
+        (0..3).all(|a| lo[a] <= p[a] && p[a] <= hi[a])
+    }
+
+    #[test]
+    fn the_parts_of_a_split_triangle_cover_all_of_it() {
+        let mut state = 7u64;
+        for (centre, radius) in [
+            (Vec3::ZERO, 1.0),
+            (Vec3::new(1e4, -3e3, 7e3), 0.5),
+            (Vec3::new(-2e-3, 5e-4, 1e-3), 1e-3),
+        ] {
+            let tris = fan(128, centre, radius);
+            let (boxes, owner) = references(&tris);
+            assert!(boxes.len() > tris.len() + 40, "{} boxes", boxes.len());
+            for (i, t) in tris.iter().enumerate() {
+                let mine: Vec<&Aabb> = boxes
+                    .iter()
+                    .zip(&owner)
+                    .filter(|(_, &o)| o as usize == i)
+                    .map(|(b, _)| b)
+                    .collect();
+                let [a, b, c] = t.v.map(|p| p.as_dvec3());
+                // Points of the exact triangle, from f64 barycentrics: the vertices, points
+                // on each edge and inside.
+                let mut points = vec![a, b, c];
+                for _ in 0..400 {
+                    let (x, y) = (rng(&mut state), rng(&mut state));
+                    let (x, y) = if x + y > 1.0 {
+                        (1.0 - x, 1.0 - y)
+                    } else {
+                        (x, y)
+                    };
+                    points.push(a + (b - a) * x + (c - a) * y);
+                    let e = rng(&mut state);
+                    points.extend([a + (b - a) * e, b + (c - b) * e, c + (a - c) * e]);
+                }
+                for p in points {
+                    assert!(
+                        mine.iter().any(|b| contains(b, p)),
+                        "triangle {i} at {centre}: {p} outside its {} boxes",
+                        mine.len()
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn slivers_are_split_into_tighter_boxes_and_others_are_not() {
+        let tris = fan(128, Vec3::ZERO, 1.0);
+        let (boxes, owner) = references(&tris);
+        let half = |lo: DVec3, hi: DVec3| {
+            let e = hi - lo;
+            e.x * e.y + e.y * e.z + e.z * e.x
+        };
+        let (mut before, mut after) = (0.0, 0.0);
+        for (i, t) in tris.iter().enumerate() {
+            let (lo, hi) = t.bounds();
+            let parts: Vec<&Aabb> = boxes
+                .iter()
+                .zip(&owner)
+                .filter(|(_, &o)| o as usize == i)
+                .map(|(b, _)| b)
+                .collect();
+            if i >= 126 {
+                // The small, well-shaped triangles: their own exact box, once.
+                assert_eq!(parts.len(), 1);
+                assert_eq!((parts[0].min, parts[0].max), (lo.into(), hi.into()));
+            }
+            before += half(lo.as_dvec3(), hi.as_dvec3());
+            after += parts
+                .iter()
+                .map(|b| half(b.min.as_dvec3(), b.max.as_dvec3()))
+                .sum::<f64>();
+        }
+        // The summed box surface is what the SAH charges a ray for visiting: the parts'
+        // boxes must be much tighter than the slivers' own.
+        assert!(after < 0.6 * before, "{after} vs {before}");
+        assert!(owner.len() <= tris.len() + (BUDGET * tris.len() as f64) as usize + 7);
+    }
+
+    #[test]
+    fn boxes_near_the_largest_float_stay_finite() {
+        let m = f32::MAX;
+        let mut tris = vec![Triangle {
+            v: [
+                Vec3::new(-m, -m, 0.0),
+                Vec3::new(m, m, 1.0),
+                Vec3::new(m, m * 0.999, 0.0),
+            ],
+        }];
+        tris.extend((0..8).map(|k| Triangle {
+            v: [
+                Vec3::splat(k as f32),
+                Vec3::new(k as f32 + 1.0, 0.0, 0.0),
+                Vec3::Y,
+            ],
+        }));
+        let (boxes, owner) = references(&tris);
+        assert!(owner.iter().filter(|&&o| o == 0).count() > 1, "not split");
+        for b in &boxes {
+            assert!(b.min.is_finite() && b.max.is_finite(), "{b:?}");
+        }
+    }
+}
