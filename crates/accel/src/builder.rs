@@ -316,12 +316,10 @@ impl AccelBuilder {
     pub fn build(self, options: &BuildOptions) -> Accel {
         let layout = options.layout.resolve();
         let to_aabb = |(min, max): (Vec3, Vec3)| Aabb::new(min.into(), max.into());
-        let (triangle_boxes, owner) = crate::presplit::references(&self.triangles);
-        let aabbs: Vec<Aabb> = triangle_boxes
-            .into_iter()
-            .chain(self.spheres.iter().map(|s| to_aabb(s.bounds())))
-            .chain(self.cones.iter().map(|c| to_aabb(c.bounds())))
-            .collect();
+        let others = self.spheres.len() + self.cones.len();
+        let (mut aabbs, owner) = crate::presplit::references(&self.triangles, others);
+        aabbs.extend(self.spheres.iter().map(|s| to_aabb(s.bounds())));
+        aabbs.extend(self.cones.iter().map(|c| to_aabb(c.bounds())));
         let mut built = bvh::build(
             aabbs,
             [owner.len(), self.spheres.len()],

@@ -38,24 +38,35 @@ const MAX_DEPTH: u32 = 3;
 const BUDGET: f64 = 0.5;
 
 /// The boxes the build sees for `triangles`, and for each the index of its triangle.
-/// Triangles that are not slivers keep their single box.
-pub(crate) fn references(triangles: &[Triangle]) -> (Vec<Aabb>, Vec<u32>) {
-    let mut boxes = Vec::with_capacity(triangles.len());
-    let mut owner = Vec::with_capacity(triangles.len());
+/// Triangles that are not slivers keep their single box. The box vector has room for
+/// `extra` more (the spheres' and cones' boxes, appended by the builder without a copy):
+/// a first pass counts the parts, so the vectors are allocated once at their final size,
+/// which keeps the build's peak memory that of one box per reference.
+pub(crate) fn references(triangles: &[Triangle], extra: usize) -> (Vec<Aabb>, Vec<u32>) {
     if triangles.is_empty() {
-        return (boxes, owner);
+        return (Vec::with_capacity(extra), Vec::new());
     }
-    let half_area = |t: &Triangle| {
-        let (lo, hi) = t.bounds();
-        let e = hi.as_dvec3() - lo.as_dvec3();
-        e.x * e.y + e.y * e.z + e.z * e.x
-    };
     // Only boxes above the mean are worth splitting: a small sliver is rarely visited.
-    let mean = triangles.iter().map(half_area).sum::<f64>() / triangles.len() as f64;
+    let mean = triangles.iter().map(box_half_area).sum::<f64>() / triangles.len() as f64;
+    let mut count = 0usize;
+    each_reference(triangles, mean, &mut |_, _, _| count += 1);
+    let mut boxes = Vec::with_capacity(count + extra);
+    let mut owner = Vec::with_capacity(count);
+    each_reference(triangles, mean, &mut |i, lo, hi| {
+        boxes.push(Aabb::new(lo, hi));
+        owner.push(i);
+    });
+    (boxes, owner)
+}
+
+/// Calls `emit(triangle, lo, hi)` for every reference of [`references`], in triangle order
+/// (`mean`: the mean half area of the triangles' boxes).
+fn each_reference(triangles: &[Triangle], mean: f64, emit: &mut impl FnMut(u32, Vec3A, Vec3A)) {
     let mut budget = (BUDGET * triangles.len() as f64) as usize;
     for (i, t) in triangles.iter().enumerate() {
         let (lo, hi) = t.bounds();
-        let hb = half_area(t);
+        let (lo, hi) = (Vec3A::from(lo), Vec3A::from(hi));
+        let hb = box_half_area(t);
         let [a, b, c] = t.v.map(|p| p.as_dvec3());
         // The area only where the box could qualify: most triangles are below the mean.
         let large = budget > 0 && hb > mean && hb.is_finite();
@@ -64,15 +75,13 @@ pub(crate) fn references(triangles: &[Triangle]) -> (Vec<Aabb>, Vec<u32>) {
         } else {
             0.0
         };
-        let split = large && hb > SLIVER_RATIO * area;
-        if !split {
-            boxes.push(Aabb::new(lo.into(), hi.into()));
-            owner.push(i as u32);
+        if !(large && hb > SLIVER_RATIO * area) {
+            emit(i as u32, lo, hi);
             continue;
         }
-        let before = boxes.len();
         let polygon = Polygon::from_triangle([a, b, c]);
         let magnitude = a.abs().max(b.abs()).max(c.abs()).max_element();
+        let mut parts = 0usize;
         split_part(
             &polygon,
             0,
@@ -80,16 +89,21 @@ pub(crate) fn references(triangles: &[Triangle]) -> (Vec<Aabb>, Vec<u32>) {
             area,
             magnitude,
             &mut |part_lo, part_hi| {
-                // The triangle's own box is exact and holds every part: clamping to it keeps
-                // the parts tight and finite (rounding outward near f32::MAX could reach inf).
-                let (lo, hi) = (Vec3A::from(lo), Vec3A::from(hi));
-                boxes.push(Aabb::new(part_lo.max(lo).min(hi), part_hi.min(hi).max(lo)));
-                owner.push(i as u32);
+                // The triangle's own box is exact and holds every part: clamping to it keeps the
+                // parts tight and finite (rounding outward near f32::MAX could reach inf).
+                emit(i as u32, part_lo.max(lo).min(hi), part_hi.min(hi).max(lo));
+                parts += 1;
             },
         );
-        budget = budget.saturating_sub(boxes.len() - before - 1);
+        budget = budget.saturating_sub(parts - 1);
     }
-    (boxes, owner)
+}
+
+/// Half the surface area of a triangle's box, in f64 (no overflow near f32::MAX).
+fn box_half_area(t: &Triangle) -> f64 {
+    let (lo, hi) = t.bounds();
+    let e = hi.as_dvec3() - lo.as_dvec3();
+    e.x * e.y + e.y * e.z + e.z * e.x
 }
 
 /// A convex polygon, the part of a triangle inside the cells split so far: at most the
@@ -278,7 +292,7 @@ mod tests {
             (Vec3::new(-2e-3, 5e-4, 1e-3), 1e-3),
         ] {
             let tris = fan(128, centre, radius);
-            let (boxes, owner) = references(&tris);
+            let (boxes, owner) = references(&tris, 0);
             assert!(boxes.len() > tris.len() + 40, "{} boxes", boxes.len());
             for (i, t) in tris.iter().enumerate() {
                 let mine: Vec<&Aabb> = boxes
@@ -316,7 +330,7 @@ mod tests {
     #[test]
     fn slivers_are_split_into_tighter_boxes_and_others_are_not() {
         let tris = fan(128, Vec3::ZERO, 1.0);
-        let (boxes, owner) = references(&tris);
+        let (boxes, owner) = references(&tris, 0);
         let half = |lo: DVec3, hi: DVec3| {
             let e = hi - lo;
             e.x * e.y + e.y * e.z + e.z * e.x
@@ -364,7 +378,7 @@ mod tests {
                 Vec3::Y,
             ],
         }));
-        let (boxes, owner) = references(&tris);
+        let (boxes, owner) = references(&tris, 0);
         assert!(owner.iter().filter(|&&o| o == 0).count() > 1, "not split");
         for b in &boxes {
             assert!(b.min.is_finite() && b.max.is_finite(), "{b:?}");
