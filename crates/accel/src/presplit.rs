@@ -125,7 +125,7 @@ impl Polygon {
     }
 
     fn vertices(&self) -> &[DVec3] {
-        &self.v[..self.n]
+        &self.v[..self.n.min(self.v.len())]
     }
 
     fn bounds(&self) -> (DVec3, DVec3) {
@@ -164,12 +164,19 @@ impl Polygon {
     }
 
     fn push(&mut self, p: DVec3) {
-        // A convex polygon cut by one more plane gains at most one vertex; the capacity
-        // covers the recursion depth.
+        // A convex polygon cut by one more plane gains at most one vertex, so the capacity
+        // covers the recursion depth; rounding could in principle leave a part a hair
+        // non-convex and cut more often, and then `n` passes the capacity and the caller
+        // keeps the unsplit part (a dropped vertex would shrink the box below the part).
         if self.n < self.v.len() {
             self.v[self.n] = p;
-            self.n += 1;
         }
+        self.n += 1;
+    }
+
+    /// Whether every vertex the clip produced was kept.
+    fn complete(&self) -> bool {
+        self.n <= self.v.len()
     }
 }
 
@@ -198,7 +205,7 @@ fn split_part(
         };
         let s = 0.5 * (lo[axis] + hi[axis]);
         let (below, above) = part.clip(axis, s);
-        if below.n >= 3 && above.n >= 3 {
+        if below.n >= 3 && above.n >= 3 && below.complete() && above.complete() {
             split_part(&below, depth + 1, mean, area, magnitude, emit);
             split_part(&above, depth + 1, mean, area, magnitude, emit);
             return;
@@ -359,6 +366,26 @@ mod tests {
         // boxes must be much tighter than the slivers' own.
         assert!(after < 0.6 * before, "{after} vs {before}");
         assert!(owner.len() <= tris.len() + (BUDGET * tris.len() as f64) as usize + 7);
+    }
+
+    #[test]
+    fn a_clip_that_overflows_the_polygon_is_not_used() {
+        // A zigzag (not convex) crosses the plane x = 0 at every edge: more crossings than a
+        // convex part can have, and more vertices than the capacity.
+        let mut zigzag = Polygon::from_triangle([DVec3::ZERO; 3]);
+        zigzag.n = 0;
+        for k in 0..zigzag.v.len() {
+            let x = if k % 2 == 0 { -1.0 } else { 1.0 };
+            zigzag.push(DVec3::new(x, k as f64, 0.0));
+        }
+        assert!(zigzag.complete());
+        let (below, above) = zigzag.clip(0, 0.0);
+        assert!(!below.complete() || !above.complete());
+        // A triangle's clips always fit.
+        let tri = Polygon::from_triangle([DVec3::ZERO, DVec3::X, DVec3::Y]);
+        let (below, above) = tri.clip(0, 0.25);
+        assert!(below.complete() && above.complete());
+        assert_eq!((below.n, above.n), (4, 3));
     }
 
     #[test]
