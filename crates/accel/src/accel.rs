@@ -285,13 +285,9 @@ mod tests {
     use super::*;
     use crate::{AccelBuilder, BuildOptions, BuildPreset};
 
-    /// SplitMix64.
+    /// Uniform in [-1, 1).
     fn rng(state: &mut u64) -> f32 {
-        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+        (crate::test_rng::splitmix64(state) >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
     }
 
     /// Reference without any BVH: the nearest t over every primitive.

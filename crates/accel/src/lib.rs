@@ -79,9 +79,9 @@
 //! overwrites silently on deep trees. So the BVH is obvhs's `Bvh2` (PLOC + reinsertion),
 //! built over the triangles' boxes after slivers are split into several (early split
 //! clipping, `presplit`: the SPD gears' fan-triangulated faces went from an SAH cost of 67
-//! to 47 and 10-14% faster rays; no other scene of the README's tables has a triangle that
-//! qualifies, bar 4 of the bunny's), down to single primitives and converted to binary nodes (mixed-kind leaves of the
-//! fallback split into single-kind ones), then collapsed by the SAH-optimal dynamic
+//! to 47 and 10-18% faster rays; no other scene of the README's tables has a triangle that
+//! qualifies, bar 4 of the bunny's), down to single primitives and converted to binary
+//! nodes (mixed-kind leaves of the fallback split into single-kind ones), then collapsed by the SAH-optimal dynamic
 //! programme of Ylitie, Karras and Laine (HPG 2017) into nodes of up to 8 (or 4) children;
 //! the programme also forms the leaves, counting a triangle leaf's cost in packets of four,
 //! which cut the packets tested per ray by 15-30% against obvhs's own leaves. The programme
@@ -119,6 +119,8 @@ mod triangle;
 
 #[cfg(test)]
 mod bench;
+#[cfg(test)]
+mod test_rng;
 
 pub use accel::{Accel, BvhStats};
 pub use builder::{AccelBuilder, BuildOptions, BuildPreset, Layout};

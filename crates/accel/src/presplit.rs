@@ -102,7 +102,12 @@ fn each_reference(triangles: &[Triangle], mean: f64, emit: &mut impl FnMut(u32, 
 /// Half the surface area of a triangle's box, in f64 (no overflow near f32::MAX).
 fn box_half_area(t: &Triangle) -> f64 {
     let (lo, hi) = t.bounds();
-    let e = hi.as_dvec3() - lo.as_dvec3();
+    half_area(lo.as_dvec3(), hi.as_dvec3())
+}
+
+/// Half the surface area of the box `[lo, hi]`.
+fn half_area(lo: DVec3, hi: DVec3) -> f64 {
+    let e = hi - lo;
     e.x * e.y + e.y * e.z + e.z * e.x
 }
 
@@ -191,10 +196,10 @@ fn split_part(
 ) {
     let (lo, hi) = part.bounds();
     let e = hi - lo;
-    let half_area = e.x * e.y + e.y * e.z + e.z * e.x;
+    let box_area = half_area(lo, hi);
     // The part's own area halves per split on average (the plane halves its box).
     let part_area = area / f64::from(1u32 << depth);
-    let large = half_area > mean && half_area > PART_RATIO * part_area;
+    let large = box_area > mean && box_area > PART_RATIO * part_area;
     if depth < MAX_DEPTH && large {
         let axis = if e.x >= e.y && e.x >= e.z {
             0
@@ -252,13 +257,19 @@ fn outward(lo: DVec3, hi: DVec3, magnitude: f64) -> (Vec3A, Vec3A) {
 mod tests {
     use super::*;
 
-    /// SplitMix64 in [0, 1).
+    /// Uniform in [0, 1).
     fn rng(state: &mut u64) -> f64 {
-        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        (crate::test_rng::splitmix64(state) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// The boxes of triangle `i` among `references`' output.
+    fn parts_of<'a>(boxes: &'a [Aabb], owner: &[u32], i: usize) -> Vec<&'a Aabb> {
+        boxes
+            .iter()
+            .zip(owner)
+            .filter(|(_, &o)| o as usize == i)
+            .map(|(b, _)| b)
+            .collect()
     }
 
     /// A fan over a regular polygon of `n` vertices in a tilted plane around `centre`,
@@ -302,12 +313,7 @@ mod tests {
             let (boxes, owner) = references(&tris, 0);
             assert!(boxes.len() > tris.len() + 40, "{} boxes", boxes.len());
             for (i, t) in tris.iter().enumerate() {
-                let mine: Vec<&Aabb> = boxes
-                    .iter()
-                    .zip(&owner)
-                    .filter(|(_, &o)| o as usize == i)
-                    .map(|(b, _)| b)
-                    .collect();
+                let mine = parts_of(&boxes, &owner, i);
                 let [a, b, c] = t.v.map(|p| p.as_dvec3());
                 // Points of the exact triangle, from f64 barycentrics: the vertices, points
                 // on each edge and inside.
@@ -338,28 +344,19 @@ mod tests {
     fn slivers_are_split_into_tighter_boxes_and_others_are_not() {
         let tris = fan(128, Vec3::ZERO, 1.0);
         let (boxes, owner) = references(&tris, 0);
-        let half = |lo: DVec3, hi: DVec3| {
-            let e = hi - lo;
-            e.x * e.y + e.y * e.z + e.z * e.x
-        };
         let (mut before, mut after) = (0.0, 0.0);
         for (i, t) in tris.iter().enumerate() {
             let (lo, hi) = t.bounds();
-            let parts: Vec<&Aabb> = boxes
-                .iter()
-                .zip(&owner)
-                .filter(|(_, &o)| o as usize == i)
-                .map(|(b, _)| b)
-                .collect();
+            let parts = parts_of(&boxes, &owner, i);
             if i >= 126 {
                 // The small, well-shaped triangles: their own exact box, once.
                 assert_eq!(parts.len(), 1);
                 assert_eq!((parts[0].min, parts[0].max), (lo.into(), hi.into()));
             }
-            before += half(lo.as_dvec3(), hi.as_dvec3());
+            before += half_area(lo.as_dvec3(), hi.as_dvec3());
             after += parts
                 .iter()
-                .map(|b| half(b.min.as_dvec3(), b.max.as_dvec3()))
+                .map(|b| half_area(b.min.as_dvec3(), b.max.as_dvec3()))
                 .sum::<f64>();
         }
         // The summed box surface is what the SAH charges a ray for visiting: the parts'
