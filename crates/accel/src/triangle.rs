@@ -56,7 +56,7 @@ impl Triangle {
     /// edges meet at more than about 1.2 degrees) the f32 direction is kept, within 6e-5 of
     /// the exact one; thinner triangles take the f64 path. A hit needs its normal once per
     /// ray, and the f64 square root and division were a measurable part of a primary ray.
-    #[inline]
+    #[inline(always)]
     pub fn hit_normal(&self) -> Option<Vec3> {
         let [a, b, c] = self.v;
         let (e1, e2) = (b - a, c - a);
@@ -71,6 +71,14 @@ impl Triangle {
                 return Some(unit);
             }
         }
+        self.thin_normal()
+    }
+
+    /// [`Triangle::unit_normal`] out of line, for the rare hit that needs it: inlined, its
+    /// operand would be spilled to the stack on every hit (see [`Triangle::hit_normal`]).
+    #[cold]
+    #[inline(never)]
+    fn thin_normal(self) -> Option<Vec3> {
         self.unit_normal()
     }
 
@@ -216,9 +224,12 @@ impl Triangle4 {
 
     /// Lane `lane` as a scalar triangle.
     pub fn lane(&self, lane: usize) -> Triangle {
+        // Not `[0, 1, 2].map(..)`: that stayed an out-of-line call, whose result went
+        // through memory in pieces the hit normal then loaded whole.
+        let vertex =
+            |j: usize| Vec3::new(self.v[j][0][lane], self.v[j][1][lane], self.v[j][2][lane]);
         Triangle {
-            v: [0, 1, 2]
-                .map(|j| Vec3::new(self.v[j][0][lane], self.v[j][1][lane], self.v[j][2][lane])),
+            v: [vertex(0), vertex(1), vertex(2)],
         }
     }
 

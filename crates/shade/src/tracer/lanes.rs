@@ -185,39 +185,57 @@ impl Tracer<'_> {
         let mut samples = [Sample::default(); BATCH];
         let mut done = [false; BATCH];
         // Made once per batch: a group's unused lanes keep an earlier hit's inputs, whose
-        // results are not read.
-        let mut group = Group {
+        // results are not read. Two groups, filled in turn: a full group is shaded once the
+        // next one is full too. Its lanes were stored a float at a time, and loading them
+        // as vectors straight away waited for those stores to reach the cache (a
+        // store-forwarding stall, the lanes' hottest instruction in a profile).
+        let fresh = || Group {
             global: self.params.global_ambient.to_array(),
             ..Group::default()
         };
-        let mut members = [0usize; W];
-        let mut filled = 0;
+        let mut groups = [fresh(), fresh()];
+        let mut members = [[0usize; W]; 2];
+        let (mut current, mut filled, mut pending) = (0, 0, false);
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
             if let Some(hit) = hit {
-                if Self::gather(setup, ray, hit, filled, &mut group) {
-                    members[filled] = k;
+                if Self::gather(setup, ray, hit, filled, &mut groups[current]) {
+                    members[current][filled] = k;
                     filled += 1;
                     if filled == W {
-                        finish(
-                            &group,
-                            faces,
-                            &setup.lights,
-                            &members,
-                            rays,
-                            &mut samples,
-                            &mut done,
-                        );
-                        filled = 0;
+                        let previous = current ^ 1;
+                        if pending {
+                            finish(
+                                &groups[previous],
+                                faces,
+                                &setup.lights,
+                                &members[previous],
+                                rays,
+                                &mut samples,
+                                &mut done,
+                            );
+                        }
+                        (current, filled, pending) = (previous, 0, true);
                     }
                 }
             }
         }
-        let members = &members[..filled];
+        if pending {
+            let previous = current ^ 1;
+            finish(
+                &groups[previous],
+                faces,
+                &setup.lights,
+                &members[previous],
+                rays,
+                &mut samples,
+                &mut done,
+            );
+        }
         finish(
-            &group,
+            &groups[current],
             faces,
             &setup.lights,
-            members,
+            &members[current][..filled],
             rays,
             &mut samples,
             &mut done,
@@ -292,7 +310,7 @@ fn finish(
     }
     let (color, normal, tilted) = shade_group(group, faces, lights);
     for (lane, &k) in members.iter().enumerate() {
-        if tilted[lane] {
+        if tilted & (1 << lane) != 0 {
             continue;
         }
         samples[k] = Sample {
@@ -313,37 +331,49 @@ fn dot(a: &V3, b: &V3) -> Vec4 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
+/// `[f(0), f(1), f(2)]`, written out: `array::map` stayed an out-of-line call in the
+/// shading loop, its result passed back through memory.
+#[inline(always)]
+fn per_axis<T>(mut f: impl FnMut(usize) -> T) -> [T; 3] {
+    [f(0), f(1), f(2)]
+}
+
 /// Square root per lane (correctly rounded, as `f32::sqrt`).
 #[inline(always)]
 fn sqrt(v: Vec4) -> Vec4 {
-    Vec4::from_array(v.to_array().map(f32::sqrt))
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: SSE is part of x86-64. `sqrtps` rounds correctly, as `f32::sqrt` does.
+        Vec4::from(unsafe { std::arch::x86_64::_mm_sqrt_ps(v.into()) })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let [x, y, z, w] = v.to_array();
+        Vec4::new(x.sqrt(), y.sqrt(), z.sqrt(), w.sqrt())
+    }
 }
 
 /// `-v` where `flip`, else `v`, per lane: a sign flip, exact.
 #[inline(always)]
 fn negate_where(flip: BVec4A, v: &V3) -> V3 {
-    v.map(|c| Vec4::select(flip, -c, c))
+    per_axis(|a| Vec4::select(flip, -v[a], v[a]))
 }
 
 /// The lanes of one gathered quantity.
 #[inline(always)]
 fn load(lanes: &Lanes3) -> V3 {
-    lanes.map(Vec4::from_array)
+    per_axis(|a| Vec4::from_array(lanes[a]))
 }
 
-/// The clamped colours, the shading normals, and which lanes' normals face away from the
-/// viewer at a silhouette (those need the per-hit path's tilt).
+/// The clamped colours, the shading normals, and a bit per lane (lane 0 lowest) whose normal
+/// faces away from the viewer at a silhouette (those need the per-hit path's tilt).
 #[inline(always)]
-fn shade_group(
-    g: &Group,
-    faces: &[FaceMaterial],
-    lights: &[LaneLight],
-) -> (Lanes3, Lanes3, [bool; W]) {
+fn shade_group(g: &Group, faces: &[FaceMaterial], lights: &[LaneLight]) -> (Lanes3, Lanes3, u32) {
     let (u, v) = (Vec4::from_array(g.u), Vec4::from_array(g.v));
     let w0 = Vec4::ONE - u - v;
     let blend = |q: &[Lanes3; 3]| -> V3 {
-        let [q0, q1, q2] = q.map(|vertex| load(&vertex));
-        [0, 1, 2].map(|a| w0 * q0[a] + u * q1[a] + v * q2[a])
+        let [q0, q1, q2] = [load(&q[0]), load(&q[1]), load(&q[2])];
+        per_axis(|a| w0 * q0[a] + u * q1[a] + v * q2[a])
     };
     let point = blend(&g.p);
     let summed = blend(&g.n);
@@ -351,7 +381,7 @@ fn shade_group(
     let rcp = Vec4::ONE / sqrt(dot(&summed, &summed));
     let usable = rcp.is_finite_mask() & rcp.cmpgt(Vec4::ZERO);
     let ng = load(&g.ng);
-    let unit = [0, 1, 2].map(|a| Vec4::select(usable, summed[a] * rcp, ng[a]));
+    let unit = per_axis(|a| Vec4::select(usable, summed[a] * rcp, ng[a]));
     let back = Vec4::from_array(g.back).cmplt(Vec4::ZERO);
     let back_lit = Vec4::from_array(g.back_lit).cmplt(Vec4::ZERO);
     let normal = negate_where(back_lit, &unit);
@@ -363,32 +393,33 @@ fn shade_group(
     let reflectance = |of: fn(&FaceMaterial) -> Vec3| -> V3 {
         let first = of(&faces[g.face[0]]);
         if g.face.iter().all(|&f| f == g.face[0]) {
-            first.to_array().map(Vec4::splat)
+            per_axis(|a| Vec4::splat(first[a]))
         } else {
-            let lanes = g.face.map(|f| of(&faces[f]));
-            [0, 1, 2].map(|a| Vec4::from_array(lanes.map(|c| c[a])))
+            let lane = |l: usize| of(&faces[g.face[l]]);
+            let [l0, l1, l2, l3] = [lane(0), lane(1), lane(2), lane(3)];
+            per_axis(|a| Vec4::new(l0[a], l1[a], l2[a], l3[a]))
         }
     };
     let ambient = reflectance(|f| f.ambient);
     let diffuse = reflectance(|f| f.diffuse);
     let emission = reflectance(|f| f.emission);
     // emission + ambient * global ambient, then each light's term.
-    let mut color = [0, 1, 2].map(|a| emission[a] + ambient[a] * Vec4::splat(g.global[a]));
+    let mut color = per_axis(|a| emission[a] + ambient[a] * Vec4::splat(g.global[a]));
     for light in lights {
         let to_light: V3 = match light.kind {
-            PlainLight::Directional { to_light } => to_light.map(Vec4::splat),
+            PlainLight::Directional { to_light } => per_axis(|a| Vec4::splat(to_light[a])),
             PlainLight::Point { position } => {
-                let offset = [0, 1, 2].map(|a| Vec4::splat(position[a]) - point[a]);
+                let offset = per_axis(|a| Vec4::splat(position[a]) - point[a]);
                 let distance = sqrt(dot(&offset, &offset));
                 // `toward`: offset / distance, or +z for a point on the light.
                 let on = distance.cmpgt(Vec4::ZERO);
                 let fallback = [Vec4::ZERO, Vec4::ZERO, Vec4::ONE];
-                [0, 1, 2].map(|a| Vec4::select(on, offset[a] / distance, fallback[a]))
+                per_axis(|a| Vec4::select(on, offset[a] / distance, fallback[a]))
             }
         };
         let n_dot_l = dot(&normal, &to_light);
         // kd * Id, and whether it can add anything (`direct_possible`; no specular here).
-        let product = [0, 1, 2].map(|a| diffuse[a] * Vec4::splat(light.diffuse[a]));
+        let product = per_axis(|a| diffuse[a] * Vec4::splat(light.diffuse[a]));
         let possible = product[0].cmpne(Vec4::ZERO)
             | product[1].cmpne(Vec4::ZERO)
             | product[2].cmpne(Vec4::ZERO);
@@ -402,14 +433,15 @@ fn shade_group(
         }
     }
     // clamp_color: NaN to 0, then f32::clamp(0, 1) (below 0 is 0, above 1 is 1).
-    let clamped = color.map(|c| {
+    let clamped = per_axis(|a| {
+        let c = color[a];
         let c = Vec4::select(c.cmplt(Vec4::ZERO), Vec4::ZERO, c);
         let c = Vec4::select(c.cmpgt(Vec4::ONE), Vec4::ONE, c);
         Vec4::select(c.is_nan_mask(), Vec4::ZERO, c).to_array()
     });
-    let tilted = {
-        let bits = tilted.bitmask();
-        std::array::from_fn(|i| bits & (1 << i) != 0)
-    };
-    (clamped, normal.map(|n| n.to_array()), tilted)
+    (
+        clamped,
+        per_axis(|a| normal[a].to_array()),
+        tilted.bitmask(),
+    )
 }
