@@ -451,9 +451,11 @@ impl LeafRef {
 
 /// Pops the traversal stack down to the next subtree whose entry distance is within `tmax`
 /// (farther ones cannot hold a nearer hit) and returns its `(index, meta)`; `None` when the
-/// stack runs empty. Entries `..sp` must have been written.
+/// stack runs empty. Entries `..sp` must have been written. `CHECK` false pops the top
+/// entry unchecked: for a traversal whose `tmax` never shrinks below the distances it
+/// pushed (occlusion, which stops at its first hit).
 #[inline(always)]
-pub(crate) fn pop_in_reach(
+pub(crate) fn pop_in_reach<const CHECK: bool>(
     stack: &[std::mem::MaybeUninit<(u32, u32, f32)>],
     sp: &mut usize,
     tmax: f32,
@@ -462,7 +464,7 @@ pub(crate) fn pop_in_reach(
         *sp -= 1;
         // SAFETY: `stack[*sp]` was written by the push that raised `sp` above it.
         let (index, meta, t) = unsafe { stack[*sp].assume_init() };
-        if t <= tmax {
+        if !CHECK || t <= tmax {
             return Some((index, meta));
         }
     }
@@ -602,7 +604,7 @@ impl Bvh {
                     continue;
                 }
             }
-            let Some((i, m)) = pop_in_reach(&stack, &mut sp, tmax) else {
+            let Some((i, m)) = pop_in_reach::<SORT>(&stack, &mut sp, tmax) else {
                 return;
             };
             (index, meta) = (i, m);

@@ -198,8 +198,12 @@ pub(crate) unsafe fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> b
                     meta = n.meta[first];
                     continue;
                 }
+                // Entry distances matter only where `tmax` shrinks: an occlusion ray's
+                // never does, so it stores none and pops every entry unchecked.
                 let mut tn = [0.0f32; 8];
-                _mm256_storeu_ps(tn.as_mut_ptr(), t_near);
+                if SORT {
+                    _mm256_storeu_ps(tn.as_mut_ptr(), t_near);
+                }
                 // Closest-hit rays continue with the nearest hit child (by entry distance;
                 // the first in octant order on ties) and push the rest in octant order,
                 // which is nearly front to back already: the near child culls the most,
@@ -234,7 +238,7 @@ pub(crate) unsafe fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> b
                 continue;
             }
         }
-        let Some((i, m)) = pop_in_reach(&stack, &mut sp, tmax) else {
+        let Some((i, m)) = pop_in_reach::<SORT>(&stack, &mut sp, tmax) else {
             return;
         };
         (index, meta) = (i, m);
