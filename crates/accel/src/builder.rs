@@ -28,7 +28,11 @@ pub enum BuildPreset {
     VeryFastBuild,
     /// `BvhBuildParams::fast_build`.
     FastBuild,
-    /// `BvhBuildParams::medium_build`, the default.
+    /// `BvhBuildParams::medium_build` with PLOC's full search distance used one level
+    /// higher up the tree (`search_depth_threshold` 2, as in `fast_build` and `slow_build`,
+    /// instead of 3); the default. Against Embree (interleaved, medians of 3-5) that bought
+    /// 4-8% on the bunny's shadow rays and 3-4% on the bumpy sphere's and the teapot's, and
+    /// cost 2-3% of the gears' primary rays and about 5% more build time.
     #[default]
     MediumBuild,
     /// `BvhBuildParams::slow_build` (without pre-splits).
@@ -65,7 +69,10 @@ impl BuildPreset {
             BuildPreset::FastestBuild => BvhBuildParams::fastest_build(),
             BuildPreset::VeryFastBuild => BvhBuildParams::very_fast_build(),
             BuildPreset::FastBuild => BvhBuildParams::fast_build(),
-            BuildPreset::MediumBuild => BvhBuildParams::medium_build(),
+            BuildPreset::MediumBuild => BvhBuildParams {
+                search_depth_threshold: 2,
+                ..BvhBuildParams::medium_build()
+            },
             BuildPreset::SlowBuild => BvhBuildParams::slow_build(),
             BuildPreset::VerySlowBuild => BvhBuildParams::very_slow_build(),
         };
