@@ -68,10 +68,37 @@ impl CameraRays {
     /// `tmin` is 0 and `tmax` infinite.
     #[inline]
     pub fn ray(&self, x: f32, y: f32) -> Ray {
+        self.ray_from(self.column(x), self.row(y))
+    }
+
+    /// The part of [`CameraRays::ray`]'s direction that depends on `x` alone,
+    /// `forward + ndc.x * t * a * s`, in f64: the same for every row, so a renderer can make
+    /// it once per image column.
+    #[inline]
+    pub fn column(&self, x: f32) -> DVec3 {
         // Reciprocals made once: two f64 divisions per ray were a third of its cost.
         let ndc_x = f64::from(x) * self.two_over_width - 1.0;
+        self.forward + ndc_x * self.right
+    }
+
+    /// The part of [`CameraRays::ray`]'s direction that depends on `y` alone,
+    /// `ndc.y * t * u`, in f64.
+    #[inline]
+    pub fn row(&self, y: f32) -> DVec3 {
         let ndc_y = 1.0 - f64::from(y) * self.two_over_height;
-        let dir = self.forward + ndc_x * self.right + ndc_y * self.up;
-        Ray::new(self.eye.as_vec3(), dir.as_vec3(), 0.0, f32::INFINITY)
+        ndc_y * self.up
+    }
+
+    /// The ray whose direction is `column + row` ([`CameraRays::column`] of its `x`,
+    /// [`CameraRays::row`] of its `y`), rounded to f32 once: bit for bit
+    /// [`CameraRays::ray`]`(x, y)`, whose sum it is in the same order.
+    #[inline]
+    pub fn ray_from(&self, column: DVec3, row: DVec3) -> Ray {
+        Ray::new(
+            self.eye.as_vec3(),
+            (column + row).as_vec3(),
+            0.0,
+            f32::INFINITY,
+        )
     }
 }

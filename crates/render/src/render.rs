@@ -2,7 +2,7 @@
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use whitted_accel::Ray;
 use whitted_shade::{RayStats, Tracer};
@@ -162,20 +162,37 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
     // Each worker keeps one buffer of a row's eye rays, made before any is traced: traced as
     // they are made, the row cost 1.2-1.3x its bare traversal (the camera's arithmetic
     // waits behind each traversal); made ahead, it costs nothing measurable.
+    // Each also keeps the directions' x parts (`CameraRays::column`), the same for every
+    // row: a row's rays then cost an f64 sum and a rounding each (the same bits as
+    // `CameraRays::ray`).
     let row_rays = width * offsets.len();
+    let columns: Vec<DVec3> = (0..width)
+        .flat_map(|x| offsets.iter().map(move |o| camera.column(x as f32 + o.x)))
+        .collect();
     rows.map_init(
-        || Vec::with_capacity(row_rays),
-        |rays: &mut Vec<Ray>, (y, ((color, depth), normal))| {
+        || {
+            (
+                Vec::with_capacity(row_rays),
+                Vec::with_capacity(offsets.len()),
+            )
+        },
+        |(rays, sample_rows): &mut (Vec<Ray>, Vec<DVec3>), (y, ((color, depth), normal))| {
             if cancel.load(Ordering::Relaxed) {
                 return Err(RenderError::Cancelled);
             }
             let mut stats = RayStats::default();
             let yf = y as f32;
             rays.clear();
-            for x in 0..width {
-                let xf = x as f32;
-                for o in &offsets {
-                    rays.push(camera.ray(xf + o.x, yf + o.y));
+            if let [o] = offsets[..] {
+                let row = camera.row(yf + o.y);
+                rays.extend(columns.iter().map(|&c| camera.ray_from(c, row)));
+            } else {
+                sample_rows.clear();
+                sample_rows.extend(offsets.iter().map(|o| camera.row(yf + o.y)));
+                for pixel in columns.chunks_exact(offsets.len()) {
+                    for (&c, &r) in pixel.iter().zip(sample_rows.iter()) {
+                        rays.push(camera.ray_from(c, r));
+                    }
                 }
             }
             let spp = offsets.len();
@@ -235,6 +252,8 @@ fn render_corners<F: Fn(u64, u64) + Sync>(
             bytes: (cw * (h + 1) * std::mem::size_of::<whitted_shade::Sample>()) as u64,
         })?;
     corners.resize(cw * (h + 1), whitted_shade::Sample::default());
+    // The directions' x parts, once per image (as in `render_rows`).
+    let columns: Vec<DVec3> = (0..cw).map(|x| camera.column(x as f32)).collect();
     let stats = corners
         .par_chunks_mut(cw)
         .enumerate()
@@ -245,7 +264,8 @@ fn render_corners<F: Fn(u64, u64) + Sync>(
             }
             let mut stats = RayStats::default();
             rays.clear();
-            rays.extend((0..row.len()).map(|x| camera.ray(x as f32, y as f32)));
+            let r = camera.row(y as f32);
+            rays.extend(columns.iter().map(|&c| camera.ray_from(c, r)));
             tracer.trace_primaries(rays, &mut stats, |x, s| row[x] = s);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             Ok(stats)
