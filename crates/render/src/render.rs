@@ -291,3 +291,75 @@ fn render_corners<F: Fn(u64, u64) + Sync>(
         });
     Ok(stats)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use whitted_accel::BuildOptions;
+
+    /// The bits of a pixel: colour, depth, normal.
+    fn bits(color: Vec3, depth: f32, normal: Vec3) -> [u32; 7] {
+        let [r, g, b] = color.to_array().map(f32::to_bits);
+        let [x, y, z] = normal.to_array().map(f32::to_bits);
+        [r, g, b, depth.to_bits(), x, y, z]
+    }
+
+    /// However a sampling mode assembles its eye rays (from per-column parts made once per
+    /// image), each is `CameraRays::ray` of its position: every pixel equals its rays made
+    /// one at a time and traced alone through `Tracer::trace_primary`, combined as the
+    /// render documents, bit for bit.
+    #[test]
+    fn rendered_pixels_equal_their_camera_rays_traced_one_at_a_time() {
+        let mut scene = whitted_scene::default_scene();
+        let (w, h) = (37u32, 23u32);
+        (scene.image.width, scene.image.height) = (w, h);
+        // Oblique, so no direction component is exact and every rounding shows.
+        scene.camera.eye = Vec3::new(1.3, 0.7, 4.1);
+        scene.camera.look_at = Vec3::new(0.1, -0.2, 0.3);
+        scene.camera.up = Vec3::new(0.2, 1.0, 0.1);
+        let tracer = Tracer::new(&scene, &BuildOptions::default()).unwrap();
+        let camera = CameraRays::new(&scene.camera, w, h);
+        let cancel = AtomicBool::new(false);
+        let trace =
+            |x: f32, y: f32| tracer.trace_primary(&camera.ray(x, y), &mut RayStats::default());
+        for (samples, corners) in [(1, false), (4, false), (3, false), (1, true)] {
+            let options = RenderOptions {
+                samples,
+                corners,
+                ..RenderOptions::default()
+            };
+            let (fb, _) = render(&tracer, &camera, w, h, &options, &cancel, |_, _| {}).unwrap();
+            let mut hits = 0;
+            for j in 0..h {
+                for i in 0..w {
+                    let (x, y) = (i as f32, j as f32);
+                    let expected = if corners {
+                        let [a, b, c, d] = [(x, y), (x + 1.0, y), (x, y + 1.0), (x + 1.0, y + 1.0)]
+                            .map(|(x, y)| trace(x, y));
+                        let color = (a.color + b.color + c.color + d.color) * 0.25;
+                        bits(color, a.depth, a.normal)
+                    } else {
+                        let offsets = pixel_offsets(samples);
+                        let first = trace(x + offsets[0].x, y + offsets[0].y);
+                        let mut color = Vec3::ZERO;
+                        for o in &offsets {
+                            color += trace(x + o.x, y + o.y).color;
+                        }
+                        if samples > 1 {
+                            color /= samples as f32;
+                        }
+                        bits(color, first.depth, first.normal)
+                    };
+                    let k = (j * w + i) as usize;
+                    hits += usize::from(fb.depth[k] > 0.0);
+                    assert_eq!(
+                        bits(fb.color[k], fb.depth[k], fb.normal[k]),
+                        expected,
+                        "pixel ({i}, {j}), {samples} samples, corners {corners}"
+                    );
+                }
+            }
+            assert!(hits > 50, "only {hits} pixels hit the default scene");
+        }
+    }
+}
