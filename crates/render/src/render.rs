@@ -162,9 +162,9 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
     // Each worker keeps one buffer of a row's eye rays, made before any is traced: traced as
     // they are made, the row cost 1.2-1.3x its bare traversal (the camera's arithmetic
     // waits behind each traversal); made ahead, it costs nothing measurable.
-    // Each also keeps the directions' x parts (`CameraRays::column`), the same for every
-    // row: a row's rays then cost an f64 sum and a rounding each (the same bits as
-    // `CameraRays::ray`).
+    // The directions' x parts (`CameraRays::column`) are the same on every row, so they are
+    // made once for all workers: a row's rays then cost an f64 sum and a rounding each (the
+    // same bits as `CameraRays::ray`).
     let row_rays = width * offsets.len();
     let columns: Vec<DVec3> = (0..width)
         .flat_map(|x| offsets.iter().map(move |o| camera.column(x as f32 + o.x)))
@@ -183,6 +183,8 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
             let mut stats = RayStats::default();
             let yf = y as f32;
             rays.clear();
+            // One sample per pixel without the per-pixel inner loop: measured 0.01-0.02 of
+            // the render's cost over its traversal (bunny, teapot, tetra).
             if let [o] = offsets[..] {
                 let row = camera.row(yf + o.y);
                 rays.extend(columns.iter().map(|&c| camera.ray_from(c, row)));

@@ -195,6 +195,9 @@ impl Tracer<'_> {
         };
         let mut groups = [fresh(), fresh()];
         let mut members = [[0usize; W]; 2];
+        let flush = |group: &Group, members: &[usize], samples: &mut _, done: &mut _| {
+            finish(group, faces, &setup.lights, members, rays, samples, done)
+        };
         let (mut current, mut filled, mut pending) = (0, 0, false);
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
             if let Some(hit) = hit {
@@ -204,12 +207,9 @@ impl Tracer<'_> {
                     if filled == W {
                         let previous = current ^ 1;
                         if pending {
-                            finish(
+                            flush(
                                 &groups[previous],
-                                faces,
-                                &setup.lights,
                                 &members[previous],
-                                rays,
                                 &mut samples,
                                 &mut done,
                             );
@@ -221,25 +221,15 @@ impl Tracer<'_> {
         }
         if pending {
             let previous = current ^ 1;
-            finish(
+            flush(
                 &groups[previous],
-                faces,
-                &setup.lights,
                 &members[previous],
-                rays,
                 &mut samples,
                 &mut done,
             );
         }
-        finish(
-            &groups[current],
-            faces,
-            &setup.lights,
-            &members[current][..filled],
-            rays,
-            &mut samples,
-            &mut done,
-        );
+        let partial = &members[current][..filled];
+        flush(&groups[current], partial, &mut samples, &mut done);
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
             let sample = if done[k] {
                 stats.eye_hits += 1;
