@@ -160,7 +160,6 @@ pub(crate) unsafe fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> b
         _mm256_set1_ps(inv.z * SLAB_WIDEN8),
     );
     let tmin8 = _mm256_set1_ps(ray.tmin);
-    let inf8 = _mm256_set1_ps(f32::INFINITY);
 
     // Uninitialised: entries `..sp` are always written before they are read.
     let mut stack = [std::mem::MaybeUninit::<(u32, u32, f32)>::uninit(); STACK8_SIZE];
@@ -176,17 +175,24 @@ pub(crate) unsafe fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> b
             let n = unsafe { wide.get_unchecked(index as usize) };
             let p = &n.planes;
             let plane = |i: usize| _mm256_load_ps(p[i].as_ptr());
-            // `max_ps(x, acc)` / `min_ps(x, acc)` return `acc` when `x` is NaN (the slab of
-            // a ray lying in a box plane is unbounded), as the 4-wide test's folds do.
             let tnx = _mm256_mul_ps(_mm256_sub_ps(plane(near[0]), ox), ix);
             let tny = _mm256_mul_ps(_mm256_sub_ps(plane(near[1]), oy), iy);
             let tnz = _mm256_mul_ps(_mm256_sub_ps(plane(near[2]), oz), iz);
             let tfx = _mm256_mul_ps(_mm256_sub_ps(plane(far[0]), ox), wx);
             let tfy = _mm256_mul_ps(_mm256_sub_ps(plane(far[1]), oy), wy);
             let tfz = _mm256_mul_ps(_mm256_sub_ps(plane(far[2]), oz), wz);
-            let t_near = _mm256_max_ps(tnx, _mm256_max_ps(tny, _mm256_max_ps(tnz, tmin8)));
-            let t_far = _mm256_min_ps(tfx, _mm256_min_ps(tfy, _mm256_min_ps(tfz, inf8)));
-            let t_far = _mm256_min_ps(_mm256_set1_ps(tmax), t_far);
+            // Two levels of max and min, not chains of three and four: the node test is
+            // the traversal's critical path (measured +1-6% on every scene and ray kind).
+            // `max_ps(x, acc)` / `min_ps(x, acc)` return `acc` when `x` is NaN (the slab
+            // of a ray lying in a box plane is unbounded). Only `tmin` and `tmax` are never
+            // NaN, so a NaN `z` slab also drops the `y` slab it is paired with: such a box
+            // is then tested on fewer slabs, kept where it might have been culled, never
+            // lost.
+            let t_near = _mm256_max_ps(_mm256_max_ps(tny, tnz), _mm256_max_ps(tnx, tmin8));
+            let t_far = _mm256_min_ps(
+                _mm256_min_ps(tfy, tfz),
+                _mm256_min_ps(tfx, _mm256_set1_ps(tmax)),
+            );
             let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t_near, t_far)) as usize;
             // Hit slots in octant order: bit i is slot `i ^ octant`.
             let mut order = permute[hit] as u32;
