@@ -1041,17 +1041,24 @@ mod tests {
                     continue;
                 }
                 let rays = eye_rays(&scene, 48);
-                let (fast, fast_stats) = samples(&mut tracer, true, &rays);
                 let (general, general_stats) = samples(&mut tracer, false, &rays);
-                assert_eq!(
-                    fast_stats,
-                    general_stats,
-                    "{} variant {variant}",
-                    file.display()
-                );
-                let (fast, general) = (bits(&fast), bits(&general));
-                for (i, (f, g)) in fast.iter().zip(&general).enumerate() {
-                    assert_eq!(f, g, "{} variant {variant}, ray {i}", file.display());
+                let general = bits(&general);
+                // Both lane widths where the CPU has eight: the lanes' SSE and AVX2 paths.
+                let widths = match &tracer.lane_setup {
+                    Some(setup) if setup.wide => vec![true, false],
+                    Some(setup) => vec![setup.wide],
+                    None => vec![false],
+                };
+                for wide in widths {
+                    if let Some(setup) = &mut tracer.lane_setup {
+                        setup.wide = wide;
+                    }
+                    let (fast, fast_stats) = samples(&mut tracer, true, &rays);
+                    let what = format!("{} variant {variant} (wide {wide})", file.display());
+                    assert_eq!(fast_stats, general_stats, "{what}");
+                    for (i, (f, g)) in bits(&fast).iter().zip(&general).enumerate() {
+                        assert_eq!(f, g, "{what}, ray {i}");
+                    }
                 }
                 compared += 1;
                 hits += general_stats.eye_hits;
