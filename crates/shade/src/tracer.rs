@@ -243,7 +243,7 @@ impl<'s> Tracer<'s> {
     ///
     /// In a [`Tracer::is_local_only`] scene the batch is shaded without the work only
     /// spawned rays need (error bounds, shadow-ray origins, the recursion), its diffuse
-    /// hits four at a time in SIMD lanes where the scene allows (see `tracer/lanes.rs`).
+    /// hits a group at a time in SIMD lanes where the scene allows (see `tracer/lanes.rs`).
     pub fn trace_primaries(
         &self,
         rays: &[Ray],
@@ -1021,7 +1021,7 @@ mod tests {
                 scene.lighting.two_sided = variant & 1 != 0;
                 scene.lighting.local_viewer = variant & 2 != 0;
                 if variant & 4 != 0 {
-                    // Diffuse only, in Phong mode: the case `lanes` shades four at a time.
+                    // Diffuse only, in Phong mode: the case `lanes` shades a group at a time.
                     scene.lighting.shading = ShadingMode::Phong;
                     for m in &mut scene.materials {
                         m.specular = Vec3::ZERO;
