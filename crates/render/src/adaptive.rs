@@ -170,11 +170,14 @@ fn render_into<F: Fn(u64, u64) + Sync>(
     // fail for want of address space alone.
     drop(table::<(u32, Vec3)>(strip_len, fb)?);
     let refined = fb
-        .par_rows_mut()
+        .color
+        .par_chunks_mut(w)
+        .zip(fb.depth.par_chunks_mut(w))
+        .zip(fb.normal.par_chunks_mut(w))
         .enumerate()
         .map_init(
             || vec![(0u32, Vec3::ZERO); strip_len],
-            |cells, (y, mut row)| {
+            |cells, (y, ((color, depth), normal))| {
                 if cancel.load(Ordering::Relaxed) {
                     return Err(RenderError::Cancelled);
                 }
@@ -196,9 +199,10 @@ fn render_into<F: Fn(u64, u64) + Sync>(
                     strip.cells[x * side] = (stamp, top[x].color);
                     strip.cells[side * strip_width + x * side] = (stamp, bottom[x].color);
                 }
-                for (x, corner) in top.iter().take(w).enumerate() {
-                    row.color[x] = strip.square(x * side, 0, side);
-                    row.set_aovs(x, corner.depth, corner.normal);
+                for x in 0..w {
+                    color[x] = strip.square(x * side, 0, side);
+                    depth[x] = top[x].depth;
+                    normal[x] = top[x].normal;
                 }
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 Ok(strip.stats)
