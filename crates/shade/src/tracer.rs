@@ -1046,8 +1046,7 @@ mod tests {
                 // Both lane widths where the CPU has eight: the lanes' SSE and AVX2 paths.
                 let widths = match &tracer.lane_setup {
                     Some(setup) if setup.wide => vec![true, false],
-                    Some(setup) => vec![setup.wide],
-                    None => vec![false],
+                    _ => vec![false],
                 };
                 for wide in widths {
                     if let Some(setup) = &mut tracer.lane_setup {
