@@ -179,7 +179,7 @@ impl Worker {
         Ok(match outcome.result {
             Ok(()) => Ok(()),
             Err((message, file)) => {
-                check_message(&message, &file, &dir)?;
+                check_message(&message, &file, &dir, input)?;
                 Err(message)
             }
         })
@@ -187,8 +187,9 @@ impl Worker {
 }
 
 /// A rejection is one non-empty line starting with the name of a file in `dir` (the scene,
-/// OBJ or MTL, or a mesh the scene names).
-fn check_message(message: &str, file: &Path, dir: &Path) -> Result<(), String> {
+/// OBJ or MTL, or a mesh the scene names), or of a file the input names by its absolute
+/// path (an OBJ's `mtllib /elsewhere.mtl`).
+fn check_message(message: &str, file: &Path, dir: &Path, input: &Input) -> Result<(), String> {
     // Control characters in a file name are written escaped (`\r`), so the line stays one line.
     let named: String = file
         .display()
@@ -208,8 +209,14 @@ fn check_message(message: &str, file: &Path, dir: &Path) -> Result<(), String> {
     if named.is_empty() || !message.starts_with(&named) || message.len() <= named.len() + 2 {
         return Err(format!("error does not start with its file: {message:?}"));
     }
-    // Paths in the message are the ones the loader was given (or relative to them).
-    if file.is_absolute() && !file.starts_with(dir) && !file.starts_with(root()) {
+    // Paths in the message are the ones the loader was given (or relative to them), or
+    // spelled out in the input itself.
+    let path = file.as_os_str().as_encoded_bytes();
+    let spelled_out = |text: &[u8]| text.windows(path.len()).any(|w| w == path);
+    let named_by_input =
+        spelled_out(&input.text) || input.mtl.as_ref().is_some_and(|(_, m)| spelled_out(m));
+    if file.is_absolute() && !file.starts_with(dir) && !file.starts_with(root()) && !named_by_input
+    {
         return Err(format!(
             "error names an unexpected file {named}: {message:?}"
         ));
