@@ -88,8 +88,11 @@ impl Accel {
     }
 
     /// The nearest hit with `t` in `[ray.tmin, ray.tmax]`, or `None`.
+    #[inline]
     pub fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
-        self.nearest(ray)
+        let mut out = None;
+        self.closest_hit_into(ray, &mut out);
+        out
     }
 
     /// [`Accel::closest_hit`], written into `out`.
@@ -99,6 +102,13 @@ impl Accel {
     /// that the caller then copies in 16-byte pieces, each load waiting for the stores it
     /// spans to reach the cache (a store-forwarding stall, most of the batch loop's own time
     /// in a profile of the renderer).
+    ///
+    /// Never inlined: every caller, the renderer's batches and a bare traversal pass alike,
+    /// runs this one copy of the traversal loop. Inlined, each caller got its own copy, and
+    /// copies of the same source ran up to 25% apart depending on where the linker put them,
+    /// which made any comparison between two callers a comparison of code layouts. A call per
+    /// ray costs nothing next to the traversal.
+    #[inline(never)]
     pub fn closest_hit_into(&self, ray: &Ray, out: &mut Option<Hit>) {
         *out = self.nearest(ray);
     }
