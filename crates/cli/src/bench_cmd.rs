@@ -591,8 +591,8 @@ fn shade_overhead(
     let mut hits = vec![f32::NAN; primary.len()];
     let mut stats = whitted_shade::RayStats::default();
     // Allocated once, as the bare pass's `hits` are: a frame renders into the framebuffer
-    // of the one before.
-    let mut fb = whitted_render::Framebuffer::new(w, h).failed()?;
+    // of the one before. Colour only, as `whitted render` keeps without `--aov`.
+    let mut fb = whitted_render::Framebuffer::color_only(w, h).failed()?;
     let mut render = || -> Result<(), Failure> {
         stats = pool
             .install(|| {

@@ -12,7 +12,7 @@ use std::sync::Arc;
 use std::time::Instant;
 use whitted_accel::BuildOptions;
 use whitted_render::output::{self, Aov, ImageFormat};
-use whitted_render::{camera::CameraRays, render, RenderError, RenderOptions};
+use whitted_render::{camera::CameraRays, render_into, Framebuffer, RenderError, RenderOptions};
 use whitted_scene::{Scene, ShadingMode};
 use whitted_shade::{RayStats, Tracer};
 
@@ -53,12 +53,18 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         adaptive: args.adaptive,
     };
     let bar = progress_bar(args.quiet);
+    // Depth and normals are kept only when an AOV file asks for them.
+    let mut framebuffer = if aovs.is_empty() {
+        Framebuffer::color_only(width, height)
+    } else {
+        Framebuffer::new(width, height)
+    }
+    .failed()?;
     let render_start = Instant::now();
-    let rendered = render(
+    let rendered = render_into(
         &tracer,
         &camera,
-        width,
-        height,
+        &mut framebuffer,
         &options,
         &cancel,
         |done, total| {
@@ -67,7 +73,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         },
     );
     bar.finish_and_clear();
-    let (framebuffer, mut stats) = match rendered {
+    let mut stats = match rendered {
         Ok(result) => result,
         Err(RenderError::Cancelled) => {
             return Err(anyhow::anyhow!("interrupted; no image written")).failed()

@@ -170,14 +170,11 @@ fn render_into<F: Fn(u64, u64) + Sync>(
     // fail for want of address space alone.
     drop(table::<(u32, Vec3)>(strip_len, fb)?);
     let refined = fb
-        .color
-        .par_chunks_mut(w)
-        .zip(fb.depth.par_chunks_mut(w))
-        .zip(fb.normal.par_chunks_mut(w))
+        .par_rows_mut()
         .enumerate()
         .map_init(
             || vec![(0u32, Vec3::ZERO); strip_len],
-            |cells, (y, ((color, depth), normal))| {
+            |cells, (y, mut row)| {
                 if cancel.load(Ordering::Relaxed) {
                     return Err(RenderError::Cancelled);
                 }
@@ -199,10 +196,9 @@ fn render_into<F: Fn(u64, u64) + Sync>(
                     strip.cells[x * side] = (stamp, top[x].color);
                     strip.cells[side * strip_width + x * side] = (stamp, bottom[x].color);
                 }
-                for x in 0..w {
-                    color[x] = strip.square(x * side, 0, side);
-                    depth[x] = top[x].depth;
-                    normal[x] = top[x].normal;
+                for (x, corner) in top.iter().take(w).enumerate() {
+                    row.color[x] = strip.square(x * side, 0, side);
+                    row.set_aovs(x, corner.depth, corner.normal);
                 }
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 Ok(strip.stats)

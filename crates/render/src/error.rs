@@ -77,6 +77,14 @@ pub enum OutputError {
         /// The format's extension.
         format: &'static str,
     },
+    /// An AOV was asked of a colour-only framebuffer ([`crate::Framebuffer::color_only`]).
+    #[error("{}: the {aov} AOV was not kept by this render (a colour-only framebuffer)", path.display())]
+    NoAovs {
+        /// The file.
+        path: PathBuf,
+        /// The AOV's name.
+        aov: &'static str,
+    },
     /// The framebuffer's buffers do not match its width and height.
     #[error("{}: framebuffer {width}x{height} has inconsistent buffer lengths", path.display())]
     BadFramebuffer {

@@ -1,13 +1,15 @@
 //! The framebuffer: the colour image and its depth and normal AOVs.
 
 use glam::Vec3;
+use rayon::iter::Either;
+use rayon::prelude::*;
 
 use crate::RenderError;
 
 /// A rendered image with its arbitrary-output variables (AOVs).
 ///
-/// All three buffers are row-major with `width * height` entries, row 0 at the TOP of the
-/// image: pixel `(x, y)` is at index `y * width + x`.
+/// The buffers are row-major with `width * height` entries (the AOVs none in a colour-only
+/// framebuffer), row 0 at the TOP of the image: pixel `(x, y)` is at index `y * width + x`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Framebuffer {
     /// Width in pixels.
@@ -16,10 +18,30 @@ pub struct Framebuffer {
     pub height: u32,
     /// Linear colour, each channel in [0, 1].
     pub color: Vec<Vec3>,
-    /// Distance from the eye to the primary hit; 0 where the eye ray missed.
+    /// Distance from the eye to the primary hit; 0 where the eye ray missed. Empty in a
+    /// colour-only framebuffer ([`Framebuffer::color_only`]).
     pub depth: Vec<f32>,
-    /// World-space shading normal at the primary hit; zero where the eye ray missed.
+    /// World-space shading normal at the primary hit; zero where the eye ray missed. Empty
+    /// in a colour-only framebuffer.
     pub normal: Vec<Vec3>,
+}
+
+/// One row of a framebuffer, as the render loops fill it.
+pub(crate) struct RowMut<'a> {
+    /// The row's colours.
+    pub color: &'a mut [Vec3],
+    /// The row's depths and normals; `None` in a colour-only framebuffer.
+    pub aovs: Option<(&'a mut [f32], &'a mut [Vec3])>,
+}
+
+impl RowMut<'_> {
+    /// Stores pixel `x`'s depth and normal, where the framebuffer keeps them.
+    #[inline]
+    pub fn set_aovs(&mut self, x: usize, depth: f32, normal: Vec3) {
+        if let Some((d, n)) = &mut self.aovs {
+            (d[x], n[x]) = (depth, normal);
+        }
+    }
 }
 
 impl Framebuffer {
@@ -29,10 +51,32 @@ impl Framebuffer {
     /// ([`RenderError::TooLarge`]) rather than an abort. A zero side is
     /// [`RenderError::EmptyImage`].
     pub fn new(width: u32, height: u32) -> Result<Self, RenderError> {
+        Self::allocate(width, height, true)
+    }
+
+    /// A black framebuffer without the depth and normal AOVs (both buffers empty), for a
+    /// render that writes only colour: the renderer then stores 12 bytes per pixel instead
+    /// of 28, measured 0.03-0.05 of a diffuse render's cost over its bare traversal
+    /// (teapot, bunny; 2-core Xeon VM, 2026-12-16). Errors as [`Framebuffer::new`].
+    pub fn color_only(width: u32, height: u32) -> Result<Self, RenderError> {
+        Self::allocate(width, height, false)
+    }
+
+    /// Whether the framebuffer keeps the depth and normal AOVs.
+    pub fn has_aovs(&self) -> bool {
+        !self.depth.is_empty()
+    }
+
+    fn allocate(width: u32, height: u32, aovs: bool) -> Result<Self, RenderError> {
         if width == 0 || height == 0 {
             return Err(RenderError::EmptyImage { width, height });
         }
-        let per_pixel = (2 * std::mem::size_of::<Vec3>() + std::mem::size_of::<f32>()) as u64;
+        let aov_bytes = if aovs {
+            std::mem::size_of::<Vec3>() + std::mem::size_of::<f32>()
+        } else {
+            0
+        };
+        let per_pixel = (std::mem::size_of::<Vec3>() + aov_bytes) as u64;
         let pixels = u64::from(width) * u64::from(height);
         let too_large = || RenderError::TooLarge {
             width,
@@ -43,12 +87,13 @@ impl Framebuffer {
         let mut color = Vec::new();
         let mut depth = Vec::new();
         let mut normal = Vec::new();
+        let aov_n = if aovs { n } else { 0 };
         color.try_reserve_exact(n).map_err(|_| too_large())?;
-        depth.try_reserve_exact(n).map_err(|_| too_large())?;
-        normal.try_reserve_exact(n).map_err(|_| too_large())?;
+        depth.try_reserve_exact(aov_n).map_err(|_| too_large())?;
+        normal.try_reserve_exact(aov_n).map_err(|_| too_large())?;
         color.resize(n, Vec3::ZERO);
-        depth.resize(n, 0.0);
-        normal.resize(n, Vec3::ZERO);
+        depth.resize(aov_n, 0.0);
+        normal.resize(aov_n, Vec3::ZERO);
         Ok(Framebuffer {
             width,
             height,
@@ -92,10 +137,38 @@ impl Framebuffer {
         self.color[self.index(x, y)]
     }
 
-    /// True if all three buffers hold exactly `width * height` entries.
+    /// True if the colour buffer holds exactly `width * height` entries and the depth and
+    /// normal buffers either as many or, colour-only, none.
     pub fn is_consistent(&self) -> bool {
         let n = self.len();
-        self.color.len() == n && self.depth.len() == n && self.normal.len() == n
+        let aovs = (self.depth.len(), self.normal.len());
+        self.color.len() == n && (aovs == (n, n) || aovs == (0, 0))
+    }
+
+    /// The image's rows in parallel, each with its AOVs where the framebuffer keeps them.
+    /// Only for a consistent framebuffer ([`Framebuffer::is_consistent`]). Chunks of the
+    /// buffers, not a vector of rows: rendering from a `Vec` of rows measured 25% slower in
+    /// `whitted bench` (the teapot's shaded render, 2026-12-16), for reasons not found.
+    pub(crate) fn par_rows_mut(&mut self) -> impl IndexedParallelIterator<Item = RowMut<'_>> {
+        let w = self.width as usize;
+        if self.depth.is_empty() {
+            Either::Left(
+                self.color
+                    .par_chunks_mut(w)
+                    .map(|color| RowMut { color, aovs: None }),
+            )
+        } else {
+            Either::Right(
+                self.color
+                    .par_chunks_mut(w)
+                    .zip(self.depth.par_chunks_mut(w))
+                    .zip(self.normal.par_chunks_mut(w))
+                    .map(|((color, depth), normal)| RowMut {
+                        color,
+                        aovs: Some((depth, normal)),
+                    }),
+            )
+        }
     }
 }
 
@@ -109,6 +182,16 @@ mod tests {
         assert_eq!((fb.color.len(), fb.depth.len(), fb.normal.len()), (6, 6, 6));
         assert!(fb.color.iter().all(|c| *c == Vec3::ZERO));
         assert!(fb.is_consistent());
+    }
+
+    #[test]
+    fn color_only_has_no_aovs_and_is_consistent() {
+        let mut fb = Framebuffer::color_only(3, 2).unwrap();
+        assert_eq!((fb.color.len(), fb.depth.len(), fb.normal.len()), (6, 0, 0));
+        assert!(fb.is_consistent() && !fb.has_aovs());
+        // Half an AOV pair is not.
+        fb.depth.resize(6, 0.0);
+        assert!(!fb.is_consistent());
     }
 
     #[test]

@@ -204,6 +204,12 @@ pub fn write_aov(path: &Path, fb: &Framebuffer, aov: Aov) -> Result<(), OutputEr
         });
     }
     check_framebuffer(path, fb)?;
+    if !fb.has_aovs() {
+        return Err(OutputError::NoAovs {
+            path: path.to_path_buf(),
+            aov: aov.name(),
+        });
+    }
     let (w, h) = (fb.width, fb.height);
     match (format, aov) {
         (ImageFormat::Pfm, Aov::Depth) => write_atomic(path, |out| {

@@ -78,9 +78,10 @@ pub fn render<F: Fn(u64, u64) + Sync>(
     Ok((fb, stats))
 }
 
-/// [`render`] into an existing framebuffer, which sets the image size: every pixel of all
-/// three buffers is overwritten (on error or cancellation some pixels may hold the previous
-/// frame).
+/// [`render`] into an existing framebuffer, which sets the image size: every pixel of every
+/// buffer it keeps (colour, and depth and normal unless it is [`Framebuffer::color_only`]) is
+/// overwritten (on error or cancellation some pixels may hold the previous frame). A
+/// colour-only framebuffer gets the same colours, bit for bit, without the AOV stores.
 ///
 /// Rendering frame after frame into one framebuffer saves allocating it and the kernel
 /// faulting its fresh pages in each time: at 512 x 512 those page faults alone measured
@@ -153,12 +154,7 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
     let width = fb.width as usize;
     let total = u64::from(fb.height);
     let done = AtomicU64::new(0);
-    let rows = fb
-        .color
-        .par_chunks_mut(width)
-        .zip(fb.depth.par_chunks_mut(width))
-        .zip(fb.normal.par_chunks_mut(width))
-        .enumerate();
+    let rows = fb.par_rows_mut().enumerate();
     // Each worker keeps one buffer of a row's eye rays, made before any is traced: traced as
     // they are made, the row cost 1.2-1.3x its bare traversal (the camera's arithmetic
     // waits behind each traversal); made ahead, it costs nothing measurable.
@@ -176,10 +172,18 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
                 Vec::with_capacity(offsets.len()),
             )
         },
-        |(rays, sample_rows): &mut (Vec<Ray>, Vec<DVec3>), (y, ((color, depth), normal))| {
+        |(rays, sample_rows): &mut (Vec<Ray>, Vec<DVec3>), (y, row)| {
             if cancel.load(Ordering::Relaxed) {
                 return Err(RenderError::Cancelled);
             }
+            // Without AOVs the depth and normal stores are skipped by a branch that is the
+            // same for the whole row, in the one loop that also stores them: a second loop
+            // without those stores measured slower, by its own code (see the README).
+            let color = row.color;
+            let (depth, normal, keep): (&mut [f32], &mut [Vec3], bool) = match row.aovs {
+                Some((depth, normal)) => (depth, normal, true),
+                None => (&mut [], &mut [], false),
+            };
             let mut stats = RayStats::default();
             let yf = y as f32;
             rays.clear();
@@ -201,7 +205,10 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
             if spp == 1 {
                 tracer.trace_primaries(rays, &mut stats, |x, s| {
                     // `ZERO +`: the one-sample mean, summed from zero as below.
-                    (color[x], depth[x], normal[x]) = (Vec3::ZERO + s.color, s.depth, s.normal);
+                    color[x] = Vec3::ZERO + s.color;
+                    if keep {
+                        (depth[x], normal[x]) = (s.depth, s.normal);
+                    }
                 });
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 return Ok(stats);
@@ -211,8 +218,9 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
             tracer.trace_primaries(rays, &mut stats, |_, s| {
                 if k == 0 {
                     color[x] = Vec3::ZERO;
-                    depth[x] = s.depth;
-                    normal[x] = s.normal;
+                    if keep {
+                        (depth[x], normal[x]) = (s.depth, s.normal);
+                    }
                 }
                 // Summed in sample order from zero, then divided once: the mean.
                 color[x] += s.color;
@@ -276,21 +284,15 @@ fn render_corners<F: Fn(u64, u64) + Sync>(
             a.add(&b);
             Ok(a)
         })?;
-    fb.color
-        .par_chunks_mut(w)
-        .zip(fb.depth.par_chunks_mut(w))
-        .zip(fb.normal.par_chunks_mut(w))
-        .enumerate()
-        .for_each(|(y, ((color, depth), normal))| {
-            let top = &corners[y * cw..(y + 1) * cw];
-            let bottom = &corners[(y + 1) * cw..(y + 2) * cw];
-            for x in 0..w {
-                let sum = top[x].color + top[x + 1].color + bottom[x].color + bottom[x + 1].color;
-                color[x] = sum * 0.25;
-                depth[x] = top[x].depth;
-                normal[x] = top[x].normal;
-            }
-        });
+    fb.par_rows_mut().enumerate().for_each(|(y, mut row)| {
+        let top = &corners[y * cw..(y + 1) * cw];
+        let bottom = &corners[(y + 1) * cw..(y + 2) * cw];
+        for x in 0..w {
+            let sum = top[x].color + top[x + 1].color + bottom[x].color + bottom[x + 1].color;
+            row.color[x] = sum * 0.25;
+            row.set_aovs(x, top[x].depth, top[x].normal);
+        }
+    });
     Ok(stats)
 }
 

@@ -247,6 +247,26 @@ fn aov_to_8bit_is_an_error_and_keeps_existing_file() {
 }
 
 #[test]
+fn aov_of_a_color_only_framebuffer_is_an_error_and_keeps_existing_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut fb = Framebuffer::color_only(3, 2).unwrap();
+    fb.color = sample_fb().color;
+    for (name, aov) in [("keep.pfm", Aov::Depth), ("keep.exr", Aov::Normal)] {
+        let (p, old) = existing(dir.path(), name);
+        let err = write_aov(&p, &fb, aov).unwrap_err();
+        assert!(matches!(err, OutputError::NoAovs { .. }), "{err:?}");
+        let msg = err.to_string();
+        assert!(msg.contains(name) && msg.contains(aov.name()), "{msg}");
+        assert_eq!(fs::read(&p).unwrap(), old);
+    }
+    // The colour itself is written as from a full framebuffer.
+    let (a, b) = (dir.path().join("a.pfm"), dir.path().join("b.pfm"));
+    write_color(&a, &fb, Encoding::Linear).unwrap();
+    write_color(&b, &sample_fb(), Encoding::Linear).unwrap();
+    assert_eq!(fs::read(&a).unwrap(), fs::read(&b).unwrap());
+}
+
+#[test]
 fn unknown_extension_names_it_and_the_list() {
     let dir = tempfile::tempdir().unwrap();
     let (p, old) = existing(dir.path(), "keep.tiff");

@@ -323,6 +323,44 @@ fn render_into_rejects_an_inconsistent_framebuffer() {
     );
 }
 
+/// A colour-only framebuffer gets the same colours, bit for bit, as a full one, in every
+/// sampling mode (one and several samples, the SPD's corners, adaptive), and keeps no AOVs.
+#[test]
+fn color_only_framebuffer_gets_the_same_colours() {
+    let s = scene(23, 17);
+    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let camera = CameraRays::new(&s.camera, 23, 17);
+    let modes = [
+        RenderOptions::default(),
+        RenderOptions {
+            samples: 4,
+            ..RenderOptions::default()
+        },
+        RenderOptions {
+            corners: true,
+            ..RenderOptions::default()
+        },
+        RenderOptions {
+            adaptive: Some(0.05),
+            ..RenderOptions::default()
+        },
+    ];
+    for (m, options) in modes.iter().enumerate() {
+        let cancel = AtomicBool::new(false);
+        let mut full = Framebuffer::new(23, 17).unwrap();
+        let mut bare = Framebuffer::color_only(23, 17).unwrap();
+        let a = render_into(&tracer, &camera, &mut full, options, &cancel, |_, _| {}).unwrap();
+        let b = render_into(&tracer, &camera, &mut bare, options, &cancel, |_, _| {}).unwrap();
+        assert_eq!(a, b, "mode {m}");
+        assert_eq!(bits(&full).0, bits(&bare).0, "mode {m}");
+        assert!(!bare.has_aovs() && bare.depth.is_empty() && bare.normal.is_empty());
+        assert!(
+            full.has_aovs() && full.depth.iter().any(|&d| d > 0.0),
+            "mode {m}"
+        );
+    }
+}
+
 /// The render traces a row's eye rays in batches (`Tracer::trace_primaries`: a batch traced,
 /// prefetching, then shaded); every pixel and every count must still be what
 /// `trace_primary` gives that ray on its own. A mesh is in view so that the prefetched path
