@@ -34,6 +34,10 @@ pub struct BvhStats {
     pub bytes: usize,
     /// The node layout the traversal uses (never [`Layout::Auto`]).
     pub layout: Layout,
+    /// 8-wide layout: the most entries its traversal stack can ever hold for this tree, the
+    /// largest sum of `children - 1` over a path from the root (the layout is used only
+    /// where that fits the stack's 224). 0 for the 4-wide layout.
+    pub stack_need: usize,
 }
 
 /// The primitive arrays of an [`Accel`], each in leaf order.
@@ -245,6 +249,7 @@ impl Accel {
             primitives: self.primitive_count(),
             sah_cost: self.bvh.sah_cost,
             layout: self.layout,
+            stack_need: self.bvh.stack_need8,
             bytes: self.bvh.wide.len() * size_of::<crate::bvh::Node4>()
                 + self.bvh.wide8.len() * size_of::<crate::bvh8::Node8>()
                 + self.triangles.len() * size_of::<Triangle4>()
@@ -382,6 +387,52 @@ mod tests {
         check_against_linear(&a, 7);
     }
 
+    /// The largest sum of `children - 1` over root-to-node paths, walked top-down (the
+    /// reference for [`crate::bvh8::stack_need`]'s bottom-up pass).
+    fn worst_path(wide: &[crate::bvh8::Node8], i: usize) -> usize {
+        let n = &wide[i];
+        let slots: Vec<usize> = (0..8)
+            .filter(|&s| n.planes[0][s] <= n.planes[3][s])
+            .collect();
+        let below = slots
+            .iter()
+            .filter(|&&s| n.meta[s] == 0)
+            .map(|&s| worst_path(wide, n.index[s] as usize))
+            .max()
+            .unwrap_or(0);
+        slots.len() - 1 + below
+    }
+
+    #[test]
+    fn stack_need_is_the_worst_path_and_a_tree_over_it_is_traversed_four_wide() {
+        if Layout::Wide8.resolve() != Layout::Wide8 {
+            return; // no AVX2: the 8-wide layout is never built
+        }
+        for seed in [1, 2, 3] {
+            let a = soup_builder(seed, 3000).build(&BuildOptions::default());
+            let need = crate::bvh8::stack_need(&a.bvh.wide8);
+            assert_eq!(need, worst_path(&a.bvh.wide8, 0));
+            assert_eq!(a.stats().stack_need, need);
+            // A root with eight children alone needs seven entries.
+            assert!(
+                (7..=crate::bvh8::STACK8_SIZE).contains(&need),
+                "need {need}"
+            );
+            assert_eq!(a.stats().layout, Layout::Wide8);
+            // The same tree against a stack one entry short: the 4-wide layout, same hits.
+            let short = soup_builder(seed, 3000)
+                .stack8_capacity(need - 1)
+                .build(&BuildOptions::default());
+            assert_eq!(short.stats().layout, Layout::Wide4);
+            assert!(short.bvh.wide8.is_empty() && !short.bvh.wide.is_empty());
+            check_against_linear(&short, seed);
+            let exact = soup_builder(seed, 3000)
+                .stack8_capacity(need)
+                .build(&BuildOptions::default());
+            assert_eq!(exact.stats().layout, Layout::Wide8);
+        }
+    }
+
     #[test]
     fn degenerate_distributions_stay_within_the_stack() {
         // Exponentially spaced triangles: a classic recipe for deep agglomerative trees.
@@ -406,11 +457,18 @@ mod tests {
                 ..Default::default()
             });
             eprintln!(
-                "{preset:?}: depth {} fallback {}",
+                "{preset:?}: depth {} fallback {} layout {:?} stack need {}",
                 a.depth(),
-                a.used_fallback()
+                a.used_fallback(),
+                a.stats().layout,
+                crate::bvh8::stack_need(&a.bvh.wide8)
             );
             assert!(a.depth() <= crate::bvh::MAX_DEPTH);
+            // 8-wide only where its stack holds the worst path.
+            if !a.bvh.wide8.is_empty() {
+                let need = crate::bvh8::stack_need(&a.bvh.wide8);
+                assert!(need <= crate::bvh8::STACK8_SIZE, "need {need}");
+            }
             let ray = Ray::new(Vec3::new(-1.0, 0.25, 0.25), Vec3::X, 0.0, f32::INFINITY);
             assert_eq!(a.closest_hit(&ray).map(|h| h.t), linear_closest(&a, &ray));
             assert_eq!(a.closest_hit(&ray).unwrap().t, 2.0);

@@ -183,6 +183,9 @@ pub struct AccelBuilder {
     cone_geom: Vec<GeomId>,
     geom_count: u32,
     force_fallback: bool,
+    /// Entries of the 8-wide traversal stack the tree must fit, where a test hook lowers
+    /// it below [`crate::bvh8::STACK8_SIZE`].
+    stack8_capacity: Option<usize>,
 }
 
 /// Primitive counts must fit the 30-bit leaf counts and 32-bit indices of the BVH.
@@ -319,6 +322,13 @@ impl AccelBuilder {
         self
     }
 
+    /// Test hook: the 8-wide traversal stack the tree must fit, in entries.
+    #[cfg(test)]
+    pub(crate) fn stack8_capacity(mut self, entries: usize) -> Self {
+        self.stack8_capacity = Some(entries.min(crate::bvh8::STACK8_SIZE));
+        self
+    }
+
     /// Builds the BVH. Zero primitives are fine: every ray misses.
     pub fn build(self, options: &BuildOptions) -> Accel {
         let layout = options.layout.resolve();
@@ -332,8 +342,18 @@ impl AccelBuilder {
             [owner.len(), self.spheres.len()],
             options.preset.params(),
             self.force_fallback,
-            layout == Layout::Wide8,
+            (layout == Layout::Wide8)
+                .then(|| self.stack8_capacity.unwrap_or(crate::bvh8::STACK8_SIZE)),
         );
+        // A tree whose 8-wide traversal could overflow its stack was collapsed 4-wide.
+        let layout = if layout == Layout::Wide8
+            && built.bvh.wide8.is_empty()
+            && !built.bvh.wide.is_empty()
+        {
+            Layout::Wide4
+        } else {
+            layout
+        };
         fn pick<T: Copy>(order: &[u32], items: &[T]) -> Vec<T> {
             order.iter().map(|&i| items[i as usize]).collect()
         }

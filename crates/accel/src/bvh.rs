@@ -114,6 +114,8 @@ pub(crate) struct Bvh {
     pub wide: Vec<Node4>,
     /// The 8-wide nodes (empty unless that layout was chosen, which needs AVX2).
     pub wide8: Vec<Node8>,
+    /// [`bvh8::stack_need`] of `wide8` (0 when it is empty).
+    pub stack_need8: usize,
     /// Nodes of the binary tree (inner and leaves) the SAH cost is measured on.
     pub binary_nodes: usize,
     /// Depth of the binary tree (root = 1); the wide tree is never deeper.
@@ -132,7 +134,9 @@ pub(crate) struct Built {
 }
 
 /// Builds over `aabbs`: the first `counts[TRIANGLE]` entries are triangles, then
-/// `counts[SPHERE]` spheres, then the cones.
+/// `counts[SPHERE]` spheres, then the cones. `stack8`: the 8-wide layout, for a traversal
+/// stack of that many entries (a tree that could need more gets the 4-wide layout); `None`
+/// for the 4-wide layout.
 ///
 /// Peak memory: obvhs's tree and the primitive boxes are dropped as soon as the binary nodes
 /// are made, before the collapse allocates its tables.
@@ -141,7 +145,7 @@ pub(crate) fn build(
     counts: [usize; 2],
     params: BvhBuildParams,
     force_fallback: bool,
-    wide8: bool,
+    stack8: Option<usize>,
 ) -> Built {
     if aabbs.is_empty() {
         return Built {
@@ -155,14 +159,14 @@ pub(crate) fn build(
         drop(bvh2);
         if binary.depth <= MAX_DEPTH {
             drop(aabbs);
-            return finish(binary, wide8, false);
+            return finish(binary, stack8, false);
         }
     }
     let bvh2 = median_split_bvh2(&aabbs);
     let binary = convert(&bvh2, &aabbs, counts);
     drop((bvh2, aabbs));
     assert!(binary.depth <= MAX_DEPTH, "median split BVH too deep");
-    finish(binary, wide8, true)
+    finish(binary, stack8, true)
 }
 
 /// The binary tree in our node layout, before the collapse.
@@ -172,29 +176,39 @@ struct Binary {
     depth: usize,
 }
 
-/// Measures the binary tree and collapses it into the chosen wide layout.
-fn finish(binary: Binary, wide8: bool, used_fallback: bool) -> Built {
+/// Measures the binary tree and collapses it into the chosen wide layout (`stack8` as in
+/// [`build`]).
+fn finish(binary: Binary, stack8: Option<usize>, used_fallback: bool) -> Built {
     let Binary {
         nodes,
         order,
         depth,
     } = binary;
     let sah_cost = sah_cost(&nodes);
+    let wide8 = stack8
+        .map(|capacity| {
+            let wide8 = bvh8::collapse(&nodes);
+            let need = bvh8::stack_need(&wide8);
+            (wide8, need, capacity)
+        })
+        .filter(|&(_, need, capacity)| need <= capacity);
+    let stack_need8 = wide8.as_ref().map_or(0, |&(_, need, _)| need);
+    let wide8 = wide8.map(|(wide8, _, _)| wide8);
+    // Copied onto huge pages: the collapse grows its array as it goes, the copy costs a few
+    // milliseconds against the build's seconds.
+    let (wide, wide8) = match wide8 {
+        Some(wide8) => (Vec::new(), crate::huge::collect(wide8.into_iter())),
+        None => (
+            crate::huge::collect(collapse_wide(&nodes).into_iter()),
+            Vec::new(),
+        ),
+    };
     Built {
         bvh: Bvh {
             root: nodes.first().copied(),
-            // Copied onto huge pages: the collapse grows its array as it goes, the copy
-            // costs a few milliseconds against the build's seconds.
-            wide: if wide8 {
-                Vec::new()
-            } else {
-                crate::huge::collect(collapse_wide(&nodes).into_iter())
-            },
-            wide8: if wide8 {
-                crate::huge::collect(bvh8::collapse(&nodes).into_iter())
-            } else {
-                Vec::new()
-            },
+            wide,
+            wide8,
+            stack_need8,
             binary_nodes: nodes.len(),
             depth,
             sah_cost,

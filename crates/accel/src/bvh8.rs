@@ -18,7 +18,7 @@
 //! `W`, the last product) against three for the entry distance, so `W = 1 + 2 gamma(4)`
 //! (`>= (1 + eps)^3 / (1 - eps)^4`) keeps every box whose exact interval is non-empty.
 
-use crate::bvh::{pop_in_reach, LeafRef, Node, MAX_DEPTH};
+use crate::bvh::{pop_in_reach, LeafRef, Node};
 use crate::collapse::WideNode;
 use crate::ray::PreparedRay;
 
@@ -102,9 +102,41 @@ fn octant_slots(nodes: &[Node], kids: &[usize]) -> [usize; 8] {
     slot_of
 }
 
-/// Entries of the 8-wide traversal stack: at most seven siblings are pushed per level of a
-/// tree no deeper than [`MAX_DEPTH`].
-const STACK8_SIZE: usize = 7 * MAX_DEPTH;
+/// Entries of the 8-wide traversal stack. A node pushes at most its children but one, so a
+/// traversal holds at most the largest sum of `children - 1` over a root-to-node path
+/// ([`stack_need`]); a tree needing more is traversed 4-wide (`bvh::finish`). 224 entries
+/// (seven a level for 32 levels; the median-split fallback's trees need at most 7 x 30) keep
+/// the traversal's whole frame under a 4 KiB page: with the earlier 448 (seven a level for
+/// every level the binary tree may have) the frame was 6 KiB, every call began with a stack
+/// probe, and the bench's colour-only render ran its traversal 25% slower than the same
+/// code run bare (render over bare 1.53 against 1.22 for the same source with the smaller
+/// frame, teapot, 2-core Xeon VM, 2026-12-16).
+pub(crate) const STACK8_SIZE: usize = 224;
+
+/// The most entries a traversal of `wide` can hold on its stack: the largest sum, over a
+/// path from the root, of each node's non-empty children minus one (the child it goes on
+/// with is not pushed). Children always follow their parent in `wide`, so one backward
+/// pass gives every node's worst path below it.
+pub(crate) fn stack_need(wide: &[Node8]) -> usize {
+    use std::cmp::Ordering::Greater;
+    let mut need = vec![0usize; wide.len()];
+    for i in (0..wide.len()).rev() {
+        let n = &wide[i];
+        // An empty slot has the empty box (`min = +inf > max = -inf`); a NaN box counts.
+        let empty = |s: usize| n.planes[0][s].partial_cmp(&n.planes[3][s]) == Some(Greater);
+        let present = (0..8).filter(|&s| !empty(s));
+        let (mut children, mut below) = (0usize, 0usize);
+        for s in present {
+            children += 1;
+            let c = n.index[s] as usize;
+            if n.meta[s] == 0 && c > i && c < wide.len() {
+                below = below.max(need[c]);
+            }
+        }
+        need[i] = children.saturating_sub(1) + below;
+    }
+    need.first().copied().unwrap_or(0)
+}
 
 /// Stack traversal over the 8-wide nodes (the root node `wide[0]`; the binary root's box
 /// has already been tested by the caller). `SORT`: visit hit children nearest first by

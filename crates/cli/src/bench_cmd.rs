@@ -135,6 +135,8 @@ struct Report {
     build_mprims_per_s: f64,
     sah_cost: f32,
     nodes: usize,
+    /// Most entries the 8-wide traversal's stack can hold for this tree (0 when 4-wide).
+    stack_need: usize,
     /// Bytes of the finished structure (nodes and primitive packets) per primitive.
     bytes_per_triangle: f64,
     /// The process's peak resident memory (Linux `VmHWM`) once loaded and built: the scene,
@@ -319,6 +321,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
         build_s,
         sah_cost: stats.sah_cost,
         nodes: stats.nodes,
+        stack_need: stats.stack_need,
         load_s,
         build_mprims_per_s: mrays(stats.primitives, build_s),
         peak_rss_bytes: peak_rss,
@@ -674,7 +677,7 @@ fn print_text(r: &Report) {
         r.peak_bytes_per_triangle
     );
     println!(
-        "build ({}, {}-wide): {:.3} ms median of {} ({:.2} Mprims/s), SAH cost {:.2}, {} nodes, {:.1} bytes/primitive, {} primitives ({} triangles)",
+        "build ({}, {}-wide): {:.3} ms median of {} ({:.2} Mprims/s), SAH cost {:.2}, {} nodes, stack need {}, {:.1} bytes/primitive, {} primitives ({} triangles)",
         r.preset,
         r.layout,
         r.build_s * 1e3,
@@ -682,6 +685,7 @@ fn print_text(r: &Report) {
         r.build_mprims_per_s,
         r.sah_cost,
         r.nodes,
+        r.stack_need,
         r.bytes_per_triangle,
         r.primitives,
         r.triangles
