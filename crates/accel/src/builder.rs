@@ -111,7 +111,9 @@ pub enum Layout {
     /// Four children per node, tested with one SSE slab test, nearest first.
     Wide4,
     /// Eight children per node in octant order, tested with one AVX2 slab test; falls back
-    /// to [`Layout::Wide4`] on CPUs without AVX2.
+    /// to [`Layout::Wide4`] on CPUs without AVX2, and for a tree whose traversal could need
+    /// more than the 8-wide stack's 224 entries (none of the scenes we measure comes near:
+    /// see [`crate::BvhStats::stack_need`]). [`crate::BvhStats::layout`] says which was built.
     Wide8,
 }
 
@@ -128,8 +130,9 @@ impl Layout {
         }
     }
 
-    /// The layout actually built on this CPU: never [`Layout::Auto`], and
-    /// [`Layout::Wide4`] where AVX2 is missing.
+    /// The layout this CPU builds: never [`Layout::Auto`], and [`Layout::Wide4`] where AVX2
+    /// is missing. (A tree too deep for the 8-wide stack is still built 4-wide; see
+    /// [`Layout::Wide8`].)
     pub fn resolve(self) -> Layout {
         match self {
             Layout::Wide4 => Layout::Wide4,
