@@ -348,14 +348,12 @@ impl AccelBuilder {
             (layout == Layout::Wide8)
                 .then(|| self.stack8_capacity.unwrap_or(crate::bvh8::STACK8_SIZE)),
         );
-        // A tree whose 8-wide traversal could overflow its stack was collapsed 4-wide.
-        let layout = if layout == Layout::Wide8
-            && built.bvh.wide8.is_empty()
-            && !built.bvh.wide.is_empty()
-        {
-            Layout::Wide4
-        } else {
+        // The layout built: a tree whose 8-wide traversal could overflow its stack was
+        // collapsed 4-wide (a single-leaf tree has neither and keeps the one asked for).
+        let layout = if built.bvh.wide.is_empty() {
             layout
+        } else {
+            Layout::Wide4
         };
         fn pick<T: Copy>(order: &[u32], items: &[T]) -> Vec<T> {
             order.iter().map(|&i| items[i as usize]).collect()

@@ -185,22 +185,19 @@ fn finish(binary: Binary, stack8: Option<usize>, used_fallback: bool) -> Built {
         depth,
     } = binary;
     let sah_cost = sah_cost(&nodes);
-    let wide8 = stack8
-        .map(|capacity| {
-            let wide8 = bvh8::collapse(&nodes);
-            let need = bvh8::stack_need(&wide8);
-            (wide8, need, capacity)
-        })
-        .filter(|&(_, need, capacity)| need <= capacity);
-    let stack_need8 = wide8.as_ref().map_or(0, |&(_, need, _)| need);
-    let wide8 = wide8.map(|(wide8, _, _)| wide8);
+    let wide8 = stack8.and_then(|capacity| {
+        let wide8 = bvh8::collapse(&nodes);
+        let need = bvh8::stack_need(&wide8);
+        (need <= capacity).then_some((wide8, need))
+    });
     // Copied onto huge pages: the collapse grows its array as it goes, the copy costs a few
     // milliseconds against the build's seconds.
-    let (wide, wide8) = match wide8 {
-        Some(wide8) => (Vec::new(), crate::huge::collect(wide8.into_iter())),
+    let (wide, wide8, stack_need8) = match wide8 {
+        Some((wide8, need)) => (Vec::new(), crate::huge::collect(wide8.into_iter()), need),
         None => (
             crate::huge::collect(collapse_wide(&nodes).into_iter()),
             Vec::new(),
+            0,
         ),
     };
     Built {
