@@ -252,15 +252,9 @@ fn zero_samples_and_zero_size_are_errors() {
     assert!(matches!(r, Err(RenderError::EmptyImage { .. })), "{r:?}");
 }
 
-/// Every sampling mode overwrites every pixel of all three buffers: rendering into a
-/// framebuffer full of a previous frame's garbage gives the fresh render's image exactly.
-#[test]
-fn render_into_overwrites_a_used_framebuffer() {
-    let s = scene(13, 9);
-    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
-    let camera = CameraRays::new(&s.camera, 13, 9);
-    let cancel = AtomicBool::new(false);
-    let modes = [
+/// One of each sampling mode: one sample, several, the SPD's corners, adaptive.
+fn sampling_modes() -> [RenderOptions; 4] {
+    [
         RenderOptions::default(),
         RenderOptions {
             samples: 4,
@@ -274,8 +268,18 @@ fn render_into_overwrites_a_used_framebuffer() {
             adaptive: Some(0.05),
             ..Default::default()
         },
-    ];
-    for options in modes {
+    ]
+}
+
+/// Every sampling mode overwrites every pixel of all three buffers: rendering into a
+/// framebuffer full of a previous frame's garbage gives the fresh render's image exactly.
+#[test]
+fn render_into_overwrites_a_used_framebuffer() {
+    let s = scene(13, 9);
+    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let camera = CameraRays::new(&s.camera, 13, 9);
+    let cancel = AtomicBool::new(false);
+    for options in sampling_modes() {
         let (fresh, fresh_stats) =
             render(&tracer, &camera, 13, 9, &options, &cancel, |_, _| {}).unwrap();
         let mut used = Framebuffer::new(13, 9).unwrap();
@@ -330,22 +334,7 @@ fn color_only_framebuffer_gets_the_same_colours() {
     let s = scene(23, 17);
     let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
     let camera = CameraRays::new(&s.camera, 23, 17);
-    let modes = [
-        RenderOptions::default(),
-        RenderOptions {
-            samples: 4,
-            ..RenderOptions::default()
-        },
-        RenderOptions {
-            corners: true,
-            ..RenderOptions::default()
-        },
-        RenderOptions {
-            adaptive: Some(0.05),
-            ..RenderOptions::default()
-        },
-    ];
-    for (m, options) in modes.iter().enumerate() {
+    for (m, options) in sampling_modes().iter().enumerate() {
         let cancel = AtomicBool::new(false);
         let mut full = Framebuffer::new(23, 17).unwrap();
         let mut bare = Framebuffer::color_only(23, 17).unwrap();
