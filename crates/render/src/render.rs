@@ -178,7 +178,9 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
             }
             // Without AOVs the depth and normal stores are skipped by a branch that is the
             // same for the whole row, in the one loop that also stores them: a second loop
-            // without those stores measured slower, by its own code (see the README).
+            // without those stores measured slower, by its own code (see the README), and
+            // `RowMut::set_aovs` per sample, as the other modes store them, 0.02 slower
+            // (bunny, render over bare 1.158 -> 1.178, medians of 7 side by side).
             let color = row.color;
             let (depth, normal, keep): (&mut [f32], &mut [Vec3], bool) = match row.aovs {
                 Some((depth, normal)) => (depth, normal, true),
