@@ -299,6 +299,7 @@ fn random_case(
             ..Lighting::default()
         },
         lights,
+        headlight: false,
         materials,
         objects: meshes
             .into_iter()
@@ -845,6 +846,7 @@ fn mesa_shininess_zero_quirk() {
                 ..Lighting::default()
             },
             lights: vec![light],
+            headlight: false,
             materials: vec![Material {
                 ambient: Vec3::ZERO,
                 diffuse: Vec3::ZERO,

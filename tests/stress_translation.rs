@@ -184,6 +184,69 @@ fn the_cli_recentres_a_scene_a_million_units_away() {
     assert_eq!(differ, 0);
 }
 
+/// The 8-bit pixels of a PNG.
+fn png(path: &std::path::Path) -> Vec<[u8; 3]> {
+    let image = image::open(path).unwrap().to_rgb8();
+    image.pixels().map(|p| p.0).collect()
+}
+
+/// `whitted compare` renders the scene recentred on the eye, as `whitted render` does: the
+/// shadow scene moved a million units (every coordinate f32-exact) compares like the original.
+#[test]
+fn compare_recentres_a_scene_a_million_units_away() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let shadow = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/shadow.toml"),
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("plane.obj"),
+        std::fs::read(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/meshes/plane.obj"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let near = shadow.replace("meshes/plane.obj", "plane.obj");
+    let far = near
+        .replace("eye = [0, 3, 6]", "eye = [1000000, 3, 6]")
+        .replace("look_at = [0, 0.5, 0]", "look_at = [1000000, 0.5, 0]")
+        .replace(
+            "position = [1.5, 5, 1, 1]",
+            "position = [1000001.5, 5, 1, 1]",
+        )
+        .replace("scale = 12", "scale = 12\ntranslate = [1000000, 0, 0]")
+        .replace("center = [0, 1.2, 0]", "center = [1000000, 1.2, 0]");
+    assert_eq!(far.matches("1000000").count(), 4, "{far}");
+    std::fs::write(d.join("near.toml"), near).unwrap();
+    std::fs::write(d.join("far.toml"), far).unwrap();
+    for name in ["near", "far"] {
+        let out = whitted(
+            d,
+            &[
+                "compare",
+                &format!("{name}.toml"),
+                "-q",
+                "--size",
+                "120x90",
+                "-o",
+                &format!("{name}.png"),
+            ],
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+    }
+    let (near, far) = (png(&d.join("near.png")), png(&d.join("far.png")));
+    let same = near.iter().zip(&far).filter(|(a, b)| a == b).count();
+    assert_eq!(
+        same,
+        near.len(),
+        "{} of {} pixels differ",
+        near.len() - same,
+        near.len()
+    );
+}
+
 #[path = "common/cli.rs"]
 mod cli;
 use cli::{stderr, whitted};

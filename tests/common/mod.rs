@@ -270,6 +270,7 @@ pub fn empty_scene(
             ..Lighting::default()
         },
         lights: Vec::new(),
+        headlight: false,
         materials: Vec::new(),
         objects: Vec::new(),
     }

@@ -1,7 +1,9 @@
 //! Command-line syntax (clap derive).
 
 use clap::{Args, Parser, Subcommand};
+use glam::Vec3;
 use std::path::PathBuf;
+use whitted_scene::{Overrides, ShadingMode, Spd};
 
 /// whitted: a Whitted-style CPU ray tracer with OpenGL-exact fixed-function shading.
 #[derive(Debug, Parser)]
@@ -34,21 +36,12 @@ pub struct RenderArgs {
     /// Image size, WIDTHxHEIGHT.
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
-    /// Camera position.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub eye: Option<[f32; 3]>,
-    /// The point the camera looks at.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub look_at: Option<[f32; 3]>,
-    /// The camera's up vector.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub up: Option<[f32; 3]>,
-    /// Vertical field of view in degrees.
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
-    pub fov: Option<f32>,
+    /// Camera position and view.
+    #[command(flatten)]
+    pub camera: CameraArgs,
     /// Shading mode: flat (facet normal), flat_provoking (GL_FLAT), gouraud or phong.
-    #[arg(long, value_name = "MODE", value_parser = ["flat", "flat_provoking", "gouraud", "phong"])]
-    pub shading: Option<String>,
+    #[arg(long, value_name = "MODE", value_parser = parse_shading)]
+    pub shading: Option<ShadingMode>,
     /// Samples per pixel.
     #[arg(long, value_name = "N")]
     pub spp: Option<u32>,
@@ -83,6 +76,62 @@ pub struct RenderArgs {
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
+}
+
+/// The camera flags every subcommand that renders a scene takes.
+#[derive(Clone, Copy, Debug, Default, Args)]
+pub struct CameraArgs {
+    /// Camera position.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub eye: Option<[f32; 3]>,
+    /// The point the camera looks at.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub look_at: Option<[f32; 3]>,
+    /// The camera's up vector.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub up: Option<[f32; 3]>,
+    /// Vertical field of view in degrees.
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub fov: Option<f32>,
+}
+
+impl CameraArgs {
+    /// These flags as scene overrides (everything else left as the scene has it).
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            eye: self.eye.map(Vec3::from),
+            look_at: self.look_at.map(Vec3::from),
+            up: self.up.map(Vec3::from),
+            fov_y: self.fov,
+            ..Overrides::default()
+        }
+    }
+}
+
+impl RenderArgs {
+    /// Every scene flag of `whitted render` as overrides for the front door.
+    pub fn overrides(&self) -> Overrides {
+        let from_nff = self
+            .scene
+            .as_ref()
+            .and_then(|p| p.extension())
+            .is_some_and(|e| e.eq_ignore_ascii_case("nff"));
+        Overrides {
+            size: self.size,
+            shading: self.shading,
+            samples: self.spp,
+            max_depth: self.max_depth,
+            shadows: self.no_shadows.then_some(false),
+            two_sided: self.two_sided.then_some(true),
+            spd: self.spd.then_some(Spd { from_nff }),
+            ..self.camera.overrides()
+        }
+    }
+}
+
+/// A shading mode by name (the model's own [`ShadingMode::NAMES`]).
+pub(crate) fn parse_shading(text: &str) -> Result<ShadingMode, String> {
+    text.parse()
 }
 
 /// `WIDTHxHEIGHT`, each side at least 1 and within the scene loader's limits (65535 per side,

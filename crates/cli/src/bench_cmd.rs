@@ -15,7 +15,7 @@
 //!
 //! Every timed pass runs `--repeat` times; the median is reported.
 
-use crate::args::{parse_size, parse_vec3};
+use crate::args::{parse_size, parse_vec3, CameraArgs};
 use crate::failure::{bad_input, Classify, Failure};
 use clap::{Args, Subcommand};
 use glam::Vec3;
@@ -24,9 +24,10 @@ use serde::Serialize;
 use std::path::PathBuf;
 use std::str::FromStr;
 use std::time::Instant;
-use whitted_accel::{Accel, AccelBuilder, BuildOptions, BuildPreset, Layout, Ray};
-use whitted_render::camera::CameraRays;
-use whitted_scene::{Scene, Shape};
+use whitted_accel::{Accel, BuildOptions, BuildPreset, Layout, Ray};
+use whitted_render::{camera::CameraRays, prepare};
+use whitted_scene::{Overrides, Scene, Shape};
+use whitted_shade::accel_builder;
 
 #[cfg(feature = "embree")]
 mod embree;
@@ -57,18 +58,9 @@ pub struct TraversalArgs {
     /// Image size, WIDTHxHEIGHT (one primary ray per pixel centre).
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
-    /// Camera position.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub eye: Option<[f32; 3]>,
-    /// The point the camera looks at.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub look_at: Option<[f32; 3]>,
-    /// The camera's up vector.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub up: Option<[f32; 3]>,
-    /// Vertical field of view in degrees.
-    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
-    pub fov: Option<f32>,
+    /// Camera position and view.
+    #[command(flatten)]
+    pub camera: CameraArgs,
     /// The point light shadow rays go to.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub light: [f32; 3],
@@ -234,10 +226,16 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
         return Err(bad_input("--threads must be at least 1"));
     }
     let load_start = Instant::now();
-    let mut scene = whitted_scene::load(&args.scene).bad_input()?;
+    let scene = whitted_scene::load(&args.scene).bad_input()?;
     let load_s = load_start.elapsed().as_secs_f64();
-    apply_camera(&mut scene, args)?;
-    let light = Vec3::from(args.light);
+    let overrides = Overrides {
+        size: args.size,
+        ..args.camera.overrides()
+    };
+    let prepared = prepare(scene, &overrides).bad_input()?;
+    let scene = prepared.scene();
+    // The light is given in the file's coordinates; the prepared scene is centred on the eye.
+    let light = prepared.from_world(Vec3::from(args.light));
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = args.threads {
         pool = pool.num_threads(n);
@@ -249,7 +247,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
     let mut build_times = Vec::with_capacity(args.repeat);
     let mut accel = None;
     for _ in 0..args.repeat {
-        let builder = accel_builder(&scene)?;
+        let builder = accel_builder(scene).bad_input()?;
         drop(accel.take());
         let start = Instant::now();
         let built = builder.build(&BuildOptions { preset, layout });
@@ -271,7 +269,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
 
     // Rays, all generated before any timing.
     let (width, height) = (scene.image.width, scene.image.height);
-    let primary = primary_rays(&scene, width, height);
+    let primary = primary_rays(scene, width, height);
     let mut hits = vec![f32::NAN; primary.len()];
     let (primary_s, primary_cpu_s) = timed_cpu(args.repeat, || {
         pool.install(|| closest_pass(&accel, &primary, &mut hits))
@@ -349,7 +347,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
     };
     if args.shade {
         report.shade = Some(shade_overhead(
-            &scene,
+            scene,
             BuildOptions { preset, layout },
             &pool,
             &accel,
@@ -373,7 +371,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
                 .map(|(r, c, o)| (*c, *o, r.hits, r.occluded)),
         };
         report.embree = Some(embree::compare(
-            &scene,
+            scene,
             &pool,
             args.repeat,
             &sets,
@@ -389,46 +387,6 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
         print_text(&report);
     }
     Ok(())
-}
-
-fn apply_camera(scene: &mut Scene, args: &TraversalArgs) -> Result<(), Failure> {
-    if let Some((w, h)) = args.size {
-        if w as u64 * h as u64 > 1 << 26 {
-            return Err(bad_input(format!("--size {w}x{h}: at most 2^26 pixels")));
-        }
-        scene.image.width = w;
-        scene.image.height = h;
-    }
-    let camera = &mut scene.camera;
-    if let Some(v) = args.eye {
-        camera.eye = Vec3::from(v);
-    }
-    if let Some(v) = args.look_at {
-        camera.look_at = Vec3::from(v);
-    }
-    if let Some(v) = args.up {
-        camera.up = Vec3::from(v);
-    }
-    if let Some(fov) = args.fov {
-        camera.fov_y = fov;
-    }
-    camera
-        .validate()
-        .map_err(|message| bad_input(format!("camera: {message}")))
-}
-
-/// The same geometry a [`whitted_shade::Tracer`] builds over, one `add_*` per object.
-fn accel_builder(scene: &Scene) -> Result<AccelBuilder, Failure> {
-    let mut builder = AccelBuilder::new();
-    for (index, object) in scene.objects.iter().enumerate() {
-        match &object.shape {
-            Shape::Mesh(mesh) => builder.add_triangles(&mesh.positions, &mesh.indices),
-            Shape::Sphere(s) => builder.add_sphere(s.center, s.radius.abs()),
-            Shape::Cone(c) => builder.add_cone(c.base, c.base_radius, c.apex, c.apex_radius),
-        }
-        .map_err(|e| bad_input(format!("object {index}: {e}")))?;
-    }
-    Ok(builder)
 }
 
 /// One ray through every pixel centre, row by row from the top.

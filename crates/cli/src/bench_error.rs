@@ -47,8 +47,8 @@ use whitted_accel::BuildOptions;
 use whitted_render::adaptive::render_adaptive;
 use whitted_render::compare::{ImageRef, Metrics};
 use whitted_render::output;
-use whitted_render::{camera::CameraRays, render, Framebuffer, RenderOptions};
-use whitted_scene::{Encoding, Scene};
+use whitted_render::{camera::CameraRays, prepare, render, Framebuffer, RenderOptions};
+use whitted_scene::{Encoding, Overrides, Scene};
 use whitted_shade::Tracer;
 
 /// `whitted bench error`.
@@ -169,15 +169,13 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
     if args.threads == Some(0) {
         return Err(bad_input("--threads must be at least 1"));
     }
-    let mut base = whitted_scene::load(&args.scene).bad_input()?;
-    if let Some((w, h)) = args.size {
-        if w as u64 * h as u64 > 1 << 26 {
-            return Err(bad_input(format!("--size {w}x{h}: image too large")));
-        }
-        base.image.width = w;
-        base.image.height = h;
-    }
-    base.recenter_on_eye();
+    let scene = whitted_scene::load(&args.scene).bad_input()?;
+    let overrides = Overrides {
+        size: args.size,
+        ..Overrides::default()
+    };
+    let prepared = prepare(scene, &overrides).bad_input()?;
+    let base = prepared.scene();
     std::fs::create_dir_all(&args.out)
         .map_err(|e| bad_input(format!("{}: cannot create: {e}", args.out.display())))?;
     let pool = {
@@ -190,7 +188,7 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
     let threads = pool.current_num_threads();
     let (width, height) = (base.image.width, base.image.height);
     let encoding = base.image.encoding;
-    let camera = CameraRays::new(&base.camera, width, height);
+    let camera = prepared.camera();
     let log = |text: String| {
         if !args.quiet {
             eprintln!("whitted bench error: {text}");
@@ -198,7 +196,7 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
     };
 
     // The reference.
-    let reference_scene = with_lighting(&base, REFERENCE_DEPTH, 0.0);
+    let reference_scene = with_lighting(base, REFERENCE_DEPTH, 0.0);
     let tracer = Tracer::new(&reference_scene, &BuildOptions::default()).bad_input()?;
     let reference_options = RenderOptions {
         samples: args.reference_spp,
@@ -220,10 +218,10 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
     };
 
     // The settings, each scene variant with its own tracer.
-    let settings = settings(&base);
+    let settings = settings(base);
     let scenes: Vec<Scene> = settings
         .iter()
-        .map(|s| with_lighting(&base, s.max_depth, s.depth_threshold))
+        .map(|s| with_lighting(base, s.max_depth, s.depth_threshold))
         .collect();
     let tracers = scenes
         .iter()

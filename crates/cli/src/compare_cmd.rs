@@ -11,7 +11,7 @@
 //! the difference heatmap side by side over a caption band (see `whitted_render::compare`), and
 //! prints the metrics on stdout, as text or, with `--json`, as one JSON object.
 
-use crate::args::parse_size;
+use crate::args::{parse_size, CameraArgs};
 use crate::failure::{bad_input, Classify, Failure};
 use clap::Args;
 use glam::Vec3;
@@ -24,9 +24,8 @@ use std::sync::Arc;
 use whitted_accel::BuildOptions;
 use whitted_render::compare::{self, ImageRef, Metrics, Mode};
 use whitted_render::output::{self, ImageFormat};
-use whitted_render::{camera::CameraRays, render, RenderError, RenderOptions};
-use whitted_scene::{Encoding, Scene};
-use whitted_shade::Tracer;
+use whitted_render::{prepare, render, Prepared, RenderError};
+use whitted_scene::{Encoding, Overrides};
 
 /// `whitted compare SCENE | IMG1 IMG2`.
 #[derive(Debug, Args)]
@@ -47,8 +46,11 @@ pub struct CompareArgs {
     #[arg(long, value_name = "A,B")]
     pub modes: Option<String>,
     /// Image size of each render, WIDTHxHEIGHT. Scene only.
-    #[arg(long, value_name = "WxH")]
-    pub size: Option<String>,
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Camera position and view of each render. Scene only.
+    #[command(flatten)]
+    pub camera: CameraArgs,
     /// Worker threads (default: all cores). Scene only.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
@@ -177,6 +179,10 @@ fn compare_images(args: &CompareArgs, a: &Path, b: &Path) -> Result<Compared, Fa
         ("--modes", args.modes.is_some()),
         ("--size", args.size.is_some()),
         ("--threads", args.threads.is_some()),
+        ("--eye", args.camera.eye.is_some()),
+        ("--look-at", args.camera.look_at.is_some()),
+        ("--up", args.camera.up.is_some()),
+        ("--fov", args.camera.fov.is_some()),
     ];
     if let Some((flag, _)) = scene_only.iter().find(|(_, given)| *given) {
         return Err(bad_input(format!(
@@ -212,14 +218,13 @@ fn compare_images(args: &CompareArgs, a: &Path, b: &Path) -> Result<Compared, Fa
 }
 
 fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
-    let mut scene = whitted_scene::load(path).bad_input()?;
+    let scene = whitted_scene::load(path).bad_input()?;
     let (mode_a, mode_b) = Mode::parse_pair(args.modes.as_deref().unwrap_or("gl,rt"))
         .map_err(|e| bad_input(format!("--modes: {e}")))?;
-    if let Some(text) = &args.size {
-        let (w, h) = parse_size(text).map_err(|e| bad_input(format!("--size: {e}")))?;
-        scene.image.width = w;
-        scene.image.height = h;
-    }
+    let overrides = Overrides {
+        size: args.size,
+        ..args.camera.overrides()
+    };
     if args.threads == Some(0) {
         return Err(bad_input("--threads must be at least 1"));
     }
@@ -231,17 +236,22 @@ fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
     }
     let mut images = Vec::with_capacity(2);
     let mut sides = Vec::with_capacity(2);
+    let mut size = (0, 0);
     for mode in [&mode_a, &mode_b] {
         let mut variant = scene.clone();
         mode.apply(&mut variant.lighting);
-        images.push(render_mode(args, &variant, &mode.name, &cancel)?);
+        let prepared = prepare(variant, &overrides).bad_input()?;
+        let lighting = &prepared.scene().lighting;
         sides.push(Side {
-            label: format!("{} ({})", mode.name, compare::describe(&variant.lighting)),
+            label: format!("{} ({})", mode.name, compare::describe(lighting)),
             path: None,
-            shading: Some(compare::shading_name(variant.lighting.shading)),
-            shadows: Some(variant.lighting.shadows),
-            max_depth: Some(variant.lighting.max_depth),
+            shading: Some(compare::shading_name(lighting.shading)),
+            shadows: Some(lighting.shadows),
+            max_depth: Some(lighting.max_depth),
         });
+        let image = &prepared.scene().image;
+        size = (image.width, image.height);
+        images.push(render_mode(args, &prepared, &mode.name, &cancel)?);
     }
     let b = images.pop().unwrap_or_default();
     let a = images.pop().unwrap_or_default();
@@ -250,8 +260,8 @@ fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
         .map_err(|_| anyhow::anyhow!("internal: two sides expected"))
         .failed()?;
     Ok(Compared {
-        width: scene.image.width,
-        height: scene.image.height,
+        width: size.0,
+        height: size.1,
         a,
         b,
         sides: [sa, sb],
@@ -262,19 +272,15 @@ fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
 /// encoded with the scene's encoding, as an 8-bit file would hold it before rounding.
 fn render_mode(
     args: &CompareArgs,
-    scene: &Scene,
+    prepared: &Prepared,
     name: &str,
     cancel: &AtomicBool,
 ) -> Result<Vec<Vec3>, Failure> {
-    let tracer = Tracer::new(scene, &BuildOptions::default()).bad_input()?;
+    let scene = prepared.scene();
+    let tracer = prepared.tracer(&BuildOptions::default()).bad_input()?;
     let (width, height) = (scene.image.width, scene.image.height);
-    let camera = CameraRays::new(&scene.camera, width, height);
-    let options = RenderOptions {
-        samples: scene.image.samples,
-        threads: args.threads,
-        corners: false,
-        adaptive: None,
-    };
+    let camera = prepared.camera();
+    let options = prepared.render_options(args.threads, None);
     let bar = progress_bar(args.quiet, name);
     let rendered = render(
         &tracer,

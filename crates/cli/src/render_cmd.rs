@@ -2,7 +2,6 @@
 
 use crate::args::RenderArgs;
 use crate::failure::{bad_input, Classify, Failure};
-use glam::Vec3;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 use std::io::IsTerminal;
@@ -12,21 +11,28 @@ use std::sync::Arc;
 use std::time::Instant;
 use whitted_accel::BuildOptions;
 use whitted_render::output::{self, Aov, ImageFormat};
-use whitted_render::{camera::CameraRays, render_into, Framebuffer, RenderError, RenderOptions};
-use whitted_scene::{Scene, ShadingMode};
+use whitted_render::{prepare, render_into, Framebuffer, RenderError};
+use whitted_scene::Scene;
 use whitted_shade::{RayStats, Tracer};
 
 /// Runs `whitted render`.
 pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let start = Instant::now();
-    let mut scene = match &args.scene {
+    let scene = match &args.scene {
         Some(path) => whitted_scene::load(path).bad_input()?,
         None => whitted_scene::default_scene(),
     };
-    apply_overrides(&mut scene, args)?;
-    scene.recenter_on_eye();
+    if let Some(t) = args.adaptive {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(bad_input(format!(
+                "--adaptive {t}: the threshold must be a finite number >= 0"
+            )));
+        }
+    }
+    let prepared = prepare(scene, &args.overrides()).bad_input()?;
+    let scene = prepared.scene();
     // Check every output path before the (possibly long) render, so a typo costs nothing.
-    let format = ImageFormat::from_path(&args.output).bad_input()?;
+    ImageFormat::from_path(&args.output).bad_input()?;
     let aovs = parse_aovs(&args.aov)?;
     if args.threads == Some(0) {
         return Err(bad_input("--threads must be at least 1"));
@@ -34,7 +40,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let load_s = start.elapsed().as_secs_f64();
 
     let build_start = Instant::now();
-    let tracer = Tracer::new(&scene, &BuildOptions::default()).bad_input()?;
+    let tracer = prepared.tracer(&BuildOptions::default()).bad_input()?;
     let build_s = build_start.elapsed().as_secs_f64();
 
     let cancel = Arc::new(AtomicBool::new(false));
@@ -45,13 +51,8 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::SeqCst));
     }
     let (width, height) = (scene.image.width, scene.image.height);
-    let camera = CameraRays::new(&scene.camera, width, height);
-    let options = RenderOptions {
-        samples: scene.image.samples,
-        threads: args.threads,
-        corners: args.spd,
-        adaptive: args.adaptive,
-    };
+    let camera = prepared.camera();
+    let options = prepared.render_options(args.threads, args.adaptive);
     let bar = progress_bar(args.quiet);
     // Depth and normals are kept only when an AOV file asks for them.
     let mut framebuffer = if aovs.is_empty() {
@@ -84,12 +85,11 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     stats.add(&tracer.setup_stats());
 
     output::write_color(&args.output, &framebuffer, scene.image.encoding).failed()?;
-    let _ = format;
     for (aov, path) in &aovs {
         output::write_aov(path, &framebuffer, *aov).failed()?;
     }
     if let Some(path) = &args.stats_json {
-        let report = StatsReport::new(&scene, &tracer, stats, [load_s, build_s, render_s]);
+        let report = StatsReport::new(scene, &tracer, stats, [load_s, build_s, render_s]);
         write_json(path, &report).failed()?;
     }
     if !args.quiet {
@@ -105,91 +105,6 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-fn apply_overrides(scene: &mut Scene, args: &RenderArgs) -> Result<(), Failure> {
-    if let Some((w, h)) = args.size {
-        scene.image.width = w;
-        scene.image.height = h;
-    }
-    let camera = &mut scene.camera;
-    if let Some(v) = args.eye {
-        camera.eye = Vec3::from(v);
-    }
-    if let Some(v) = args.look_at {
-        camera.look_at = Vec3::from(v);
-    }
-    if let Some(v) = args.up {
-        camera.up = Vec3::from(v);
-    }
-    if let Some(fov) = args.fov {
-        camera.fov_y = fov;
-    }
-    camera
-        .validate()
-        .map_err(|message| bad_input(format!("camera: {message}")))?;
-    if let Some(mode) = &args.shading {
-        scene.lighting.shading = match mode.as_str() {
-            "flat" => ShadingMode::Flat,
-            "flat_provoking" => ShadingMode::FlatProvoking,
-            "gouraud" => ShadingMode::Gouraud,
-            _ => ShadingMode::Phong,
-        };
-    }
-    if let Some(spp) = args.spp {
-        if spp == 0 {
-            return Err(bad_input("--spp must be at least 1"));
-        }
-        scene.image.samples = spp;
-    }
-    if let Some(t) = args.adaptive {
-        if !(t.is_finite() && t >= 0.0) {
-            return Err(bad_input(format!(
-                "--adaptive {t}: the threshold must be a finite number >= 0"
-            )));
-        }
-    }
-    if args.no_shadows {
-        scene.lighting.shadows = false;
-    }
-    if let Some(depth) = args.max_depth {
-        if depth == 0 {
-            return Err(bad_input(
-                "--max-depth must be at least 1 (the eye ray is depth 1)",
-            ));
-        }
-        scene.lighting.max_depth = depth;
-    }
-    if args.two_sided {
-        scene.lighting.two_sided = true;
-    }
-    if args.spd {
-        let from_nff = args
-            .scene
-            .as_ref()
-            .and_then(|p| p.extension())
-            .is_some_and(|e| e.eq_ignore_ascii_case("nff"));
-        apply_spd_rules(scene, from_nff);
-    }
-    Ok(())
-}
-
-/// The SPD testing procedure (Haines, SPD Readme): 512 x 512 pixels from 513 x 513 eye rays at
-/// the pixel corners, each pixel the mean of its four corners; depth 5 with the eye ray at
-/// depth 1; every reflection and refraction ray the materials ask for (no adaptive cutoff).
-fn apply_spd_rules(scene: &mut Scene, from_nff: bool) {
-    if from_nff {
-        // The NFF loader widened the file's view angle (which runs between the centres of the
-        // edge pixels) to an edge-to-edge fov for pixel-centre rays. Under corner sampling the
-        // outermost rays lie on the image edges, so the edge-to-edge fov is the angle itself.
-        let rows = scene.image.height.max(2) as f32;
-        let half = (scene.camera.fov_y.to_radians() / 2.0).tan() * (rows - 1.0) / rows;
-        scene.camera.fov_y = 2.0 * half.atan().to_degrees();
-    }
-    scene.image.width = 512;
-    scene.image.height = 512;
-    scene.image.samples = 1;
-    scene.lighting.max_depth = 5;
-    scene.lighting.adaptive_threshold = 0.0;
-}
 fn parse_aovs(specs: &[String]) -> Result<Vec<(Aov, PathBuf)>, Failure> {
     specs
         .iter()

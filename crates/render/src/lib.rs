@@ -9,6 +9,8 @@
 //! * [`framebuffer`]: the colour image plus depth and normal AOVs.
 //! * [`compare`]: error metrics (RMSE, PSNR, SSIM, FLIP) and the side-by-side picture of
 //!   two renders with their difference heatmap.
+//! * [`setup`]: the front door every subcommand takes, from a loaded scene and overrides to
+//!   the tracer, camera rays and render options.
 //! * [`output`]: atomic PNG / PPM / PFM / EXR writing, and reading images back.
 //!
 //! # Example
@@ -42,9 +44,11 @@ pub mod framebuffer;
 pub mod output;
 mod render;
 pub mod sampling;
+pub mod setup;
 
 pub use camera::CameraRays;
 pub use error::{OutputError, RenderError};
 pub use framebuffer::Framebuffer;
 pub use output::{Aov, ImageFormat};
 pub use render::{render, render_into, RenderOptions};
+pub use setup::{prepare, Prepared};

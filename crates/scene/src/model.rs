@@ -17,6 +17,10 @@ pub struct Scene {
     pub lighting: Lighting,
     /// The light sources, in the order given (OpenGL's GL_LIGHT0, GL_LIGHT1, ...).
     pub lights: Vec<Light>,
+    /// The file named no light, so `lights` is the one [`crate::headlight`] of the camera: it
+    /// is made again whenever the camera changes (after the command line's `--eye`), so it
+    /// always shines from the final view.
+    pub headlight: bool,
     /// Every material; [`MaterialId`] indexes this list.
     pub materials: Vec<Material>,
     /// The objects, each one shape with one material.
@@ -75,6 +79,51 @@ pub enum ShadingMode {
     /// The normal interpolated and renormalised, the model evaluated at the hit.
     #[default]
     Phong,
+}
+
+impl ShadingMode {
+    /// Every mode, in the order of [`ShadingMode::NAMES`].
+    pub const ALL: [ShadingMode; 4] = [
+        ShadingMode::Flat,
+        ShadingMode::FlatProvoking,
+        ShadingMode::Gouraud,
+        ShadingMode::Phong,
+    ];
+    /// The names scene files and the command line use, in the order of [`ShadingMode::ALL`].
+    pub const NAMES: [&'static str; 4] = ["flat", "flat_provoking", "gouraud", "phong"];
+
+    /// The mode's name, as scene files and the command line spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadingMode::Flat => "flat",
+            ShadingMode::FlatProvoking => "flat_provoking",
+            ShadingMode::Gouraud => "gouraud",
+            ShadingMode::Phong => "phong",
+        }
+    }
+}
+
+impl std::fmt::Display for ShadingMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for ShadingMode {
+    type Err = String;
+
+    /// Parses one of [`ShadingMode::NAMES`]; anything else is an error listing them.
+    fn from_str(text: &str) -> Result<Self, String> {
+        ShadingMode::ALL
+            .into_iter()
+            .find(|m| m.name() == text)
+            .ok_or_else(|| {
+                format!(
+                    "unknown shading mode {text:?}: expected one of {}",
+                    ShadingMode::NAMES.join(", ")
+                )
+            })
+    }
 }
 
 /// The specular term's form.

@@ -418,6 +418,7 @@ impl<'a> Parser<'a> {
                 ..Lighting::default()
             },
             lights,
+            headlight: false,
             materials,
             objects,
         };

@@ -106,6 +106,7 @@ pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
         image: crate::toml_format::default_image(),
         lighting: Lighting::default(),
         lights: Vec::new(),
+        headlight: false,
         materials,
         objects,
     };
@@ -113,6 +114,7 @@ pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
         scene.camera = frame_bounds(min, max, 45.0);
     }
     scene.lights.push(headlight(&scene.camera));
+    scene.headlight = true;
     Ok(scene)
 }
 

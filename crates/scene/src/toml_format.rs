@@ -699,6 +699,7 @@ impl Doc<'_> {
             image,
             lighting,
             lights,
+            headlight: false,
             materials,
             objects: Vec::new(),
         };
@@ -720,6 +721,7 @@ impl Doc<'_> {
         }
         if scene.lights.is_empty() {
             scene.lights.push(headlight(&scene.camera));
+            scene.headlight = true;
         }
         Ok(scene)
     }

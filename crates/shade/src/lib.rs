@@ -27,7 +27,7 @@ mod stats;
 mod tracer;
 
 pub use stats::RayStats;
-pub use tracer::{Sample, Tracer};
+pub use tracer::{accel_builder, Sample, Tracer};
 
 /// Why a scene cannot be traced.
 #[derive(Debug, thiserror::Error)]

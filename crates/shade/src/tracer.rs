@@ -115,25 +115,32 @@ const LARGE_MESH_BYTES: usize = 8 << 20;
 /// load from memory.
 const PREFETCH_AHEAD: usize = 8;
 
+/// The BVH builder loaded with every object of `scene`, one `add_*` per object so that a
+/// [`whitted_accel::GeomId`] is the object's index: what [`Tracer::new`] builds over, and what
+/// a benchmark times the build of.
+pub fn accel_builder(scene: &Scene) -> Result<AccelBuilder, ShadeError> {
+    let mut builder = AccelBuilder::new();
+    for (index, object) in scene.objects.iter().enumerate() {
+        let added = match &object.shape {
+            Shape::Mesh(mesh) => builder.add_triangles(&mesh.positions, &mesh.indices),
+            Shape::Sphere(sphere) => builder.add_sphere(sphere.center, sphere.radius.abs()),
+            Shape::Cone(cone) => {
+                builder.add_cone(cone.base, cone.base_radius, cone.apex, cone.apex_radius)
+            }
+        };
+        let id = added.map_err(|source| ShadeError::Geometry {
+            object: index,
+            source,
+        })?;
+        debug_assert_eq!(id.0 as usize, index);
+    }
+    Ok(builder)
+}
+
 impl<'s> Tracer<'s> {
     /// Builds the BVH over the scene's objects and precomputes the Gouraud or flat colours.
     pub fn new(scene: &'s Scene, build_options: &BuildOptions) -> Result<Tracer<'s>, ShadeError> {
-        let mut builder = AccelBuilder::new();
-        for (index, object) in scene.objects.iter().enumerate() {
-            let added = match &object.shape {
-                Shape::Mesh(mesh) => builder.add_triangles(&mesh.positions, &mesh.indices),
-                Shape::Sphere(sphere) => builder.add_sphere(sphere.center, sphere.radius.abs()),
-                Shape::Cone(cone) => {
-                    builder.add_cone(cone.base, cone.base_radius, cone.apex, cone.apex_radius)
-                }
-            };
-            let id = added.map_err(|source| ShadeError::Geometry {
-                object: index,
-                source,
-            })?;
-            debug_assert_eq!(id.0 as usize, index);
-        }
-        let accel = builder.build(build_options);
+        let accel = accel_builder(scene)?.build(build_options);
         let camera = &scene.camera;
         let mut tracer = Tracer {
             scene,

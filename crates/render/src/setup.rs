@@ -1,0 +1,72 @@
+//! The front door: from a loaded scene and the command line's overrides to what a render needs.
+//!
+//! Every subcommand goes through [`prepare`], so each gets the same scene for the same flags:
+//! overrides applied and checked ([`Scene::apply_overrides`]: the headlight follows the final
+//! camera), then the scene recentred on the eye, so f32 keeps its precision where the camera
+//! looks. The [`Prepared`] scene then makes the [`Tracer`], the camera rays and the render
+//! options.
+
+use glam::Vec3;
+use whitted_accel::BuildOptions;
+use whitted_scene::{OverrideError, Overrides, Scene};
+use whitted_shade::{ShadeError, Tracer};
+
+use crate::camera::CameraRays;
+use crate::render::RenderOptions;
+
+/// A scene ready to render: overrides applied, checked, and centred on the eye.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    scene: Scene,
+    corners: bool,
+    /// What recentring added to every world position.
+    offset: Vec3,
+}
+
+/// Applies `overrides` to `scene` and recentres it on the final eye.
+pub fn prepare(mut scene: Scene, overrides: &Overrides) -> Result<Prepared, OverrideError> {
+    scene.apply_overrides(overrides)?;
+    let offset = scene.recenter_on_eye();
+    Ok(Prepared {
+        scene,
+        corners: overrides.spd.is_some(),
+        offset,
+    })
+}
+
+impl Prepared {
+    /// The scene as it will be rendered (eye at the origin).
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// A point given in the file's (world) coordinates, in the prepared scene's.
+    pub fn from_world(&self, point: Vec3) -> Vec3 {
+        point + self.offset
+    }
+
+    /// Builds the BVH and the tracer.
+    pub fn tracer(&self, build: &BuildOptions) -> Result<Tracer<'_>, ShadeError> {
+        Tracer::new(&self.scene, build)
+    }
+
+    /// The eye rays of the scene's camera and image size.
+    pub fn camera(&self) -> CameraRays {
+        CameraRays::new(
+            &self.scene.camera,
+            self.scene.image.width,
+            self.scene.image.height,
+        )
+    }
+
+    /// The scene's sampling (its samples per pixel, or the SPD's corner rays) on `threads`
+    /// threads, with Whitted's adaptive supersampling at `adaptive` where given.
+    pub fn render_options(&self, threads: Option<usize>, adaptive: Option<f32>) -> RenderOptions {
+        RenderOptions {
+            samples: self.scene.image.samples,
+            threads,
+            corners: self.corners,
+            adaptive,
+        }
+    }
+}

@@ -1,0 +1,127 @@
+//! What the command line may change in a loaded scene, applied in one place.
+//!
+//! Every subcommand that renders (`render`, `compare`, `bench traversal`, `bench error`) hands
+//! its flags to [`Scene::apply_overrides`] through the front door (`whitted_render::setup`), so
+//! an override means the same thing everywhere and the rules that follow from it (the
+//! headlight follows the final camera, the camera is checked after the change) hold for all.
+
+use glam::Vec3;
+
+use crate::camera::headlight;
+use crate::model::{Scene, ShadingMode};
+
+/// Changes to a loaded scene; `None` (or `false`) keeps the scene's own value.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Image size, width and height in pixels.
+    pub size: Option<(u32, u32)>,
+    /// Camera position.
+    pub eye: Option<Vec3>,
+    /// The point the camera looks at.
+    pub look_at: Option<Vec3>,
+    /// The camera's up vector.
+    pub up: Option<Vec3>,
+    /// Vertical field of view in degrees.
+    pub fov_y: Option<f32>,
+    /// Shading mode.
+    pub shading: Option<ShadingMode>,
+    /// Samples per pixel, at least 1.
+    pub samples: Option<u32>,
+    /// Ray-tree depth, at least 1 (the eye ray is depth 1).
+    pub max_depth: Option<u32>,
+    /// Shadow rays on or off.
+    pub shadows: Option<bool>,
+    /// Two-sided lighting on or off.
+    pub two_sided: Option<bool>,
+    /// The SPD testing procedure ([`Spd`]); applied after every other override.
+    pub spd: Option<Spd>,
+}
+
+/// The SPD testing procedure (Haines, SPD Readme): 512 x 512 pixels from 513 x 513 eye rays at
+/// the pixel corners, depth 5 with the eye ray at depth 1, and every reflection and refraction
+/// ray the materials ask for (no adaptive cutoff).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Spd {
+    /// The scene came from an NFF file, whose loader widened the file's view angle (which runs
+    /// between the centres of the edge pixels) to an edge-to-edge field of view for
+    /// pixel-centre rays; corner rays lie on the image edges, so that widening is undone.
+    pub from_nff: bool,
+}
+
+/// An override that cannot be applied: one line naming the flag.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum OverrideError {
+    /// The camera after the overrides cannot form an image.
+    #[error("camera: {0}")]
+    Camera(String),
+    /// `--spp 0`.
+    #[error("--spp must be at least 1")]
+    NoSamples,
+    /// `--max-depth 0`.
+    #[error("--max-depth must be at least 1 (the eye ray is depth 1)")]
+    NoDepth,
+    /// `--size` with a zero side.
+    #[error("--size: sizes must be at least 1")]
+    EmptyImage,
+}
+
+impl Scene {
+    /// Applies `overrides`, then checks the camera, and makes the headlight again from the
+    /// final camera when the scene's light is its headlight ([`Scene::headlight`]).
+    pub fn apply_overrides(&mut self, overrides: &Overrides) -> Result<(), OverrideError> {
+        if let Some((w, h)) = overrides.size {
+            if w == 0 || h == 0 {
+                return Err(OverrideError::EmptyImage);
+            }
+            self.image.width = w;
+            self.image.height = h;
+        }
+        let camera = &mut self.camera;
+        camera.eye = overrides.eye.unwrap_or(camera.eye);
+        camera.look_at = overrides.look_at.unwrap_or(camera.look_at);
+        camera.up = overrides.up.unwrap_or(camera.up);
+        camera.fov_y = overrides.fov_y.unwrap_or(camera.fov_y);
+        camera.validate().map_err(OverrideError::Camera)?;
+        if let Some(mode) = overrides.shading {
+            self.lighting.shading = mode;
+        }
+        if let Some(samples) = overrides.samples {
+            if samples == 0 {
+                return Err(OverrideError::NoSamples);
+            }
+            self.image.samples = samples;
+        }
+        if let Some(depth) = overrides.max_depth {
+            if depth == 0 {
+                return Err(OverrideError::NoDepth);
+            }
+            self.lighting.max_depth = depth;
+        }
+        if let Some(shadows) = overrides.shadows {
+            self.lighting.shadows = shadows;
+        }
+        if let Some(two_sided) = overrides.two_sided {
+            self.lighting.two_sided = two_sided;
+        }
+        if let Some(spd) = overrides.spd {
+            self.apply_spd(spd);
+        }
+        if self.headlight {
+            self.lights = vec![headlight(&self.camera)];
+        }
+        Ok(())
+    }
+
+    fn apply_spd(&mut self, spd: Spd) {
+        if spd.from_nff {
+            let rows = self.image.height.max(2) as f32;
+            let half = (self.camera.fov_y.to_radians() / 2.0).tan() * (rows - 1.0) / rows;
+            self.camera.fov_y = 2.0 * half.atan().to_degrees();
+        }
+        self.image.width = 512;
+        self.image.height = 512;
+        self.image.samples = 1;
+        self.lighting.max_depth = 5;
+        self.lighting.adaptive_threshold = 0.0;
+    }
+}
