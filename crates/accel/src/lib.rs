@@ -62,11 +62,13 @@
 //!   honoured, no scale-dependent epsilon, zero direction components (`inv = +inf`, the
 //!   `0 * inf = NaN` of a ray in a slab plane treated as "inside"), `-0.0` normalised to
 //!   `+0.0`.
-//! - The traversal stack is a fixed array of 3 x 64 entries (4-wide) or 7 x 64 (8-wide): at
-//!   most `width - 1` siblings are pushed per level of the wide tree, which is never deeper
-//!   than the binary one. The build measures the binary tree's depth; if obvhs produces a
-//!   tree deeper than 64 (possible on degenerate inputs), it is replaced by an object-median
-//!   split whose depth is at most `ceil(log2 n) + 2`.
+//! - The traversal stack is a fixed array: 3 x 64 entries for the 4-wide layout (at most three
+//!   siblings are pushed per level of the wide tree, which is never deeper than the binary
+//!   one) and 224 for the 8-wide layout. The build measures the binary tree's depth; if obvhs
+//!   produces a tree deeper than 64 (possible on degenerate inputs), it is replaced by an
+//!   object-median split whose depth is at most `ceil(log2 n) + 2`. An 8-wide traversal holds
+//!   at most the largest sum of `children - 1` over a path from the root; the build computes
+//!   it for the 8-wide tree and collapses the tree 4-wide instead where it exceeds 224.
 //! - The 4-triangle packet test does per lane exactly the operations of the scalar
 //!   watertight test, in the same order (no FMA), so it rounds identically; a lane with an
 //!   edge function of exactly 0 is decided by the scalar test (its f64 path).
@@ -78,17 +80,16 @@
 //! epsilon), a `-0.0` direction component makes it miss everything, and its 32-entry stack
 //! overwrites silently on deep trees. So the BVH is obvhs's `Bvh2` (PLOC + reinsertion),
 //! built over the triangles' boxes after slivers are split into several (early split
-//! clipping, `presplit`: the SPD gears' fan-triangulated faces went from an SAH cost of 67
-//! to 47 and 10-18% faster rays; no other scene of the README's tables has a triangle that
-//! qualifies, bar 4 of the bunny's), down to single primitives and converted to binary
-//! nodes (mixed-kind leaves of the fallback split into single-kind ones), then collapsed by the SAH-optimal dynamic
+//! clipping, `presplit`: a sliver's box is mostly empty space that rays visit for nothing),
+//! down to single primitives and converted to binary nodes (mixed-kind leaves of the
+//! fallback split into single-kind ones), then collapsed by the SAH-optimal dynamic
 //! programme of Ylitie, Karras and Laine (HPG 2017) into nodes of up to 8 (or 4) children;
 //! the programme also forms the leaves, counting a triangle leaf's cost in packets of four,
-//! which cut the packets tested per ray by 15-30% against obvhs's own leaves. The programme
-//! prices a packet test at a quarter of a node test and allows leaves of up to 24 triangles,
-//! constants measured against Embree rather than counted (see `collapse`). Triangles are
-//! stored in leaf order as SoA packets of four with their mesh and triangle ids (padding
-//! lanes repeat the first triangle), so a hit reads no other array.
+//! which is what the traversal pays. The programme prices a packet test at a quarter of a
+//! node test and allows leaves of up to 24 triangles, constants measured against Embree
+//! rather than counted (see `collapse`). Triangles are stored in leaf order as SoA packets of
+//! four with their mesh and triangle ids (padding lanes repeat the first triangle), so a hit
+//! reads no other array. The figures behind these choices are in `docs/performance.md`.
 //!
 //! [`Layout::Auto`] picks 8-wide nodes where the CPU has AVX2 (detected at run time with
 //! `is_x86_feature_detected!`; no build flag needed) and 4-wide SSE nodes elsewhere. In the
@@ -96,13 +97,12 @@
 //! near-first without sorting; closest-hit rays continue with the nearest hit child by entry
 //! distance and push the rest in octant order.
 //! Pushed nodes are prefetched, and node and packet arrays over 8 MiB are advised as
-//! transparent huge pages, so a leaf's cache miss is not also a TLB miss. Against the 4-wide layout on the same rays (1 thread,
-//! 2-core Intel Xeon with AVX2 and AVX-512, 2026-12-15, the five scenes of the README's
-//! Embree table), 8-wide traced primary rays 1.11-1.17x and shadow rays 1.19-1.37x faster
-//! (`whitted bench traversal --layout 4|8`).
+//! transparent huge pages, so a leaf's cache miss is not also a TLB miss. The 8-wide layout
+//! is faster than the 4-wide one on every scene measured (`whitted bench traversal --layout
+//! 4|8`).
 //!
-//! Throughput against Embree 3 is in the README's performance section
-//! (`whitted bench traversal --embree`, cargo feature `embree`).
+//! Throughput against Embree 3, and the 8-wide layout against the 4-wide one, are in
+//! `docs/performance.md` (`whitted bench traversal --embree`, cargo feature `embree`).
 
 mod accel;
 mod builder;
