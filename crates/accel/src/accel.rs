@@ -104,14 +104,13 @@ impl Accel {
     /// For a caller that keeps hits in memory (a batch of them, say): the hit is stored
     /// field by field where it is kept. Returned, it is stored the same way into a temporary
     /// that the caller then copies in 16-byte pieces, each load waiting for the stores it
-    /// spans to reach the cache (a store-forwarding stall, most of the batch loop's own time
-    /// in a profile of the renderer).
+    /// spans to reach the cache (a store-forwarding stall; see `docs/performance.md`).
     ///
     /// Never inlined: every caller, the renderer's batches and a bare traversal pass alike,
-    /// runs this one copy of the traversal loop. Inlined, each caller got its own copy, and
-    /// copies of the same source ran up to 25% apart depending on where the linker put them,
-    /// which made any comparison between two callers a comparison of code layouts. A call per
-    /// ray costs nothing next to the traversal.
+    /// runs this one copy of the traversal loop. Inlined, each caller got its own copy, whose
+    /// speed depended on where the linker put it, which made any comparison between two
+    /// callers a comparison of code layouts (`docs/performance.md`). A call per ray costs
+    /// nothing next to the traversal.
     #[inline(never)]
     pub fn closest_hit_into(&self, ray: &Ray, out: &mut Option<Hit>) {
         *out = self.nearest(ray);

@@ -30,9 +30,9 @@ pub enum BuildPreset {
     FastBuild,
     /// `BvhBuildParams::medium_build` with PLOC's full search distance used one level
     /// higher up the tree (`search_depth_threshold` 2, as in `fast_build` and `slow_build`,
-    /// instead of 3); the default. Against Embree (interleaved, medians of 3-5) that bought
-    /// 4-8% on the bunny's shadow rays and 3-4% on the bumpy sphere's and the teapot's, and
-    /// cost 2-3% of the gears' primary rays and about 5% more build time.
+    /// instead of 3); the default. Of the parameters in which `slow_build` differs, this one
+    /// alone carried its gain on the bunny's shadow rays, for a fraction of its extra build
+    /// time (measured against obvhs's `medium_build` in `docs/performance.md`).
     #[default]
     MediumBuild,
     /// `BvhBuildParams::slow_build` (without pre-splits).

@@ -190,8 +190,8 @@ fn finish(binary: Binary, stack8: Option<usize>, used_fallback: bool) -> Built {
         let need = bvh8::stack_need(&wide8);
         (need <= capacity).then_some((wide8, need))
     });
-    // Copied onto huge pages: the collapse grows its array as it goes, the copy costs a few
-    // milliseconds against the build's seconds.
+    // Copied onto huge pages: the collapse grows its array as it goes, so it cannot be
+    // advised in place; one pass over the finished array is small next to the build.
     let (wide, wide8, stack_need8) = match wide8 {
         Some((wide8, need)) => (Vec::new(), crate::huge::collect(wide8.into_iter()), need),
         None => (

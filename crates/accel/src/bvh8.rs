@@ -106,11 +106,10 @@ fn octant_slots(nodes: &[Node], kids: &[usize]) -> [usize; 8] {
 /// traversal holds at most the largest sum of `children - 1` over a root-to-node path
 /// ([`stack_need`]); a tree needing more is traversed 4-wide (`bvh::finish`). 224 entries
 /// (seven a level for 32 levels; the median-split fallback's trees need at most 7 x 30) keep
-/// the traversal's whole frame under a 4 KiB page: with the earlier 448 (seven a level for
-/// every level the binary tree may have) the frame was 6 KiB, every call began with a stack
-/// probe, and the bench's colour-only render ran its traversal 25% slower than the same
-/// code run bare (render over bare 1.53 against 1.22 for the same source with the smaller
-/// frame, teapot, 2-core Xeon VM, 2026-12-16).
+/// the traversal's whole frame under a 4 KiB page: with room for seven a level on every
+/// level the binary tree may have, the frame was larger than a page, every call began with
+/// a stack probe, and the traversal ran markedly slower inside the render than bare, by
+/// amounts that moved with unrelated code (`docs/performance.md`).
 pub(crate) const STACK8_SIZE: usize = 224;
 
 /// The most entries a traversal of `wide` can hold on its stack: the largest sum, over a
@@ -204,8 +203,8 @@ pub(crate) unsafe fn traverse<const SORT: bool, F: FnMut(LeafRef, &mut f32) -> b
             let tfy = _mm256_mul_ps(_mm256_sub_ps(plane(far[1]), oy), wy);
             let tfz = _mm256_mul_ps(_mm256_sub_ps(plane(far[2]), oz), wz);
             // Two levels of max and min, not chains of three and four: the node test is
-            // the traversal's critical path (measured +4-15% against Embree, every scene and
-            // ray kind).
+            // the traversal's critical path, and the shorter chains gained on every scene
+            // and ray kind (`docs/performance.md`).
             // `max_ps(x, acc)` / `min_ps(x, acc)` return `acc` when `x` is NaN (the slab
             // of a ray lying in a box plane is unbounded). Only `tmin` and `tmax` are never
             // NaN, so a NaN `z` slab also drops the `y` slab it is paired with: such a box

@@ -21,17 +21,15 @@ const COST_NODE: f32 = 1.0;
 /// Cost of one 4-triangle packet test, relative to a node test. Measured, not counted: a
 /// node test also pays for ordering and pushing its hit children, and a node is four cache
 /// lines against a packet's three, while a leaf's further packets are consecutive in memory
-/// (prefetched as a stream). Against Embree (ours/Embree, primary/shadow, medians of 3), the
-/// 1.3M-triangle bumpy sphere went from 0.69/0.61 at 1.0 (leaves of at most 8) through
-/// 0.72/0.66 at 0.5 to 0.77/0.69 at 0.35, and the small scenes did not lose.
+/// (prefetched as a stream). Cheaper packets made the large mesh's rays faster against
+/// Embree without the small scenes losing (the sweep is in `docs/performance.md`).
 const COST_PACKET: f32 = 0.25;
 /// Cost of one sphere or cone test.
 const COST_OTHER: f32 = 1.0;
 /// Most primitives in a leaf the programme forms (obvhs's own leaves are at most 8, and it
 /// builds down to single primitives, so every size up to this is available). With cheap
-/// packets the programme wants larger leaves than 8: at `COST_PACKET = 0.25`, a limit of 8 /
-/// 12 / 16 / 24 / 32 measured bumpy 0.77/0.69, 0.85/0.76, 0.88/0.76, 0.89/0.79, 0.88/0.78
-/// and gears (sliver triangles) 0.67/0.72, 0.70/0.73, 0.70/0.76, 0.73/0.83, 0.75/0.81.
+/// packets the programme wants larger leaves than 8; 24 was the best limit on the large
+/// mesh and near the best on the sliver-heavy gears (the sweep is in `docs/performance.md`).
 const MAX_LEAF: u32 = 24;
 
 /// A wide node of up to `N` children in SoA order: `planes[0..3]` are the min x, y, z of the

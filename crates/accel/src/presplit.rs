@@ -22,15 +22,14 @@ use crate::triangle::Triangle;
 /// A triangle is split when its box's half area is more than this many times its own
 /// area, and above the mesh's mean box. A well-shaped triangle's box has a half area of one
 /// to about five times the triangle's area (an equilateral triangle facing (1, 1, 1) has
-/// 4.6), a sliver's far more. At 4, well-shaped tilted triangles of the bunny and the
-/// bumpy sphere were split too and those scenes measured 5-11% slower against Embree; at 16
-/// only slivers are: 4 of the bunny's 69,451 triangles, none of the sphere's, tetra's or
-/// teapot's, and the gears' fans (SAH cost 67 -> 52, ours/Embree +10% on both ray kinds,
-/// medians of 3).
+/// 4.6), a sliver's far more. A threshold near that range also splits well-shaped tilted
+/// triangles, which made the bunny and the bumpy sphere slower; at 16 only slivers are
+/// split: 4 of the bunny's 69,451 triangles, none of the sphere's, tetra's or teapot's, and
+/// the SPD gears' fan-triangulated faces (`docs/performance.md` has the figures).
 const SLIVER_RATIO: f64 = 16.0;
 /// The same test for the parts of a triangle already found to be a sliver, which keep
-/// splitting until they are nearer to well-shaped: gears 0.70 / 0.77 -> 0.79 / 0.88
-/// against 16 (ours/Embree primary / shadow, medians of 5; SAH cost 52 -> 47).
+/// splitting until they are nearer to well-shaped: on the gears a lower bar for the parts
+/// than for whole triangles gained on both ray kinds (`docs/performance.md`).
 const PART_RATIO: f64 = 8.0;
 /// Deepest recursion: a triangle enters the build as at most `2^MAX_DEPTH` boxes.
 const MAX_DEPTH: u32 = 3;
