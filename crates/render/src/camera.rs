@@ -76,7 +76,8 @@ impl CameraRays {
     /// it once per image column.
     #[inline]
     pub fn column(&self, x: f32) -> DVec3 {
-        // Reciprocals made once: two f64 divisions per ray were a third of its cost.
+        // Reciprocals made once: two f64 divisions per ray were a large part of its cost
+        // (`docs/performance.md`).
         let ndc_x = f64::from(x) * self.two_over_width - 1.0;
         self.forward + ndc_x * self.right
     }

@@ -56,8 +56,8 @@ impl Framebuffer {
 
     /// A black framebuffer without the depth and normal AOVs (both buffers empty), for a
     /// render that writes only colour: the renderer then stores 12 bytes per pixel instead
-    /// of 28, measured 0.03-0.05 of a diffuse render's cost over its bare traversal
-    /// (teapot, bunny; 2-core Xeon VM, 2026-12-16). Errors as [`Framebuffer::new`].
+    /// of 28, a visible part of a diffuse render's cost (`docs/performance.md`). Errors as
+    /// [`Framebuffer::new`].
     pub fn color_only(width: u32, height: u32) -> Result<Self, RenderError> {
         Self::allocate(width, height, false)
     }
@@ -147,8 +147,8 @@ impl Framebuffer {
 
     /// The image's rows in parallel, each with its AOVs where the framebuffer keeps them.
     /// Only for a consistent framebuffer ([`Framebuffer::is_consistent`]). Chunks of the
-    /// buffers, not a vector of rows: rendering from a `Vec` of rows measured 25% slower in
-    /// `whitted bench` (the teapot's shaded render, 2026-12-16), for reasons not found.
+    /// buffers, not a vector of rows: rendering from a `Vec` of rows measured slower in
+    /// `whitted bench` (`docs/performance.md`).
     pub(crate) fn par_rows_mut(&mut self) -> impl IndexedParallelIterator<Item = RowMut<'_>> {
         let w = self.width as usize;
         if self.depth.is_empty() {

@@ -84,8 +84,8 @@ pub fn render<F: Fn(u64, u64) + Sync>(
 /// colour-only framebuffer gets the same colours, bit for bit, without the AOV stores.
 ///
 /// Rendering frame after frame into one framebuffer saves allocating it and the kernel
-/// faulting its fresh pages in each time: at 512 x 512 those page faults alone measured
-/// about a sixth of a render's time (2-core Xeon VM, 2026-12-15).
+/// faulting its fresh pages in each time, a sizeable part of a small render's time
+/// (`docs/performance.md`).
 ///
 /// A framebuffer whose buffers are not all `width * height` long
 /// ([`Framebuffer::is_consistent`]) is [`RenderError::BadFramebuffer`].
@@ -156,8 +156,8 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
     let done = AtomicU64::new(0);
     let rows = fb.par_rows_mut().enumerate();
     // Each worker keeps one buffer of a row's eye rays, made before any is traced: traced as
-    // they are made, the row cost 1.2-1.3x its bare traversal (the camera's arithmetic
-    // waits behind each traversal); made ahead, it costs nothing measurable.
+    // they are made, the camera's arithmetic waits behind each traversal; made ahead, they
+    // cost nothing measurable (`docs/performance.md`).
     // The directions' x parts (`CameraRays::column`) are the same on every row, so they are
     // made once for all workers: a row's rays then cost an f64 sum and a rounding each (the
     // same bits as `CameraRays::ray`).
@@ -178,9 +178,8 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
             }
             // Without AOVs the depth and normal stores are skipped by a branch that is the
             // same for the whole row, in the one loop that also stores them: a second loop
-            // without those stores measured slower, by its own code (see the README), and
-            // `RowMut::set_aovs` per sample, as the other modes store them, 0.02 slower
-            // (bunny, render over bare 1.158 -> 1.178, medians of 7 side by side).
+            // without those stores, and `RowMut::set_aovs` per sample as the other modes
+            // store them, both measured slower (`docs/performance.md`).
             let color = row.color;
             let (depth, normal, keep): (&mut [f32], &mut [Vec3], bool) = match row.aovs {
                 Some((depth, normal)) => (depth, normal, true),
@@ -189,8 +188,8 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
             let mut stats = RayStats::default();
             let yf = y as f32;
             rays.clear();
-            // One sample per pixel without the per-pixel inner loop: measured 0.01-0.02 of
-            // the render's cost over its traversal (bunny, teapot, tetra).
+            // One sample per pixel without the per-pixel inner loop, which costs the common
+            // case measurably (`docs/performance.md`).
             if let [o] = offsets[..] {
                 let row = camera.row(yf + o.y);
                 rays.extend(columns.iter().map(|&c| camera.ray_from(c, row)));
