@@ -2,7 +2,7 @@
 # A level-LEVEL icosphere (20 * 4^LEVEL triangles) with a deterministic bumpy radius; COPIES
 # (default 1) spheres side by side along x, 2.5 radii apart. Level 8 is the 1,310,720-triangle
 # mesh of the Embree comparison; `9 2` is the 10,485,760-triangle mesh of the scale run
-# (README, Performance).
+# (docs/performance.md).
 import math, sys
 t = (1 + 5 ** 0.5) / 2
 v = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t), (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
