@@ -63,6 +63,7 @@ fn setup(shading: ShadingMode, local_viewer: bool) -> Setup {
             ..Lighting::default()
         },
         lights: vec![light],
+        origin: glam::DVec3::ZERO,
         headlight: false,
         materials: vec![material.clone()],
         objects: vec![Object {

@@ -299,6 +299,7 @@ fn random_case(
             ..Lighting::default()
         },
         lights,
+        origin: glam::DVec3::ZERO,
         headlight: false,
         materials,
         objects: meshes
@@ -846,6 +847,7 @@ fn mesa_shininess_zero_quirk() {
                 ..Lighting::default()
             },
             lights: vec![light],
+            origin: glam::DVec3::ZERO,
             headlight: false,
             materials: vec![Material {
                 ambient: Vec3::ZERO,

@@ -40,6 +40,7 @@ fn scene() -> Scene {
             position: Vec4::new(0.7, 4.0, 0.3, 1.0),
             ..Light::default()
         }],
+        origin: glam::DVec3::ZERO,
         headlight: false,
         materials: vec![Material {
             ambient: Vec3::ONE,

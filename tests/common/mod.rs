@@ -270,6 +270,7 @@ pub fn empty_scene(
             ..Lighting::default()
         },
         lights: Vec::new(),
+        origin: glam::DVec3::ZERO,
         headlight: false,
         materials: Vec::new(),
         objects: Vec::new(),

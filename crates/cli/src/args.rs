@@ -1,7 +1,7 @@
 //! Command-line syntax (clap derive).
 
 use clap::{Args, Parser, Subcommand};
-use glam::Vec3;
+use glam::DVec3;
 use std::path::PathBuf;
 use whitted_scene::{Overrides, ShadingMode, Spd};
 
@@ -83,13 +83,13 @@ pub struct RenderArgs {
 pub struct CameraArgs {
     /// Camera position.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub eye: Option<[f32; 3]>,
+    pub eye: Option<[f64; 3]>,
     /// The point the camera looks at.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub look_at: Option<[f32; 3]>,
+    pub look_at: Option<[f64; 3]>,
     /// The camera's up vector.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub up: Option<[f32; 3]>,
+    pub up: Option<[f64; 3]>,
     /// Vertical field of view in degrees.
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub fov: Option<f32>,
@@ -99,9 +99,9 @@ impl CameraArgs {
     /// These flags as scene overrides (everything else left as the scene has it).
     pub fn overrides(&self) -> Overrides {
         Overrides {
-            eye: self.eye.map(Vec3::from),
-            look_at: self.look_at.map(Vec3::from),
-            up: self.up.map(Vec3::from),
+            eye: self.eye.map(DVec3::from),
+            look_at: self.look_at.map(DVec3::from),
+            up: self.up.map(|v| DVec3::from(v).as_vec3()),
             fov_y: self.fov,
             ..Overrides::default()
         }
@@ -158,19 +158,20 @@ pub(crate) fn parse_size(text: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-/// `X,Y,Z`: three finite numbers.
-pub(crate) fn parse_vec3(text: &str) -> Result<[f32; 3], String> {
+/// `X,Y,Z`: three finite numbers (kept in f64: positions are made relative to the eye before
+/// they are rounded to f32).
+pub(crate) fn parse_vec3(text: &str) -> Result<[f64; 3], String> {
     let parts: Vec<&str> = text.split(',').collect();
     if parts.len() != 3 {
         return Err(format!("expected three numbers X,Y,Z, got {text:?}"));
     }
     let mut out = [0.0; 3];
     for (slot, part) in out.iter_mut().zip(parts) {
-        let value: f32 = part
+        let value: f64 = part
             .trim()
             .parse()
             .map_err(|_| format!("{part:?} is not a number"))?;
-        if !value.is_finite() {
+        if !(value as f32).is_finite() {
             return Err(format!("{part:?} is not finite"));
         }
         *slot = value;

@@ -25,7 +25,7 @@ use std::path::PathBuf;
 use std::str::FromStr;
 use std::time::Instant;
 use whitted_accel::{Accel, BuildOptions, BuildPreset, Layout, Ray};
-use whitted_render::{camera::CameraRays, prepare};
+use whitted_render::{camera::CameraRays, open};
 use whitted_scene::{Overrides, Scene, Shape};
 use whitted_shade::accel_builder;
 
@@ -63,7 +63,7 @@ pub struct TraversalArgs {
     pub camera: CameraArgs,
     /// The point light shadow rays go to.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
-    pub light: [f32; 3],
+    pub light: [f64; 3],
     /// How many times each build and each pass runs (the median is reported).
     #[arg(long, value_name = "N", default_value_t = 5)]
     pub repeat: usize,
@@ -226,16 +226,15 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
         return Err(bad_input("--threads must be at least 1"));
     }
     let load_start = Instant::now();
-    let scene = whitted_scene::load(&args.scene).bad_input()?;
-    let load_s = load_start.elapsed().as_secs_f64();
     let overrides = Overrides {
         size: args.size,
         ..args.camera.overrides()
     };
-    let prepared = prepare(scene, &overrides).bad_input()?;
+    let prepared = open(&args.scene, &overrides).bad_input()?;
+    let load_s = load_start.elapsed().as_secs_f64();
     let scene = prepared.scene();
     // The light is given in the file's coordinates; the prepared scene is centred on the eye.
-    let light = prepared.from_world(Vec3::from(args.light));
+    let light = prepared.from_world(glam::DVec3::from(args.light));
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = args.threads {
         pool = pool.num_threads(n);

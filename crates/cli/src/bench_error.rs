@@ -47,7 +47,7 @@ use whitted_accel::BuildOptions;
 use whitted_render::adaptive::render_adaptive;
 use whitted_render::compare::{ImageRef, Metrics};
 use whitted_render::output;
-use whitted_render::{camera::CameraRays, prepare, render, Framebuffer, RenderOptions};
+use whitted_render::{camera::CameraRays, open, render, Framebuffer, RenderOptions};
 use whitted_scene::{Encoding, Overrides, Scene};
 use whitted_shade::Tracer;
 
@@ -169,12 +169,11 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
     if args.threads == Some(0) {
         return Err(bad_input("--threads must be at least 1"));
     }
-    let scene = whitted_scene::load(&args.scene).bad_input()?;
     let overrides = Overrides {
         size: args.size,
         ..Overrides::default()
     };
-    let prepared = prepare(scene, &overrides).bad_input()?;
+    let prepared = open(&args.scene, &overrides).bad_input()?;
     let base = prepared.scene();
     std::fs::create_dir_all(&args.out)
         .map_err(|e| bad_input(format!("{}: cannot create: {e}", args.out.display())))?;

@@ -218,13 +218,13 @@ fn compare_images(args: &CompareArgs, a: &Path, b: &Path) -> Result<Compared, Fa
 }
 
 fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
-    let scene = whitted_scene::load(path).bad_input()?;
     let (mode_a, mode_b) = Mode::parse_pair(args.modes.as_deref().unwrap_or("gl,rt"))
         .map_err(|e| bad_input(format!("--modes: {e}")))?;
     let overrides = Overrides {
         size: args.size,
         ..args.camera.overrides()
     };
+    let scene = whitted_scene::load_with(path, overrides.anchor()).bad_input()?;
     if args.threads == Some(0) {
         return Err(bad_input("--threads must be at least 1"));
     }

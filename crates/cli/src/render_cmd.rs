@@ -11,17 +11,13 @@ use std::sync::Arc;
 use std::time::Instant;
 use whitted_accel::BuildOptions;
 use whitted_render::output::{self, Aov, ImageFormat};
-use whitted_render::{prepare, render_into, Framebuffer, RenderError};
+use whitted_render::{open, prepare, render_into, Framebuffer, RenderError};
 use whitted_scene::Scene;
 use whitted_shade::{RayStats, Tracer};
 
 /// Runs `whitted render`.
 pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let start = Instant::now();
-    let scene = match &args.scene {
-        Some(path) => whitted_scene::load(path).bad_input()?,
-        None => whitted_scene::default_scene(),
-    };
     if let Some(t) = args.adaptive {
         if !(t.is_finite() && t >= 0.0) {
             return Err(bad_input(format!(
@@ -29,7 +25,12 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
             )));
         }
     }
-    let prepared = prepare(scene, &args.overrides()).bad_input()?;
+    let overrides = args.overrides();
+    let prepared = match &args.scene {
+        Some(path) => open(path, &overrides),
+        None => prepare(whitted_scene::default_scene(), &overrides).map_err(Into::into),
+    }
+    .bad_input()?;
     let scene = prepared.scene();
     // Check every output path before the (possibly long) render, so a typo costs nothing.
     ImageFormat::from_path(&args.output).bad_input()?;

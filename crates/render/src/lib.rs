@@ -51,4 +51,4 @@ pub use error::{OutputError, RenderError};
 pub use framebuffer::Framebuffer;
 pub use output::{Aov, ImageFormat};
 pub use render::{render, render_into, RenderOptions};
-pub use setup::{prepare, Prepared};
+pub use setup::{open, prepare, Prepared, SetupError};

@@ -3,34 +3,55 @@
 //! Every subcommand goes through [`prepare`], so each gets the same scene for the same flags:
 //! overrides applied and checked ([`Scene::apply_overrides`]: the headlight follows the final
 //! camera), then the scene recentred on the eye, so f32 keeps its precision where the camera
-//! looks. The [`Prepared`] scene then makes the [`Tracer`], the camera rays and the render
+//! looks. [`open`] also loads the file, anchored at the final eye (see
+//! [`whitted_scene::Anchor`]). The [`Prepared`] scene then makes the [`Tracer`], the camera rays and the render
 //! options.
 
-use glam::Vec3;
+use std::path::Path;
+
+use glam::DVec3;
 use whitted_accel::BuildOptions;
-use whitted_scene::{OverrideError, Overrides, Scene};
+use whitted_scene::{OverrideError, Overrides, Scene, SceneError};
 use whitted_shade::{ShadeError, Tracer};
 
 use crate::camera::CameraRays;
 use crate::render::RenderOptions;
+
+/// Why a scene file could not be made ready: the file, or an override.
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    /// The scene file.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// An override.
+    #[error(transparent)]
+    Override(#[from] OverrideError),
+}
+
+/// Loads `path` with its positions stored relative to the final eye (`--eye` where given, else
+/// the file's), so they are rounded to f32 once, where the camera looks, and prepares it.
+pub fn open(path: &Path, overrides: &Overrides) -> Result<Prepared, SetupError> {
+    let scene = whitted_scene::load_with(path, overrides.anchor())?;
+    Ok(prepare(scene, overrides)?)
+}
 
 /// A scene ready to render: overrides applied, checked, and centred on the eye.
 #[derive(Clone, Debug)]
 pub struct Prepared {
     scene: Scene,
     corners: bool,
-    /// What recentring added to every world position.
-    offset: Vec3,
+    /// Where the prepared scene's origin (the eye) lies in the file's coordinates.
+    origin: DVec3,
 }
 
 /// Applies `overrides` to `scene` and recentres it on the final eye.
 pub fn prepare(mut scene: Scene, overrides: &Overrides) -> Result<Prepared, OverrideError> {
     scene.apply_overrides(overrides)?;
-    let offset = scene.recenter_on_eye();
+    scene.recenter_on_eye();
     Ok(Prepared {
+        origin: scene.origin,
         scene,
         corners: overrides.spd.is_some(),
-        offset,
     })
 }
 
@@ -41,8 +62,8 @@ impl Prepared {
     }
 
     /// A point given in the file's (world) coordinates, in the prepared scene's.
-    pub fn from_world(&self, point: Vec3) -> Vec3 {
-        point + self.offset
+    pub fn from_world(&self, point: DVec3) -> glam::Vec3 {
+        (point - self.origin).as_vec3()
     }
 
     /// Builds the BVH and the tracer.

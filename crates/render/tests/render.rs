@@ -34,6 +34,7 @@ fn scene(width: u32, height: u32) -> Scene {
             position: glam::Vec4::new(2.0, 3.0, 4.0, 1.0),
             ..Light::default()
         }],
+        origin: glam::DVec3::ZERO,
         headlight: false,
         materials: vec![
             Material {

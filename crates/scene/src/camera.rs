@@ -1,6 +1,6 @@
 //! Camera checks, automatic framing and the headlight.
 
-use glam::{Vec3, Vec4};
+use glam::{DVec3, Vec3, Vec4};
 
 use crate::model::{Camera, Light, Scene, Shape};
 
@@ -48,27 +48,33 @@ impl Camera {
 /// A box with zero or non-finite size is framed as if its radius were 1; a non-finite centre
 /// is replaced by the origin.
 pub fn frame_bounds(min: Vec3, max: Vec3, fov_y: f32) -> Camera {
+    let (eye, look_at) = frame_box(min.as_dvec3(), max.as_dvec3(), fov_y);
+    Camera {
+        eye: eye.as_vec3(),
+        look_at: look_at.as_vec3(),
+        up: Vec3::Y,
+        fov_y,
+    }
+}
+
+/// [`frame_bounds`] in f64: the eye and the point it looks at.
+pub(crate) fn frame_box(min: DVec3, max: DVec3, fov_y: f32) -> (DVec3, DVec3) {
     let mut center = (min + max) * 0.5;
     if !center.is_finite() {
-        center = Vec3::ZERO;
+        center = DVec3::ZERO;
     }
     let mut radius = (max - min).length() * 0.5;
     if !(radius.is_finite() && radius > 0.0) {
         radius = 1.0;
     }
-    let half = (fov_y.to_radians() * 0.5).sin();
+    let half = (f64::from(fov_y).to_radians() * 0.5).sin();
     let distance = if half > 0.0 && half.is_finite() {
         radius / half
     } else {
         radius * 3.0
     };
-    let dir = Vec3::new(0.0, 0.3, 1.0).normalize();
-    Camera {
-        eye: center + dir * distance,
-        look_at: center,
-        up: Vec3::Y,
-        fov_y,
-    }
+    let dir = DVec3::new(0.0, 0.3, 1.0).normalize();
+    (center + dir * distance, center)
 }
 
 /// A headlight for `camera`: a directional light (w = 0) shining from the eye's side, position

@@ -43,6 +43,7 @@ pub fn default_scene() -> Scene {
             position: Vec4::new(1.0, 1.0, 1.0, 0.0),
             ..Light::default()
         }],
+        origin: glam::DVec3::ZERO,
         headlight: false,
         materials: vec![Material {
             name: String::from("red_book"),

@@ -1,6 +1,7 @@
 //! The whitted scene model and its loaders.
 //!
-//! A [`Scene`] is everything a render needs, in world space and already validated: a camera,
+//! A [`Scene`] is everything a render needs, baked (positions relative to [`Scene::origin`])
+//! and already validated: a camera,
 //! image settings, OpenGL's lighting-model switches, lights, materials and objects (triangle
 //! meshes, analytic spheres and cones). Scenes come from TOML scene files ([`parse_toml`],
 //! documented in [`toml_format`]), bare Wavefront OBJ files ([`load_obj_scene`]), NFF files of the
@@ -40,6 +41,7 @@
 
 use std::path::Path;
 
+mod anchor;
 mod camera;
 mod default_scene;
 mod error;
@@ -52,6 +54,7 @@ pub mod polygon;
 pub mod toml_format;
 pub mod transform;
 
+pub use anchor::Anchor;
 pub use camera::{frame_bounds, headlight, scene_bounds};
 pub use default_scene::default_scene;
 pub use error::SceneError;
@@ -66,8 +69,16 @@ pub use transform::Transform;
 
 /// Loads a scene, choosing the format by the file's extension (case-insensitive):
 /// `.toml` is a TOML scene ([`parse_toml`]), `.obj` a bare OBJ ([`load_obj_scene`]), `.nff` an
-/// NFF scene ([`load_nff`]). Any other extension is an error naming it.
+/// NFF scene ([`load_nff`]). Any other extension is an error naming it. Positions are stored
+/// in the world's coordinates ([`Anchor::World`]); see [`load_with`] for scenes far from the
+/// origin.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    load_with(path, Anchor::World)
+}
+
+/// [`load`], storing positions relative to `anchor` ([`Scene::origin`]): read in f64 and
+/// rounded to f32 once, relative to it.
+pub fn load_with(path: &Path, anchor: Anchor) -> Result<Scene, SceneError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -77,10 +88,10 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
         "toml" => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| SceneError::new(path, format!("cannot read scene file: {e}")))?;
-            parse_toml(&text, path)
+            toml_format::parse_toml_with(&text, path, anchor)
         }
-        "obj" => load_obj_scene(path),
-        "nff" => load_nff(path),
+        "obj" => obj::load_obj_scene_with(path, anchor),
+        "nff" => nff::load_nff_with(path, anchor),
         "" => Err(SceneError::new(
             path,
             "no file extension: expected .toml, .obj or .nff",

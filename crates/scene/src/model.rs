@@ -1,10 +1,11 @@
 //! The scene model: what every loader produces and every renderer consumes.
 //!
-//! All geometry is in world space: loaders apply object transforms once, at load time, so the
-//! renderer never sees a transform. Every value here has been validated by the loader that made
+//! Geometry is baked: loaders apply object transforms once, at load time, so the renderer
+//! never sees a transform. Positions are f32 relative to [`Scene::origin`], each read in f64
+//! and rounded once ([`crate::Anchor`]). Every value here has been validated by the loader that made
 //! it (finite numbers, positive sizes, indices in range), so consumers need not re-check.
 
-use glam::{Vec3, Vec4};
+use glam::{DVec3, Vec3, Vec4};
 
 /// A complete, validated scene.
 #[derive(Clone, Debug, PartialEq)]
@@ -17,6 +18,11 @@ pub struct Scene {
     pub lighting: Lighting,
     /// The light sources, in the order given (OpenGL's GL_LIGHT0, GL_LIGHT1, ...).
     pub lights: Vec<Light>,
+    /// Where this scene's coordinate origin lies in the file's (world) coordinates. Loaders
+    /// read positions in f64 and store them in f32 relative to it (see [`crate::Anchor`]), so
+    /// a scene far from the world's origin keeps f32's precision around the eye; the render
+    /// never needs it, since every shading quantity is unchanged by a translation.
+    pub origin: DVec3,
     /// The file named no light, so `lights` is the one [`crate::headlight`] of the camera: it
     /// is made again whenever the camera changes (after the command line's `--eye`), so it
     /// always shines from the final view.
@@ -411,6 +417,7 @@ impl Scene {
         if offset == Vec3::ZERO {
             return offset;
         }
+        self.origin -= offset.as_dvec3();
         self.camera.eye += offset;
         self.camera.look_at += offset;
         for light in &mut self.lights {

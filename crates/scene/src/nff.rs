@@ -75,7 +75,9 @@
 
 use std::path::Path;
 
-use glam::{Vec3, Vec4};
+use glam::{DVec3, Vec3, Vec4};
+
+use crate::anchor::{local, Anchor};
 
 use crate::error::SceneError;
 use crate::model::{
@@ -109,9 +111,14 @@ pub struct NffCounts {
 
 /// Reads an NFF file (see the module documentation).
 pub fn load_nff(path: &Path) -> Result<Scene, SceneError> {
+    load_nff_with(path, Anchor::World)
+}
+
+/// [`load_nff`] with positions relative to `anchor` (see [`crate::load_with`]).
+pub(crate) fn load_nff_with(path: &Path, anchor: Anchor) -> Result<Scene, SceneError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| SceneError::new(path, format!("cannot read NFF file: {e}")))?;
-    parse_nff(&text, path)
+    parse_nff_with(&text, path, anchor).map(|(scene, _)| scene)
 }
 
 /// Parses NFF text; `file` names it in error messages.
@@ -121,6 +128,14 @@ pub fn parse_nff(text: &str, file: &Path) -> Result<Scene, SceneError> {
 
 /// As [`parse_nff`], also returning how many entities of each kind the file held.
 pub fn parse_nff_counted(text: &str, file: &Path) -> Result<(Scene, NffCounts), SceneError> {
+    parse_nff_with(text, file, Anchor::World)
+}
+
+fn parse_nff_with(
+    text: &str,
+    file: &Path,
+    anchor: Anchor,
+) -> Result<(Scene, NffCounts), SceneError> {
     let mut tokens = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let line = line.split('#').next().unwrap_or("");
@@ -129,11 +144,21 @@ pub fn parse_nff_counted(text: &str, file: &Path) -> Result<(Scene, NffCounts), 
             line: i + 1,
         }));
     }
+    // The view's `from`, looked up before parsing (the view may follow the geometry); a
+    // malformed one is reported by the parse itself.
+    let from = tokens
+        .windows(4)
+        .find(|w| w[0].text == "from")
+        .and_then(|w| {
+            let n = |t: &Tok| t.text.parse::<f64>().ok().filter(|x| x.is_finite());
+            Some(DVec3::new(n(&w[1])?, n(&w[2])?, n(&w[3])?))
+        });
     let mut p = Parser {
         tokens,
         pos: 0,
         file,
         last_line: text.lines().count().max(1),
+        origin: anchor.resolve(from),
     };
     p.parse()
 }
@@ -149,6 +174,8 @@ struct Parser<'a> {
     pos: usize,
     file: &'a Path,
     last_line: usize,
+    /// Where the scene's f32 coordinates have their origin ([`Scene::origin`]).
+    origin: DVec3,
 }
 
 struct View {
@@ -218,9 +245,20 @@ impl<'a> Parser<'a> {
         what: &str,
         part: &str,
     ) -> Result<f32, SceneError> {
+        self.num_part_f64(key, start, what, part).map(|x| x as f32)
+    }
+
+    /// [`Parser::num_part`] as read, in f64 (a number f32 cannot hold is an error all the same).
+    fn num_part_f64(
+        &mut self,
+        key: &str,
+        start: usize,
+        what: &str,
+        part: &str,
+    ) -> Result<f64, SceneError> {
         let t = self.next_part(key, start, what, part)?;
-        match t.text.parse::<f32>() {
-            Ok(x) if x.is_finite() => Ok(x),
+        match t.text.parse::<f64>() {
+            Ok(x) if (x as f32).is_finite() => Ok(x),
             Ok(_) => Err(self.err(
                 t.line,
                 key,
@@ -232,6 +270,16 @@ impl<'a> Parser<'a> {
                 format!("{what}{part}: bad number '{}'", t.text),
             )),
         }
+    }
+
+    /// A position: read in f64 and rounded once, relative to the scene's origin.
+    fn point(&mut self, key: &str, start: usize, what: &str) -> Result<Vec3, SceneError> {
+        let p = DVec3::new(
+            self.num_part_f64(key, start, what, " x")?,
+            self.num_part_f64(key, start, what, " y")?,
+            self.num_part_f64(key, start, what, " z")?,
+        );
+        Ok(local(p, self.origin))
     }
 
     fn vec3(&mut self, key: &str, start: usize, what: &str) -> Result<Vec3, SceneError> {
@@ -299,7 +347,7 @@ impl<'a> Parser<'a> {
                 }
                 "b" => background = self.color("b", line, "background")?,
                 "l" => {
-                    let pos = self.vec3("l", line, "position")?;
+                    let pos = self.point("l", line, "position")?;
                     let color = match self.peek() {
                         Some(t) if is_number(t.text) => Some(self.color("l", line, "colour")?),
                         _ => None,
@@ -325,7 +373,7 @@ impl<'a> Parser<'a> {
                     match t.text {
                         "s" => {
                             flush(&mut pending, &mut objects);
-                            let center = self.vec3("s", line, "centre")?;
+                            let center = self.point("s", line, "centre")?;
                             let radius = self.num("s", line, "radius")?;
                             if radius == 0.0 {
                                 return Err(self.err(line, "s", "sphere radius must not be 0"));
@@ -418,6 +466,7 @@ impl<'a> Parser<'a> {
                 ..Lighting::default()
             },
             lights,
+            origin: self.origin,
             headlight: false,
             materials,
             objects,
@@ -448,8 +497,8 @@ impl<'a> Parser<'a> {
             self.pos += 1;
             let key = t.text;
             match key {
-                "from" => from = Some(self.vec3(key, t.line, "from")?),
-                "at" => at = Some(self.vec3(key, t.line, "at")?),
+                "from" => from = Some(self.point(key, t.line, "from")?),
+                "at" => at = Some(self.point(key, t.line, "at")?),
                 "up" => {
                     let u = self.vec3(key, t.line, "up")?;
                     if u.length_squared() == 0.0 {
@@ -558,9 +607,9 @@ impl<'a> Parser<'a> {
     }
 
     fn cone(&mut self, line: usize) -> Result<Cone, SceneError> {
-        let base = self.vec3("c", line, "base")?;
+        let base = self.point("c", line, "base")?;
         let r0 = self.num("c", line, "base radius")?;
-        let apex = self.vec3("c", line, "apex")?;
+        let apex = self.point("c", line, "apex")?;
         let r1 = self.num("c", line, "apex radius")?;
         if r0 == 0.0 && r1 == 0.0 {
             return Err(self.err(line, "c", "cone radii must not both be 0"));
@@ -621,7 +670,7 @@ impl<'a> Parser<'a> {
         let mut points = Vec::with_capacity(n);
         let mut given = Vec::with_capacity(if patch { n } else { 0 });
         for _ in 0..n {
-            points.push(self.vec3(key, line, "vertex")?);
+            points.push(self.point(key, line, "vertex")?);
             if patch {
                 given.push(self.vec3(key, line, "vertex normal")?);
             }

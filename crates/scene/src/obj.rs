@@ -58,12 +58,14 @@ use std::io::Cursor;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
-use crate::camera::{frame_bounds, headlight};
+use crate::anchor::{local, Anchor};
+use crate::camera::{frame_box, headlight};
 use crate::error::SceneError;
 use crate::model::{Lighting, Material, MaterialId, Mesh, Object, Scene, Shape};
 use crate::normals::compute_vertex_normals;
+use crate::transform::Transform;
 
 /// Loads an OBJ file: one entry per tobj model (object, group or material run) that has
 /// triangles, with its MTL material if it has one.
@@ -72,19 +74,54 @@ use crate::normals::compute_vertex_normals;
 /// unreadable or malformed MTL, non-finite or negative material values, and a file with no
 /// triangles at all.
 pub fn load_obj(path: &Path) -> Result<Vec<(Mesh, Option<Material>)>, SceneError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| SceneError::new(path, format!("cannot read OBJ file: {e}")))?;
-    parse_obj(text, path)
+    load_obj_placed(path, &Transform::default(), Origin::At(DVec3::ZERO)).map(|(parts, _)| parts)
 }
 
-/// Loads a bare OBJ file as a scene: a camera from [`frame_bounds`] with a 45 degree field of
-/// view, a 512x512 image, one directional headlight, the default lighting model, and the file's
-/// MTL materials (parts without one get [`Material::default`]).
+/// One part of an OBJ file: a mesh and its MTL material, if it has one.
+pub(crate) type Part = (Mesh, Option<Material>);
+
+/// Where [`parse_obj`] puts the origin of the f32 positions it makes.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Origin {
+    /// At this point of the file's coordinates.
+    At(DVec3),
+    /// At the eye of the automatic camera for the file's bounds ([`frame_box`]).
+    FramingEye,
+}
+
+/// [`load_obj`], each position placed by `transform` relative to `origin` in f64 and rounded
+/// to f32 once; also returns the origin used.
+pub(crate) fn load_obj_placed(
+    path: &Path,
+    transform: &Transform,
+    origin: Origin,
+) -> Result<(Vec<Part>, DVec3), SceneError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| SceneError::new(path, format!("cannot read OBJ file: {e}")))?;
+    parse_obj(text, path, transform, origin)
+}
+
+/// The vertical field of view of a bare OBJ's automatic camera, in degrees.
+const OBJ_FOV_Y: f32 = 45.0;
+
+/// Loads a bare OBJ file as a scene: a camera from [`crate::frame_bounds`] with a 45 degree
+/// field of view, a 512x512 image, one directional headlight, the default lighting model, and
+/// the file's MTL materials (parts without one get [`Material::default`]).
 pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
-    let parts = load_obj(path)?;
+    load_obj_scene_with(path, Anchor::World)
+}
+
+/// [`load_obj_scene`] with positions relative to `anchor` (see [`crate::load_with`]).
+pub(crate) fn load_obj_scene_with(path: &Path, anchor: Anchor) -> Result<Scene, SceneError> {
+    let origin = match anchor {
+        Anchor::Eye => Origin::FramingEye,
+        other => Origin::At(other.resolve(None)),
+    };
+    let (parts, origin) = load_obj_placed(path, &Transform::default(), origin)?;
     let mut materials = Vec::new();
     let mut objects = Vec::new();
     let mut default_id = None;
+    let mut bounds: Option<(DVec3, DVec3)> = None;
     for (mesh, material) in parts {
         let id = match material {
             Some(m) => {
@@ -96,26 +133,35 @@ pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
                 MaterialId((materials.len() - 1) as u32)
             }),
         };
+        for p in &mesh.positions {
+            let p = p.as_dvec3() + origin;
+            bounds = Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
+        }
         objects.push(Object {
             shape: Shape::Mesh(mesh),
             material: id,
         });
     }
-    let mut scene = Scene {
-        camera: frame_bounds(Vec3::splat(-1.0), Vec3::splat(1.0), 45.0),
+    // The camera frames the file's own (f64) bounds, as `Origin::FramingEye` did.
+    let (lo, hi) = bounds.unwrap_or((DVec3::NEG_ONE, DVec3::ONE));
+    let (eye, look_at) = frame_box(lo, hi, OBJ_FOV_Y);
+    let camera = crate::model::Camera {
+        eye: local(eye, origin),
+        look_at: local(look_at, origin),
+        up: Vec3::Y,
+        fov_y: OBJ_FOV_Y,
+    };
+    let lights = vec![headlight(&camera)];
+    Ok(Scene {
+        camera,
         image: crate::toml_format::default_image(),
         lighting: Lighting::default(),
-        lights: Vec::new(),
-        headlight: false,
+        lights,
+        origin,
+        headlight: true,
         materials,
         objects,
-    };
-    if let Some((min, max)) = crate::camera::scene_bounds(&scene) {
-        scene.camera = frame_bounds(min, max, 45.0);
-    }
-    scene.lights.push(headlight(&scene.camera));
-    scene.headlight = true;
-    Ok(scene)
+    })
 }
 
 /// Where each MTL material came from, for error messages.
@@ -130,7 +176,9 @@ struct MtlOrigin {
 pub(crate) fn parse_obj(
     text: String,
     path: &Path,
-) -> Result<Vec<(Mesh, Option<Material>)>, SceneError> {
+    transform: &Transform,
+    origin: Origin,
+) -> Result<(Vec<Part>, DVec3), SceneError> {
     check_obj(&text, path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mtl_error: RefCell<Option<SceneError>> = RefCell::new(None);
@@ -195,9 +243,24 @@ pub(crate) fn parse_obj(
         })?);
     }
 
+    let origin = match origin {
+        Origin::At(point) => point,
+        Origin::FramingEye => {
+            let mut bounds: Option<(DVec3, DVec3)> = None;
+            for c in models.iter().flat_map(|m| m.mesh.positions.chunks_exact(3)) {
+                let p = transform
+                    .matrix()
+                    .transform_point3(DVec3::new(c[0], c[1], c[2]));
+                bounds = Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
+            }
+            let (lo, hi) = bounds.unwrap_or((DVec3::NEG_ONE, DVec3::ONE));
+            frame_box(lo, hi, OBJ_FOV_Y).0
+        }
+    };
     let mut parts = Vec::new();
     for model in models {
-        let mesh = convert_mesh(&model.mesh).map_err(|m| SceneError::new(path, m))?;
+        let mesh =
+            convert_mesh(&model.mesh, transform, origin).map_err(|m| SceneError::new(path, m))?;
         if mesh.indices.is_empty() {
             continue;
         }
@@ -210,7 +273,7 @@ pub(crate) fn parse_obj(
     if parts.is_empty() {
         return Err(SceneError::new(path, "the OBJ file has no faces"));
     }
-    Ok(parts)
+    Ok((parts, origin))
 }
 
 /// single_index and triangulate, points and lines ignored. Set field by field: tobj's optional
@@ -355,9 +418,10 @@ fn convert_material(m: &tobj::Material) -> Result<Material, (String, String)> {
         illum: m.illumination_model,
         ..Material::default()
     };
-    let color = |key: &str, c: Option<[f32; 3]>, into: &mut Vec3| -> Result<(), (String, String)> {
+    // tobj reads f64 (for the positions); a value beyond f32's range is not finite here.
+    let color = |key: &str, c: Option<[f64; 3]>, into: &mut Vec3| -> Result<(), (String, String)> {
         if let Some(c) = c {
-            let v = Vec3::from(c);
+            let v = DVec3::from(c).as_vec3();
             if !v.is_finite() {
                 return Err((key.into(), format!("must be finite, got {c:?}")));
             }
@@ -372,20 +436,20 @@ fn convert_material(m: &tobj::Material) -> Result<Material, (String, String)> {
     color("Kd", m.diffuse, &mut out.diffuse)?;
     color("Ks", m.specular, &mut out.specular)?;
     color("Ke", m.emissive, &mut out.emission)?;
-    if let Some(ns) = m.shininess {
+    if let Some(ns) = m.shininess.map(|v| v as f32) {
         if !ns.is_finite() || ns < 0.0 {
             return Err(("Ns".into(), format!("must be finite and >= 0, got {ns}")));
         }
         out.shininess = ns;
     }
-    if let Some(ni) = m.optical_density {
+    if let Some(ni) = m.optical_density.map(|v| v as f32) {
         if !ni.is_finite() {
             return Err(("Ni".into(), format!("must be finite, got {ni}")));
         }
         out.ior = if ni > 0.0 { ni } else { 1.0 };
     }
     let dissolve = match (m.dissolve, m.unknown_param.get("Tr")) {
-        (Some(d), _) => Some(("d", d)),
+        (Some(d), _) => Some(("d", d as f32)),
         (None, Some(tr)) => {
             let tr: f32 = tr
                 .split_whitespace()
@@ -438,18 +502,22 @@ fn apply_illum(m: &mut Material) {
 }
 
 /// Converts one tobj mesh, checking every index.
-fn convert_mesh(m: &tobj::Mesh) -> Result<Mesh, String> {
+fn convert_mesh(m: &tobj::Mesh, transform: &Transform, origin: DVec3) -> Result<Mesh, String> {
     if !m.positions.chunks_exact(3).remainder().is_empty()
         || !m.indices.chunks_exact(3).remainder().is_empty()
     {
         return Err("malformed mesh data from the OBJ reader".into());
     }
-    let positions: Vec<Vec3> = m
+    let read = |c: &[f64]| DVec3::new(c[0], c[1], c[2]);
+    // The face normals come from the file's own coordinates, taken relative to the mesh's
+    // first vertex so that they are as precise as the mesh is small, wherever it lies.
+    let first = m.positions.chunks_exact(3).next().map_or(DVec3::ZERO, read);
+    let object: Vec<Vec3> = m
         .positions
         .chunks_exact(3)
-        .map(|c| Vec3::new(c[0], c[1], c[2]))
+        .map(|c| (read(c) - first).as_vec3())
         .collect();
-    let n = positions.len();
+    let n = object.len();
     let mut indices = Vec::with_capacity(m.indices.len() / 3);
     for c in m.indices.chunks_exact(3) {
         if c.iter().any(|&i| i as usize >= n) {
@@ -457,19 +525,26 @@ fn convert_mesh(m: &tobj::Mesh) -> Result<Mesh, String> {
         }
         indices.push([c[0], c[1], c[2]]);
     }
-    let mut normals = compute_vertex_normals(&positions, &indices);
+    let mut normals = compute_vertex_normals(&object, &indices);
     if m.normals.len() == m.positions.len() {
         for (out, c) in normals.iter_mut().zip(m.normals.chunks_exact(3)) {
-            let given = Vec3::new(c[0], c[1], c[2]);
+            let given = read(c).as_vec3();
             let len = given.length();
             if len.is_finite() && len > 0.0 {
                 *out = given / len;
             }
         }
     }
-    Ok(Mesh {
+    let positions = m
+        .positions
+        .chunks_exact(3)
+        .map(|c| transform.place(read(c), origin))
+        .collect();
+    let mut mesh = Mesh {
         positions,
         normals,
         indices,
-    })
+    };
+    transform.orient_mesh(&mut mesh);
+    Ok(mesh)
 }

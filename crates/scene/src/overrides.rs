@@ -5,7 +5,9 @@
 //! an override means the same thing everywhere and the rules that follow from it (the
 //! headlight follows the final camera, the camera is checked after the change) hold for all.
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
+
+use crate::anchor::{local, Anchor};
 
 use crate::camera::headlight;
 use crate::model::{Scene, ShadingMode};
@@ -15,10 +17,10 @@ use crate::model::{Scene, ShadingMode};
 pub struct Overrides {
     /// Image size, width and height in pixels.
     pub size: Option<(u32, u32)>,
-    /// Camera position.
-    pub eye: Option<Vec3>,
-    /// The point the camera looks at.
-    pub look_at: Option<Vec3>,
+    /// Camera position, in the file's coordinates.
+    pub eye: Option<DVec3>,
+    /// The point the camera looks at, in the file's coordinates.
+    pub look_at: Option<DVec3>,
     /// The camera's up vector.
     pub up: Option<Vec3>,
     /// Vertical field of view in degrees.
@@ -65,6 +67,14 @@ pub enum OverrideError {
     EmptyImage,
 }
 
+impl Overrides {
+    /// Where a scene these overrides apply to is best anchored when it is loaded: at the
+    /// final eye (`--eye` where given, else the file's own).
+    pub fn anchor(&self) -> Anchor {
+        self.eye.map_or(Anchor::Eye, Anchor::At)
+    }
+}
+
 impl Scene {
     /// Applies `overrides`, then checks the camera, and makes the headlight again from the
     /// final camera when the scene's light is its headlight ([`Scene::headlight`]).
@@ -76,9 +86,12 @@ impl Scene {
             self.image.width = w;
             self.image.height = h;
         }
+        let origin = self.origin;
         let camera = &mut self.camera;
-        camera.eye = overrides.eye.unwrap_or(camera.eye);
-        camera.look_at = overrides.look_at.unwrap_or(camera.look_at);
+        camera.eye = overrides.eye.map_or(camera.eye, |p| local(p, origin));
+        camera.look_at = overrides
+            .look_at
+            .map_or(camera.look_at, |p| local(p, origin));
         camera.up = overrides.up.unwrap_or(camera.up);
         camera.fov_y = overrides.fov_y.unwrap_or(camera.fov_y);
         camera.validate().map_err(OverrideError::Camera)?;

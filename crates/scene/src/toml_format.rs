@@ -9,8 +9,10 @@
 //! [image]       # width = 512, height = 512, background = [0, 0, 0],
 //!               # encoding = "linear" | "srgb", samples = 1
 //! [lighting]    # ambient = 0.2 grey, local_viewer = false, two_sided = false,
-//!               # shading = "phong" | "gouraud" | "flat", specular = "blinn" | "phong",
-//!               # shadows = true, max_depth = 5
+//!               # shading = "phong" | "gouraud" | "flat" | "flat_provoking",
+//!               # specular = "blinn" | "phong", shadows = true, max_depth = 5,
+//!               # transparent_shadows = true, adaptive_threshold = 1/512,
+//!               # fresnel = "exact" | "schlick", shadow_terminator = true
 //! [[lights]]    # position = [0, 0, 1, 0], ambient = [0, 0, 0], diffuse = [1, 1, 1],
 //!               # specular = [1, 1, 1], spot_direction = [0, 0, -1], spot_exponent = 0,
 //!               # spot_cutoff = 180, attenuation = [1, 0, 0]
@@ -37,10 +39,11 @@
 use std::fmt;
 use std::path::Path;
 
-use glam::{Vec3, Vec4};
+use glam::{DVec3, Vec3, Vec4};
 use serde::de::{self, Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize as DeriveDeserialize;
 
+use crate::anchor::{local, Anchor};
 use crate::camera::{frame_bounds, headlight, scene_bounds};
 use crate::error::{line_of, SceneError};
 use crate::model::{
@@ -68,6 +71,11 @@ pub(crate) fn default_image() -> ImageSettings {
 /// Parses a TOML scene. `file` names the scene in error messages, and relative mesh paths are
 /// resolved against its parent directory.
 pub fn parse_toml(text: &str, file: &Path) -> Result<Scene, SceneError> {
+    parse_toml_with(text, file, Anchor::World)
+}
+
+/// [`parse_toml`] with positions relative to `anchor` (see [`crate::load_with`]).
+pub fn parse_toml_with(text: &str, file: &Path, anchor: Anchor) -> Result<Scene, SceneError> {
     let tree: SpanNode = toml::from_str(text).map_err(|e| {
         let mut err = SceneError::new(file, one_line(e.message()));
         err.line = e.span().map(|s| line_of(text, s.start));
@@ -86,7 +94,7 @@ pub fn parse_toml(text: &str, file: &Path) -> Result<Scene, SceneError> {
         }
         err
     })?;
-    doc.convert(raw)
+    doc.convert(raw, anchor)
 }
 
 /// toml's messages span several lines ("invalid table header\nexpected `.`, `]`"); whitted's
@@ -591,6 +599,14 @@ impl Doc<'_> {
         Ok(out)
     }
 
+    /// Three numbers of a position, kept in f64 until they are made relative to the origin.
+    fn point(&self, n: Option<&Nums>, path: &KeyPath, default: DVec3) -> Result<DVec3, SceneError> {
+        let Some(n) = n else { return Ok(default) };
+        // Checked as f32 (finite, in range); the values kept are the file's own.
+        self.array::<3>(n, path)?;
+        Ok(DVec3::new(n.values[0], n.values[1], n.values[2]))
+    }
+
     fn vec3(&self, n: Option<&Nums>, path: &KeyPath, default: Vec3) -> Result<Vec3, SceneError> {
         n.map_or(Ok(default), |n| self.array::<3>(n, path).map(Vec3::from))
     }
@@ -667,12 +683,30 @@ impl Doc<'_> {
             })
     }
 
-    fn convert(&self, raw: RawScene) -> Result<Scene, SceneError> {
+    /// The file's eye, or where its first object is: what [`Anchor::Eye`] anchors at.
+    fn eye_hint(&self, raw: &RawScene) -> Option<DVec3> {
+        let first = |n: &Nums| {
+            (n.values.len() == 3).then(|| DVec3::new(n.values[0], n.values[1], n.values[2]))
+        };
+        match &raw.camera {
+            Some(c) => first(&c.eye),
+            None => raw.objects.first().and_then(|o| {
+                o.translate
+                    .as_ref()
+                    .or(o.sphere.as_ref().and_then(|s| s.center.as_ref()))
+                    .and_then(first)
+            }),
+        }
+        .filter(|p| p.is_finite())
+    }
+
+    fn convert(&self, raw: RawScene, anchor: Anchor) -> Result<Scene, SceneError> {
         let root = KeyPath::default();
+        let origin = anchor.resolve(self.eye_hint(&raw));
         let camera = raw
             .camera
             .as_ref()
-            .map(|c| self.camera(c, &root.key("camera")))
+            .map(|c| self.camera(c, &root.key("camera"), origin))
             .transpose()?;
         let image = match &raw.image {
             Some(i) => self.image(i, &root.key("image"))?,
@@ -686,7 +720,7 @@ impl Doc<'_> {
             .lights
             .iter()
             .enumerate()
-            .map(|(i, l)| self.light(l, &root.key("lights").index(i)))
+            .map(|(i, l)| self.light(l, &root.key("lights").index(i), origin))
             .collect::<Result<Vec<_>, _>>()?;
         let materials = raw
             .materials
@@ -699,6 +733,7 @@ impl Doc<'_> {
             image,
             lighting,
             lights,
+            origin,
             headlight: false,
             materials,
             objects: Vec::new(),
@@ -712,6 +747,7 @@ impl Doc<'_> {
                 toml_materials,
                 &mut default_id,
                 &mut scene,
+                origin,
             )?;
         }
         if camera.is_none() {
@@ -726,9 +762,9 @@ impl Doc<'_> {
         Ok(scene)
     }
 
-    fn camera(&self, c: &RawCamera, path: &KeyPath) -> Result<Camera, SceneError> {
-        let eye = self.vec3(Some(&c.eye), &path.key("eye"), Vec3::ZERO)?;
-        let look_at = self.vec3(Some(&c.look_at), &path.key("look_at"), Vec3::ZERO)?;
+    fn camera(&self, c: &RawCamera, path: &KeyPath, origin: DVec3) -> Result<Camera, SceneError> {
+        let eye = self.point(Some(&c.eye), &path.key("eye"), DVec3::ZERO)?;
+        let look_at = self.point(Some(&c.look_at), &path.key("look_at"), DVec3::ZERO)?;
         let up = self.vec3(c.up.as_ref(), &path.key("up"), Vec3::Y)?;
         let fov_y = self.scalar(c.fov_y, &path.key("fov_y"), 45.0)?;
         if !(fov_y > 0.0 && fov_y < 180.0) {
@@ -744,8 +780,8 @@ impl Doc<'_> {
             ));
         }
         let camera = Camera {
-            eye,
-            look_at,
+            eye: local(eye, origin),
+            look_at: local(look_at, origin),
             up,
             fov_y,
         };
@@ -851,10 +887,20 @@ impl Doc<'_> {
         })
     }
 
-    fn light(&self, l: &RawLight, path: &KeyPath) -> Result<Light, SceneError> {
+    fn light(&self, l: &RawLight, path: &KeyPath, origin: DVec3) -> Result<Light, SceneError> {
         let d = Light::default();
         let position = match &l.position {
-            Some(n) => Vec4::from(self.array::<4>(n, &path.key("position"))?),
+            Some(n) => {
+                let v = Vec4::from(self.array::<4>(n, &path.key("position"))?);
+                if v.w == 0.0 {
+                    v
+                } else {
+                    // A positional light at (x, y, z) / w, in f64 until made relative.
+                    let w = n.values[3];
+                    let p = DVec3::new(n.values[0], n.values[1], n.values[2]) / w;
+                    local(p, origin).extend(1.0)
+                }
+            }
             None => d.position,
         };
         if position.w == 0.0 && position.truncate() == Vec3::ZERO {
@@ -1017,7 +1063,7 @@ impl Doc<'_> {
             ));
         }
         Ok(Transform {
-            translate: self.vec3(o.translate.as_ref(), &path.key("translate"), d.translate)?,
+            translate: self.point(o.translate.as_ref(), &path.key("translate"), d.translate)?,
             rotate_deg: self.vec3(o.rotate.as_ref(), &path.key("rotate"), d.rotate_deg)?,
             scale,
         })
@@ -1030,6 +1076,7 @@ impl Doc<'_> {
         toml_materials: usize,
         default_id: &mut Option<MaterialId>,
         scene: &mut Scene,
+        origin: DVec3,
     ) -> Result<(), SceneError> {
         match (&o.mesh, &o.sphere) {
             (Some(_), Some(_)) => {
@@ -1080,7 +1127,7 @@ impl Doc<'_> {
             (Some(_), Some(_)) | (None, None) => unreachable!("checked above"),
             (None, Some(s)) => {
                 let sp = path.key("sphere");
-                let center = self.vec3(s.center.as_ref(), &sp.key("center"), Vec3::ZERO)?;
+                let center = self.point(s.center.as_ref(), &sp.key("center"), DVec3::ZERO)?;
                 let radius = self.scalar(s.radius, &sp.key("radius"), 1.0)?;
                 if radius <= 0.0 {
                     return Err(
@@ -1094,7 +1141,10 @@ impl Doc<'_> {
                         format!("a sphere takes only a uniform scale, got {t}"),
                     ));
                 }
-                let sphere = transform.apply_to_sphere(&Sphere { center, radius });
+                let sphere = Sphere {
+                    center: transform.place(center, origin),
+                    radius: radius * t.x.abs(),
+                };
                 let material = material.unwrap_or_else(|| default_material(scene));
                 scene.objects.push(Object {
                     shape: Shape::Sphere(sphere),
@@ -1109,8 +1159,9 @@ impl Doc<'_> {
                 if !file.is_file() {
                     return Err(self.err(&mp, format!("mesh file not found: {}", file.display())));
                 }
-                for (mut part, mtl) in crate::obj::load_obj(&file)? {
-                    transform.apply_to_mesh(&mut part);
+                let (parts, _) =
+                    crate::obj::load_obj_placed(&file, &transform, crate::obj::Origin::At(origin))?;
+                for (part, mtl) in parts {
                     let id = match (material, mtl) {
                         (Some(id), _) => id,
                         (None, Some(m)) => {

@@ -18,15 +18,17 @@
 //! front faces in front. A sphere accepts only a uniform scale: its centre is transformed by `M`
 //! and its radius multiplied by `|s|`.
 
-use glam::{Mat3, Mat4, Vec3};
+use glam::{DMat3, DMat4, DVec3, Vec3};
 
-use crate::model::{Mesh, Sphere};
+use crate::model::Mesh;
 
 /// A load-time object transform, `M = T * Rz * Ry * Rx * S` (see the module documentation).
+/// It is evaluated in f64: a translation far from the origin is applied exactly before the
+/// result is rounded to f32 relative to the scene's origin ([`Transform::place`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transform {
-    /// Translation.
-    pub translate: Vec3,
+    /// Translation, in the file's coordinates.
+    pub translate: DVec3,
     /// Rotation angles about x, y and z, in degrees.
     pub rotate_deg: Vec3,
     /// Scale factors along x, y and z.
@@ -36,7 +38,7 @@ pub struct Transform {
 impl Default for Transform {
     fn default() -> Self {
         Transform {
-            translate: Vec3::ZERO,
+            translate: DVec3::ZERO,
             rotate_deg: Vec3::ZERO,
             scale: Vec3::ONE,
         }
@@ -44,14 +46,18 @@ impl Default for Transform {
 }
 
 impl Transform {
+    /// The linear part `Rz * Ry * Rx * S`.
+    pub fn linear(&self) -> DMat3 {
+        let r = self.rotate_deg.as_dvec3() * (std::f64::consts::PI / 180.0);
+        DMat3::from_rotation_z(r.z)
+            * DMat3::from_rotation_y(r.y)
+            * DMat3::from_rotation_x(r.x)
+            * DMat3::from_diagonal(self.scale.as_dvec3())
+    }
+
     /// The matrix `T * Rz * Ry * Rx * S`.
-    pub fn matrix(&self) -> Mat4 {
-        let r = self.rotate_deg * (std::f32::consts::PI / 180.0);
-        Mat4::from_translation(self.translate)
-            * Mat4::from_rotation_z(r.z)
-            * Mat4::from_rotation_y(r.y)
-            * Mat4::from_rotation_x(r.x)
-            * Mat4::from_scale(self.scale)
+    pub fn matrix(&self) -> DMat4 {
+        DMat4::from_translation(self.translate) * DMat4::from_mat3(self.linear())
     }
 
     /// True when this is the identity (nothing to do).
@@ -59,20 +65,23 @@ impl Transform {
         *self == Transform::default()
     }
 
-    /// Transforms a mesh in place: positions by `M`, normals by the inverse transpose, winding
-    /// reversed when `det(M) < 0`. The scale must be non-zero on every axis.
-    pub fn apply_to_mesh(&self, mesh: &mut Mesh) {
-        if self.is_identity() {
+    /// `M p` relative to `origin`, computed in f64 and rounded to f32 once.
+    pub fn place(&self, p: DVec3, origin: DVec3) -> Vec3 {
+        ((self.translate - origin) + self.linear() * p).as_vec3()
+    }
+
+    /// Transforms a mesh's normals by the inverse transpose of `M`'s linear part and reverses
+    /// every triangle's winding when `det(M) < 0`, so front faces stay in front; its positions
+    /// are placed by [`Transform::place`] as they are read. The scale must be non-zero on
+    /// every axis.
+    pub fn orient_mesh(&self, mesh: &mut Mesh) {
+        if self.rotate_deg == Vec3::ZERO && self.scale == Vec3::ONE {
             return;
         }
-        let m = self.matrix();
-        let linear = Mat3::from_mat4(m);
+        let linear = self.linear();
         let normal_matrix = linear.inverse().transpose();
-        for p in &mut mesh.positions {
-            *p = m.transform_point3(*p);
-        }
         for n in &mut mesh.normals {
-            let t = (normal_matrix * *n).normalize_or_zero();
+            let t = (normal_matrix * n.as_dvec3()).normalize_or_zero().as_vec3();
             *n = if t == Vec3::ZERO || !t.is_finite() {
                 Vec3::Z
             } else {
@@ -83,15 +92,6 @@ impl Transform {
             for tri in &mut mesh.indices {
                 tri.swap(1, 2);
             }
-        }
-    }
-
-    /// Transforms a sphere: the centre by `M`, the radius by `|scale.x|`. The caller must have
-    /// checked that the scale is uniform.
-    pub fn apply_to_sphere(&self, sphere: &Sphere) -> Sphere {
-        Sphere {
-            center: self.matrix().transform_point3(sphere.center),
-            radius: sphere.radius * self.scale.x.abs(),
         }
     }
 }

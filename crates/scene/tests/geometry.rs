@@ -123,13 +123,16 @@ fn sphere_centre_by_m_radius_by_abs_scale() {
 #[test]
 fn transform_matrix_matches_hand_product() {
     let t = Transform {
-        translate: Vec3::new(1.0, 2.0, 3.0),
+        translate: glam::DVec3::new(1.0, 2.0, 3.0),
         rotate_deg: Vec3::new(0.0, 0.0, 90.0),
         scale: Vec3::new(2.0, 3.0, 4.0),
     };
     // (1,1,1) -> S (2,3,4) -> Rz90 (-3,2,4) -> T (-2,4,7).
-    let p = t.matrix().transform_point3(Vec3::ONE);
+    let p = t.matrix().transform_point3(glam::DVec3::ONE).as_vec3();
     assert!(close(p, Vec3::new(-2.0, 4.0, 7.0)), "{p}");
+    // Placed relative to an origin, the same point in f32.
+    let q = t.place(glam::DVec3::ONE, glam::DVec3::new(-2.0, 4.0, 7.0));
+    assert!(close(q, Vec3::ZERO), "{q}");
 }
 
 #[test]
