@@ -17,7 +17,8 @@
 
 mod simd;
 
-use super::{ColorCache, Sample, Tracer, BATCH};
+use super::batch::BATCH;
+use super::{ColorCache, Sample, Tracer};
 use crate::light::LightKind;
 use crate::stats::RayStats;
 use glam::{Vec3, Vec4};

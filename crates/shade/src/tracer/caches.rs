@@ -1,0 +1,101 @@
+//! The Gouraud and flat modes' colours, evaluated once per vertex or face.
+
+use super::surface::facet_normal;
+use super::Tracer;
+use crate::offset::gamma;
+use crate::reflection::clamp_color;
+use crate::stats::RayStats;
+use glam::Vec3;
+use whitted_scene::{FaceMaterial, Object, ShadingMode, Shape};
+
+/// Colours cached per vertex (Gouraud) or per face (flat), so those modes evaluate the model once
+/// per vertex or face, not per pixel.
+#[derive(Clone, Debug, Default)]
+pub(super) enum ColorCache {
+    /// The model is evaluated at each hit (Phong mode, and analytic shapes in every mode).
+    #[default]
+    PerHit,
+    /// Clamped colours per vertex (Gouraud) or per face (flat); `back` exists with two-sided
+    /// lighting, lit with the negated normal.
+    Cached {
+        front: Vec<Vec3>,
+        back: Option<Vec<Vec3>>,
+    },
+}
+
+impl<'s> Tracer<'s> {
+    pub(super) fn build_cache(&self, object: &Object, stats: &mut RayStats) -> ColorCache {
+        let Shape::Mesh(mesh) = &object.shape else {
+            return ColorCache::PerHit;
+        };
+        let material = self.material(object);
+        let two_sided = self.two_sided(object);
+        // A vertex is exact, but the triangles around it pass through it: shadow rays from it
+        // leave by the error bound of a point interpolated anywhere on this mesh.
+        let extent = mesh
+            .positions
+            .iter()
+            .fold(Vec3::ZERO, |m, p| m.max(p.abs()));
+        let error = gamma(7) * extent;
+        // One colour per vertex (Gouraud) or per face (flat), for the front and, with two-sided
+        // lighting, for the back (the back material, the negated normal).
+        let colors = |back: bool, stats: &mut RayStats| -> Vec<Vec3> {
+            let face = material.face(back);
+            let sign = if back { -1.0 } else { 1.0 };
+            match self.scene.lighting.shading {
+                ShadingMode::Gouraud | ShadingMode::Phong => mesh
+                    .positions
+                    .iter()
+                    .zip(&mesh.normals)
+                    .map(|(&p, &n)| self.lit_vertex(p, error, sign * n, &face, stats))
+                    .collect(),
+                ShadingMode::Flat => mesh
+                    .indices
+                    .iter()
+                    .map(|&tri| {
+                        let third = mesh.positions[tri[2] as usize];
+                        self.lit_vertex(third, error, sign * facet_normal(mesh, tri), &face, stats)
+                    })
+                    .collect(),
+                ShadingMode::FlatProvoking => mesh
+                    .indices
+                    .iter()
+                    .map(|&[_, _, third]| {
+                        let (p, n) = (mesh.positions[third as usize], mesh.normals[third as usize]);
+                        self.lit_vertex(p, error, sign * n, &face, stats)
+                    })
+                    .collect(),
+            }
+        };
+        if self.scene.lighting.shading == ShadingMode::Phong {
+            return ColorCache::PerHit;
+        }
+        ColorCache::Cached {
+            front: colors(false, stats),
+            back: two_sided.then(|| colors(true, stats)),
+        }
+    }
+
+    /// The clamped colour of one vertex, as OpenGL's per-vertex lighting computes it.
+    pub(super) fn lit_vertex(
+        &self,
+        point: Vec3,
+        error: Vec3,
+        normal: Vec3,
+        material: &FaceMaterial,
+        stats: &mut RayStats,
+    ) -> Vec3 {
+        let to_eye = (self.scene.camera.eye - point).normalize_or(self.backward);
+        let to_viewer = self.to_viewer(point, to_eye);
+        clamp_color(self.local(
+            point,
+            point,
+            error,
+            normal,
+            to_viewer,
+            material,
+            stats,
+            |_| normal,
+        ))
+    }
+}

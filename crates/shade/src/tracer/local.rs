@@ -1,0 +1,117 @@
+//! The reflection model at a hit, from the colour caches or evaluated with shadow rays.
+
+use super::{ColorCache, SurfacePoint, Tracer};
+use crate::light::LightSample;
+use crate::offset::offset_origin;
+use crate::reflection::evaluate;
+use crate::stats::RayStats;
+use glam::Vec3;
+use whitted_accel::{Hit, Ray};
+use whitted_scene::{FaceMaterial, ShadingMode, Shape};
+
+impl<'s> Tracer<'s> {
+    /// The local colour at a hit, unclamped, from the cache or the model.
+    pub(super) fn shade(
+        &self,
+        ray: &Ray,
+        hit: &Hit,
+        surface: &SurfacePoint,
+        primary: bool,
+        stats: &mut RayStats,
+    ) -> Vec3 {
+        let object = self.object(hit);
+        match &self.caches[hit.geom.0 as usize] {
+            ColorCache::Cached { front, back } => {
+                let colors = match back {
+                    Some(back) if surface.back_lit => back,
+                    _ => front,
+                };
+                match self.scene.lighting.shading {
+                    ShadingMode::Flat | ShadingMode::FlatProvoking => colors[hit.prim as usize],
+                    _ => {
+                        let Shape::Mesh(mesh) = &object.shape else {
+                            unreachable!("colour caches exist only for meshes")
+                        };
+                        let [i0, i1, i2] = mesh.indices[hit.prim as usize];
+                        let w0 = 1.0 - hit.u - hit.v;
+                        w0 * colors[i0 as usize]
+                            + hit.u * colors[i1 as usize]
+                            + hit.v * colors[i2 as usize]
+                    }
+                }
+            }
+            ColorCache::PerHit => {
+                // V of OpenGL's infinite viewer for eye rays (`to_viewer`), decided before
+                // the direction is normalised, which only the other cases need.
+                let to_viewer = if primary && !self.scene.lighting.local_viewer {
+                    self.backward
+                } else {
+                    -ray.dir.normalize()
+                };
+                let geometric = surface.geometric;
+                self.local(
+                    surface.point,
+                    surface.shadow_point,
+                    surface.error,
+                    surface.shading,
+                    to_viewer,
+                    &self.faces[object.material.0 as usize][usize::from(surface.back_lit)],
+                    stats,
+                    |sample| {
+                        // Leave from the side of the surface the light is on.
+                        if geometric.dot(sample.to_light) >= 0.0 {
+                            geometric
+                        } else {
+                            -geometric
+                        }
+                    },
+                )
+            }
+        }
+    }
+
+    /// V for a primary hit: toward the eye for a local viewer, the camera's backward axis for
+    /// OpenGL's infinite viewer.
+    #[inline]
+    pub(super) fn to_viewer(&self, point: Vec3, toward_origin: Vec3) -> Vec3 {
+        if self.scene.lighting.local_viewer {
+            let _ = point;
+            toward_origin
+        } else {
+            self.backward
+        }
+    }
+
+    /// The reflection model with shadow rays. `leave_side` picks the normal the shadow ray's
+    /// origin is pushed along.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn local(
+        &self,
+        point: Vec3,
+        shadow_point: Vec3,
+        error: Vec3,
+        normal: Vec3,
+        to_viewer: Vec3,
+        material: &FaceMaterial,
+        stats: &mut RayStats,
+        leave_side: impl Fn(&LightSample) -> Vec3,
+    ) -> Vec3 {
+        let shadows = self.scene.lighting.shadows;
+        evaluate(
+            point,
+            normal,
+            to_viewer,
+            material,
+            &self.lights,
+            &self.params,
+            |_, sample| {
+                if !shadows {
+                    return Vec3::ONE;
+                }
+                stats.shadow += 1;
+                let origin = offset_origin(shadow_point, error, leave_side(sample));
+                self.transmittance(origin, sample)
+            },
+        )
+    }
+}

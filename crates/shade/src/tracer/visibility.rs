@@ -1,0 +1,126 @@
+//! What a ray can see: inside-only shapes passed through, and shadow rays filtered by
+//! transparent occluders.
+
+use super::{Tracer, MAX_SHADOW_CROSSINGS};
+use crate::light::LightSample;
+use crate::offset::{offset_origin, SHADOW_TMAX_FRACTION};
+use glam::Vec3;
+use whitted_accel::{Hit, Ray};
+use whitted_scene::Shape;
+
+impl<'s> Tracer<'s> {
+    /// The nearest hit the ray can see. Shapes with NFF's negative radii show only their
+    /// inside: a ray arriving from outside passes through them (at most
+    /// [`MAX_SHADOW_CROSSINGS`] such surfaces per ray, so no ray can loop).
+    #[inline(always)]
+    pub(super) fn closest_visible(&self, ray: &Ray) -> Option<Hit> {
+        let hit = self.accel.closest_hit(ray)?;
+        if !self.any_inside_only || !self.inside_only(&hit) || ray.dir.dot(hit.ng) > 0.0 {
+            return Some(hit);
+        }
+        self.beyond_inside_only(ray, hit)
+    }
+
+    /// [`Tracer::closest_visible`], written into `out` (see [`Accel::closest_hit_into`]).
+    #[inline(always)]
+    pub(super) fn closest_visible_into(&self, ray: &Ray, out: &mut Option<Hit>) {
+        self.accel.closest_hit_into(ray, out);
+        if self.any_inside_only {
+            self.visible_into(ray, out);
+        }
+    }
+
+    /// The rest of [`Tracer::closest_visible_into`] for scenes with inside-only shapes, out of
+    /// line so the common loop never copies the hit it has just stored.
+    #[cold]
+    #[inline(never)]
+    pub(super) fn visible_into(&self, ray: &Ray, out: &mut Option<Hit>) {
+        if let Some(hit) = *out {
+            let visible = !self.inside_only(&hit) || ray.dir.dot(hit.ng) > 0.0;
+            if !visible {
+                *out = self.beyond_inside_only(ray, hit);
+            }
+        }
+    }
+
+    /// [`Tracer::closest_visible`] once the first hit is the outside of an inside-only shape,
+    /// kept out of line: most scenes have none.
+    #[cold]
+    #[inline(never)]
+    pub(super) fn beyond_inside_only(&self, ray: &Ray, hit: Hit) -> Option<Hit> {
+        let mut ray = *ray;
+        let mut hit = hit;
+        for _ in 0..MAX_SHADOW_CROSSINGS {
+            // From outside (against the outward normal): continue just beyond the surface.
+            let surface = self.surface(&ray, &hit);
+            let from = offset_origin(surface.point, surface.error, -surface.geometric);
+            let travelled = (from - ray.origin).length();
+            let tmax = if ray.tmax.is_finite() {
+                (ray.tmax - travelled / ray.dir.length()).max(0.0)
+            } else {
+                f32::INFINITY
+            };
+            ray = Ray::spawned(from, ray.dir, 0.0, tmax);
+            hit = self.accel.closest_hit(&ray)?;
+            if !self.inside_only(&hit) || ray.dir.dot(hit.ng) > 0.0 {
+                return Some(hit);
+            }
+        }
+        None
+    }
+
+    /// Whether the hit shape shows only its inside (NFF's negative radii).
+    #[inline]
+    pub(super) fn inside_only(&self, hit: &Hit) -> bool {
+        match &self.object(hit).shape {
+            Shape::Sphere(sphere) => sphere.radius < 0.0,
+            Shape::Cone(cone) => cone.inside,
+            Shape::Mesh(_) => false,
+        }
+    }
+
+    /// How much of a light reaches `origin`: 1 unobstructed, 0 behind an opaque object, and
+    /// the product of the `transparency` of every transparent surface crossed otherwise (with
+    /// `transparent_shadows`; without it any occluder blocks).
+    pub(super) fn transmittance(&self, origin: Vec3, sample: &LightSample) -> Vec3 {
+        let finite = sample.distance.is_finite();
+        let tmax = |from: Vec3| {
+            if finite {
+                let target = origin + sample.to_light * sample.distance;
+                ((target - from).length() * SHADOW_TMAX_FRACTION).max(0.0)
+            } else {
+                f32::INFINITY
+            }
+        };
+        let ray = Ray::spawned(origin, sample.to_light, 0.0, tmax(origin));
+        let filtered = self.any_transparent && self.scene.lighting.transparent_shadows;
+        if !filtered && !self.any_inside_only {
+            return if self.accel.occluded(&ray) {
+                Vec3::ZERO
+            } else {
+                Vec3::ONE
+            };
+        }
+        let mut filter = Vec3::ONE;
+        let mut ray = ray;
+        for _ in 0..MAX_SHADOW_CROSSINGS {
+            let Some(hit) = self.closest_visible(&ray) else {
+                return filter;
+            };
+            let kt = if filtered {
+                self.material(self.object(&hit)).transparency
+            } else {
+                Vec3::ZERO
+            };
+            filter *= kt;
+            if filter.max_element() <= 0.0 {
+                return Vec3::ZERO;
+            }
+            let surface = self.surface(&ray, &hit);
+            // Continue from just beyond the surface.
+            let from = offset_origin(surface.point, surface.error, -surface.geometric);
+            ray = Ray::spawned(from, sample.to_light, 0.0, tmax(from));
+        }
+        Vec3::ZERO
+    }
+}
