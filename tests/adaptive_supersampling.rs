@@ -273,6 +273,7 @@ fn one_and_two_threads_are_bit_identical() {
         Shape::Sphere(Sphere {
             center: Vec3::new(0.1, 0.05, -0.7),
             radius: 0.15,
+            inside: false,
         }),
         ball,
     );

@@ -56,6 +56,7 @@ fn scene() -> Scene {
                 shape: Shape::Sphere(Sphere {
                     center: Vec3::new(0.0, 1.0, 0.0),
                     radius: 0.6,
+                    inside: false,
                 }),
                 material: MaterialId(0),
             },

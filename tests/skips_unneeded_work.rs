@@ -27,6 +27,7 @@ fn lit_scene() -> Scene {
         Shape::Sphere(Sphere {
             center: Vec3::ZERO,
             radius: 1.0,
+            inside: false,
         }),
         Material::default(),
     );

@@ -204,6 +204,7 @@ fn a_closed_mirror_box_reflects_exactly_to_max_depth() {
         Shape::Sphere(Sphere {
             center: Vec3::new(-0.5, -0.8, -0.5),
             radius: 0.6,
+            inside: false,
         }),
         lit(),
     );

@@ -98,6 +98,7 @@ fn an_analytic_sphere_never_shadows_its_own_lit_side_at_any_scale() {
                 Shape::Sphere(Sphere {
                     center: Vec3::ZERO,
                     radius: s,
+                    inside: false,
                 })
             },
             ShadingMode::Phong,
@@ -193,6 +194,7 @@ fn contact_scene(s: f32) -> Scene {
         Shape::Sphere(Sphere {
             center: Vec3::new(0.0, 1.0, 0.0) * s,
             radius: s,
+            inside: false,
         }),
         floor,
     );
@@ -426,6 +428,7 @@ fn a_floor_through_the_origin_has_no_shadow_acne() {
         Shape::Sphere(Sphere {
             center: Vec3::new(0.5, 1.0, -0.5),
             radius: 1.0,
+            inside: false,
         }),
         Material::default(),
     );

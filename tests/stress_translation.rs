@@ -46,6 +46,7 @@ fn scene(t: Vec3) -> Scene {
         Shape::Sphere(Sphere {
             center: Vec3::new(0.5, 1.0, -0.5) + t,
             radius: 1.0,
+            inside: false,
         }),
         shiny.clone(),
     );

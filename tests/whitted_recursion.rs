@@ -82,6 +82,7 @@ fn a_glass_sphere_bends_rays_by_snells_law() {
         Shape::Sphere(Sphere {
             center: Vec3::ZERO,
             radius: 1.0,
+            inside: false,
         }),
         glass,
     );
@@ -142,6 +143,7 @@ fn seen_from_inside_a_glass_sphere_radial_rays_pass_unbent() {
         Shape::Sphere(Sphere {
             center: Vec3::ZERO,
             radius: 1.0,
+            inside: false,
         }),
         glass,
     );
@@ -186,6 +188,7 @@ fn total_internal_reflection_replaces_refraction_beyond_the_critical_angle() {
         Shape::Sphere(Sphere {
             center: Vec3::ZERO,
             radius: 1.0,
+            inside: false,
         }),
         glass,
     );
@@ -371,6 +374,7 @@ fn shadows_through_glass_are_filtered_and_through_opaque_objects_blocked() {
         Shape::Sphere(Sphere {
             center: Vec3::new(-1.0, 2.0, 0.0),
             radius: 0.5,
+            inside: false,
         }),
         glass,
     );
@@ -379,6 +383,7 @@ fn shadows_through_glass_are_filtered_and_through_opaque_objects_blocked() {
         Shape::Sphere(Sphere {
             center: Vec3::new(1.0, 2.0, 0.0),
             radius: 0.5,
+            inside: false,
         }),
         dark(),
     );
@@ -427,7 +432,8 @@ fn a_negative_radius_sphere_shows_only_its_inside() {
         &mut scene,
         Shape::Sphere(Sphere {
             center: Vec3::ZERO,
-            radius: -1.0,
+            radius: 1.0,
+            inside: true,
         }),
         emitter(Vec3::X),
     );
@@ -436,6 +442,7 @@ fn a_negative_radius_sphere_shows_only_its_inside() {
         Shape::Sphere(Sphere {
             center: Vec3::ZERO,
             radius: 0.5,
+            inside: false,
         }),
         emitter(Vec3::Y),
     );

@@ -53,6 +53,7 @@ fn scene(width: u32, height: u32) -> Scene {
                 shape: Shape::Sphere(Sphere {
                     center: Vec3::ZERO,
                     radius: 1.0,
+                    inside: false,
                 }),
                 material: MaterialId(0),
             },
@@ -60,6 +61,7 @@ fn scene(width: u32, height: u32) -> Scene {
                 shape: Shape::Sphere(Sphere {
                     center: Vec3::new(1.6, 0.3, -0.5),
                     radius: 0.6,
+                    inside: false,
                 }),
                 material: MaterialId(1),
             },

@@ -102,8 +102,8 @@ pub fn scene_bounds(scene: &Scene) -> Option<(Vec3, Vec3)> {
                 }
             }
             Shape::Sphere(s) => {
-                min = min.min(s.center - Vec3::splat(s.radius.abs()));
-                max = max.max(s.center + Vec3::splat(s.radius.abs()));
+                min = min.min(s.center - Vec3::splat(s.radius));
+                max = max.max(s.center + Vec3::splat(s.radius));
                 any = true;
             }
             Shape::Cone(c) => {

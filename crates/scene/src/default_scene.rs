@@ -55,6 +55,7 @@ pub fn default_scene() -> Scene {
             shape: Shape::Sphere(Sphere {
                 center: Vec3::ZERO,
                 radius: 1.0,
+                inside: false,
             }),
             material: MaterialId(0),
         }],

@@ -363,9 +363,11 @@ pub struct Mesh {
 pub struct Sphere {
     /// Centre.
     pub center: Vec3,
-    /// Radius, non-zero. Negative (NFF's convention) means only the inside shows: the surface
-    /// faces inward.
+    /// Radius, > 0.
     pub radius: f32,
+    /// Only the inside shows: the surface faces inward (NFF's negative radii), as for
+    /// [`Cone::inside`].
+    pub inside: bool,
 }
 
 /// An open cone frustum, or a cylinder when the radii are equal: no end caps (NFF's `c`).

@@ -54,7 +54,8 @@
 //!   T > 0 and 1 otherwise (the SPD writes ior 0 for opaque materials), no Fresnel, no
 //!   emission. Objects before the first `f` use the material `f 1 1 1 1 0 0 0 1` (white,
 //!   diffuse only), added as `nff_default` only when used.
-//! - **Spheres** (`s`): one [`Shape::Sphere`] each; a negative radius is kept (inside only).
+//! - **Spheres** (`s`): one [`Shape::Sphere`] each; a negative radius becomes `inside` with
+//!   the radius made positive, as for cones.
 //! - **Cones** (`c`): one [`Shape::Cone`] each; negative radii (only the inside shows) become
 //!   their absolute values with `inside = true`. A zero radius goes with either sign.
 //! - **Polygons** (`p`, `pp`): triangulated by ear clipping ([`triangulate_polygon`], correct
@@ -379,7 +380,11 @@ impl<'a> Parser<'a> {
                                 return Err(self.err(line, "s", "sphere radius must not be 0"));
                             }
                             objects.push(Object {
-                                shape: Shape::Sphere(Sphere { center, radius }),
+                                shape: Shape::Sphere(Sphere {
+                                    center,
+                                    radius: radius.abs(),
+                                    inside: radius < 0.0,
+                                }),
                                 material,
                             });
                             counts.spheres += 1;

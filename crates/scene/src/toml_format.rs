@@ -1144,6 +1144,7 @@ impl Doc<'_> {
                 let sphere = Sphere {
                     center: transform.place(center, origin),
                     radius: radius * t.x.abs(),
+                    inside: false,
                 };
                 let material = material.unwrap_or_else(|| default_material(scene));
                 scene.objects.push(Object {

@@ -50,7 +50,8 @@ fn red_book_numbers() {
         s.objects[0].shape,
         Shape::Sphere(Sphere {
             center: Vec3::ZERO,
-            radius: 1.0
+            radius: 1.0,
+            inside: false
         })
     );
     // The sphere fills most of the frame: its angular radius asin(1/5) is over 70% of the

@@ -133,7 +133,8 @@ fn material_mapping() {
         s.objects[1].shape,
         Shape::Sphere(Sphere {
             center: Vec3::ONE,
-            radius: -2.0
+            radius: 2.0,
+            inside: true,
         })
     );
 }
@@ -190,7 +191,8 @@ fn odd_numbers_are_accepted() {
         s.objects[0].shape,
         Shape::Sphere(Sphere {
             center: Vec3::new(0.0, 1.11022e-16, 2.0),
-            radius: 0.1
+            radius: 0.1,
+            inside: false
         })
     );
 }

@@ -135,7 +135,8 @@ fn every_key_round_trips() {
         s.objects[0].shape,
         Shape::Sphere(Sphere {
             center: Vec3::new(1.0, 2.0, 3.0),
-            radius: 0.5
+            radius: 0.5,
+            inside: false
         })
     );
     assert_eq!(s.objects[0].material, MaterialId(0));
@@ -143,7 +144,8 @@ fn every_key_round_trips() {
         s.objects[1].shape,
         Shape::Sphere(Sphere {
             center: Vec3::new(0.0, 0.0, -4.0),
-            radius: 2.0
+            radius: 2.0,
+            inside: false
         })
     );
     assert_eq!(s.objects[1].material, MaterialId(2));
@@ -212,7 +214,8 @@ material = "m"
         s.objects[0].shape,
         Shape::Sphere(Sphere {
             center: Vec3::ZERO,
-            radius: 1.0
+            radius: 1.0,
+            inside: false
         })
     );
 }

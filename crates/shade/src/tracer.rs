@@ -74,7 +74,7 @@ pub fn accel_builder(scene: &Scene) -> Result<AccelBuilder, ShadeError> {
     for (index, object) in scene.objects.iter().enumerate() {
         let added = match &object.shape {
             Shape::Mesh(mesh) => builder.add_triangles(&mesh.positions, &mesh.indices),
-            Shape::Sphere(sphere) => builder.add_sphere(sphere.center, sphere.radius.abs()),
+            Shape::Sphere(sphere) => builder.add_sphere(sphere.center, sphere.radius),
             Shape::Cone(cone) => {
                 builder.add_cone(cone.base, cone.base_radius, cone.apex, cone.apex_radius)
             }
@@ -113,7 +113,7 @@ impl<'s> Tracer<'s> {
             build_options: *build_options,
             any_transparent: scene.materials.iter().any(|m| m.transparency != Vec3::ZERO),
             any_inside_only: scene.objects.iter().any(|o| match &o.shape {
-                Shape::Sphere(sphere) => sphere.radius < 0.0,
+                Shape::Sphere(sphere) => sphere.inside,
                 Shape::Cone(cone) => cone.inside,
                 Shape::Mesh(_) => false,
             }),

@@ -73,8 +73,8 @@ impl<'s> Tracer<'s> {
             Shape::Sphere(sphere) => {
                 let along = ray.origin + hit.t * ray.dir - sphere.center;
                 // Reprojected onto the sphere, the point's error no longer depends on t.
-                let point = sphere.center + along * (sphere.radius.abs() / along.length());
-                if sphere.radius < 0.0 {
+                let point = sphere.center + along * (sphere.radius / along.length());
+                if sphere.inside {
                     outward = -outward;
                 }
                 let error = gamma(5) * (point.abs() + sphere.center.abs());

@@ -73,7 +73,7 @@ impl<'s> Tracer<'s> {
     #[inline]
     pub(super) fn inside_only(&self, hit: &Hit) -> bool {
         match &self.object(hit).shape {
-            Shape::Sphere(sphere) => sphere.radius < 0.0,
+            Shape::Sphere(sphere) => sphere.inside,
             Shape::Cone(cone) => cone.inside,
             Shape::Mesh(_) => false,
         }
