@@ -50,7 +50,8 @@ fn pixel_rays(scene: &Scene, n: u32) -> Vec<Ray> {
 
 fn shading(c: &mut Criterion) {
     let scene = whitted_scene::default_scene();
-    let tracer = Tracer::new(&scene, &BuildOptions::default()).unwrap();
+    let valid = scene.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
     both(
         c,
         "shading_default_scene",
@@ -72,7 +73,8 @@ fn shading(c: &mut Criterion) {
         material,
     }];
     big.lighting.shadows = false;
-    let tracer = Tracer::new(&big, &BuildOptions::default()).unwrap();
+    let valid = big.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
     both(c, "shading_icosphere_1.3m", &tracer, &pixel_rays(&big, 256));
 }
 

@@ -19,7 +19,8 @@ const H: u32 = 30;
 const FOV: f32 = 60.0;
 
 fn adaptive(scene: &Scene, threshold: f32, levels: u32, threads: usize) -> (Framebuffer, RayStats) {
-    let tracer = Tracer::new(scene, &BuildOptions::default()).expect("scene traces");
+    let valid = scene.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).expect("scene traces");
     let (w, h) = (scene.image.width, scene.image.height);
     let camera = CameraRays::new(&scene.camera, w, h);
     render_adaptive(
@@ -37,7 +38,8 @@ fn adaptive(scene: &Scene, threshold: f32, levels: u32, threads: usize) -> (Fram
 }
 
 fn with_options(scene: &Scene, options: &RenderOptions) -> (Framebuffer, RayStats) {
-    let tracer = Tracer::new(scene, &BuildOptions::default()).expect("scene traces");
+    let valid = scene.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).expect("scene traces");
     let (w, h) = (scene.image.width, scene.image.height);
     let camera = CameraRays::new(&scene.camera, w, h);
     render(

@@ -76,8 +76,9 @@ fn gouraud_and_flat_shade_once_per_vertex_or_face_never_per_pixel() {
         let mut scene = lit_scene();
         scene.objects.pop(); // the floor alone: a mesh, so every hit uses the cache
         scene.lighting.shading = mode;
+        let valid = scene.clone().validate().expect("a valid scene");
         let tracer =
-            whitted_shade::Tracer::new(&scene, &whitted_accel::BuildOptions::default()).unwrap();
+            whitted_shade::Tracer::new(&valid, &whitted_accel::BuildOptions::default()).unwrap();
         let setup = tracer.setup_stats();
         // The quad's 4 vertices (or 2 faces) all face the light: one shadow ray each, cast
         // when the tracer is built.

@@ -202,7 +202,8 @@ fn parse3<'a>(it: &mut impl Iterator<Item = &'a str>) -> DVec3 {
 /// Renders a scene through the library crates with default options, on all threads.
 pub fn render(scene: &whitted_scene::Scene) -> whitted_render::framebuffer::Framebuffer {
     use std::sync::atomic::AtomicBool;
-    let tracer = whitted_shade::Tracer::new(scene, &whitted_accel::BuildOptions::default())
+    let valid = scene.clone().validate().expect("a valid scene");
+    let tracer = whitted_shade::Tracer::new(&valid, &whitted_accel::BuildOptions::default())
         .expect("scene traces");
     let camera = whitted_render::camera::CameraRays::new(
         &scene.camera,
@@ -314,7 +315,8 @@ pub fn render_with_stats(
     whitted_shade::RayStats,
 ) {
     use std::sync::atomic::AtomicBool;
-    let tracer = whitted_shade::Tracer::new(scene, &whitted_accel::BuildOptions::default())
+    let valid = scene.clone().validate().expect("a valid scene");
+    let tracer = whitted_shade::Tracer::new(&valid, &whitted_accel::BuildOptions::default())
         .expect("scene traces");
     let camera = whitted_render::camera::CameraRays::new(
         &scene.camera,

@@ -532,7 +532,7 @@ fn shade_overhead(
     primary: &[Ray],
     repeat: usize,
 ) -> Result<ShadeReport, Failure> {
-    let mut diffuse = scene.clone();
+    let mut diffuse = Scene::clone(scene);
     diffuse.lighting.shadows = false;
     for m in &mut diffuse.materials {
         m.ambient = Vec3::ZERO;
@@ -543,6 +543,7 @@ fn shade_overhead(
         m.back = None;
     }
     diffuse.lighting.ambient = Vec3::ZERO;
+    let diffuse = diffuse.validate().failed()?;
     let tracer = whitted_shade::Tracer::new(&diffuse, &options).failed()?;
     let (w, h) = (diffuse.image.width, diffuse.image.height);
     let camera = CameraRays::new(&diffuse.camera, w, h);

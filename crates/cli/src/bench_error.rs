@@ -48,7 +48,7 @@ use whitted_render::adaptive::render_adaptive;
 use whitted_render::compare::{ImageRef, Metrics};
 use whitted_render::output;
 use whitted_render::{camera::CameraRays, open, render, Framebuffer, RenderOptions};
-use whitted_scene::{Encoding, Overrides, Scene};
+use whitted_scene::{Encoding, Overrides, Scene, ValidScene};
 use whitted_shade::Tracer;
 
 /// `whitted bench error`.
@@ -195,7 +195,7 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
     };
 
     // The reference.
-    let reference_scene = with_lighting(base, REFERENCE_DEPTH, 0.0);
+    let reference_scene = with_lighting(base, REFERENCE_DEPTH, 0.0)?;
     let tracer = Tracer::new(&reference_scene, &BuildOptions::default()).bad_input()?;
     let reference_options = RenderOptions {
         samples: args.reference_spp,
@@ -218,10 +218,10 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
 
     // The settings, each scene variant with its own tracer.
     let settings = settings(base);
-    let scenes: Vec<Scene> = settings
+    let scenes: Vec<ValidScene> = settings
         .iter()
         .map(|s| with_lighting(base, s.max_depth, s.depth_threshold))
-        .collect();
+        .collect::<Result<_, _>>()?;
     let tracers = scenes
         .iter()
         .map(|scene| Tracer::new(scene, &BuildOptions::default()).bad_input())
@@ -396,11 +396,11 @@ fn settings(scene: &Scene) -> Vec<Setting> {
     out
 }
 
-fn with_lighting(base: &Scene, max_depth: u32, threshold: f32) -> Scene {
+fn with_lighting(base: &Scene, max_depth: u32, threshold: f32) -> Result<ValidScene, Failure> {
     let mut scene = base.clone();
     scene.lighting.max_depth = max_depth;
     scene.lighting.adaptive_threshold = threshold;
-    scene
+    scene.validate().bad_input()
 }
 
 /// One render and its wall-clock seconds.

@@ -28,7 +28,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let overrides = args.overrides();
     let prepared = match &args.scene {
         Some(path) => open(path, &overrides),
-        None => prepare(whitted_scene::default_scene(), &overrides).map_err(Into::into),
+        None => prepare(whitted_scene::default_scene(), &overrides),
     }
     .bad_input()?;
     let scene = prepared.scene();

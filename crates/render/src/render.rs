@@ -322,7 +322,8 @@ mod tests {
         scene.camera.eye = Vec3::new(1.3, 0.7, 4.1);
         scene.camera.look_at = Vec3::new(0.1, -0.2, 0.3);
         scene.camera.up = Vec3::new(0.2, 1.0, 0.1);
-        let tracer = Tracer::new(&scene, &BuildOptions::default()).unwrap();
+        let valid = scene.clone().validate().expect("a valid scene");
+        let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
         let camera = CameraRays::new(&scene.camera, w, h);
         let cancel = AtomicBool::new(false);
         let trace =

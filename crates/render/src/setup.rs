@@ -11,7 +11,7 @@ use std::path::Path;
 
 use glam::DVec3;
 use whitted_accel::BuildOptions;
-use whitted_scene::{OverrideError, Overrides, Scene, SceneError};
+use whitted_scene::{Invalid, OverrideError, Overrides, Scene, SceneError, ValidScene};
 use whitted_shade::{ShadeError, Tracer};
 
 use crate::camera::CameraRays;
@@ -26,38 +26,41 @@ pub enum SetupError {
     /// An override.
     #[error(transparent)]
     Override(#[from] OverrideError),
+    /// The scene breaks a rule of the model (a scene built by hand, say).
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
 }
 
 /// Loads `path` with its positions stored relative to the final eye (`--eye` where given, else
 /// the file's), so they are rounded to f32 once, where the camera looks, and prepares it.
 pub fn open(path: &Path, overrides: &Overrides) -> Result<Prepared, SetupError> {
     let scene = whitted_scene::load_with(path, overrides.anchor())?;
-    Ok(prepare(scene, overrides)?)
+    prepare(scene, overrides)
 }
 
 /// A scene ready to render: overrides applied, checked, and centred on the eye.
 #[derive(Clone, Debug)]
 pub struct Prepared {
-    scene: Scene,
+    scene: ValidScene,
     corners: bool,
     /// Where the prepared scene's origin (the eye) lies in the file's coordinates.
     origin: DVec3,
 }
 
 /// Applies `overrides` to `scene` and recentres it on the final eye.
-pub fn prepare(mut scene: Scene, overrides: &Overrides) -> Result<Prepared, OverrideError> {
+pub fn prepare(mut scene: Scene, overrides: &Overrides) -> Result<Prepared, SetupError> {
     scene.apply_overrides(overrides)?;
     scene.recenter_on_eye();
     Ok(Prepared {
         origin: scene.origin,
-        scene,
+        scene: scene.validate()?,
         corners: overrides.spd.is_some(),
     })
 }
 
 impl Prepared {
     /// The scene as it will be rendered (eye at the origin).
-    pub fn scene(&self) -> &Scene {
+    pub fn scene(&self) -> &ValidScene {
         &self.scene
     }
 

@@ -74,7 +74,8 @@ fn run(
     samples: u32,
     threads: Option<usize>,
 ) -> Result<(Framebuffer, RayStats), RenderError> {
-    let tracer = Tracer::new(scene, &BuildOptions::default()).unwrap();
+    let valid = scene.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
     let (w, h) = (scene.image.width, scene.image.height);
     let camera = CameraRays::new(&scene.camera, w, h);
     let options = RenderOptions {
@@ -148,7 +149,8 @@ fn centre_pixel_aovs_match_geometry() {
 fn multisample_colour_is_the_mean_of_the_grid_samples() {
     let s = scene(9, 7);
     let (fb, _) = run(&s, 4, Some(2)).unwrap();
-    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let valid = s.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
     let camera = CameraRays::new(&s.camera, 9, 7);
     let mut stats = RayStats::default();
     for (x, y) in [(4u32, 3u32), (0, 0), (6, 2), (3, 5)] {
@@ -170,7 +172,8 @@ fn multisample_colour_is_the_mean_of_the_grid_samples() {
 #[test]
 fn progress_once_per_row() {
     let s = scene(16, 23);
-    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let valid = s.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
     let camera = CameraRays::new(&s.camera, 16, 23);
     let calls = Mutex::new(Vec::new());
     let options = RenderOptions {
@@ -197,7 +200,8 @@ fn progress_once_per_row() {
 #[test]
 fn cancel_before_start_traces_nothing() {
     let s = scene(16, 16);
-    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let valid = s.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
     let camera = CameraRays::new(&s.camera, 16, 16);
     let rows = AtomicU64::new(0);
     let r = render(
@@ -219,7 +223,8 @@ fn cancel_before_start_traces_nothing() {
 fn cancel_midway_stops_early() {
     let (w, h) = (32, 400);
     let s = scene(w, h);
-    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let valid = s.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
     let camera = CameraRays::new(&s.camera, w, h);
     let cancel = AtomicBool::new(false);
     let rows = AtomicU64::new(0);
@@ -242,7 +247,8 @@ fn cancel_midway_stops_early() {
 fn zero_samples_and_zero_size_are_errors() {
     let s = scene(4, 4);
     assert!(matches!(run(&s, 0, None), Err(RenderError::NoSamples)));
-    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let valid = s.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
     let camera = CameraRays::new(&s.camera, 4, 4);
     let r = render(
         &tracer,
@@ -280,7 +286,8 @@ fn sampling_modes() -> [RenderOptions; 4] {
 #[test]
 fn render_into_overwrites_a_used_framebuffer() {
     let s = scene(13, 9);
-    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let valid = s.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
     let camera = CameraRays::new(&s.camera, 13, 9);
     let cancel = AtomicBool::new(false);
     for options in sampling_modes() {
@@ -307,7 +314,8 @@ fn render_into_overwrites_a_used_framebuffer() {
 #[test]
 fn render_into_rejects_an_inconsistent_framebuffer() {
     let s = scene(4, 4);
-    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let valid = s.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
     let camera = CameraRays::new(&s.camera, 4, 4);
     let mut fb = Framebuffer::new(4, 4).unwrap();
     fb.depth.pop();
@@ -336,7 +344,8 @@ fn render_into_rejects_an_inconsistent_framebuffer() {
 #[test]
 fn color_only_framebuffer_gets_the_same_colours() {
     let s = scene(23, 17);
-    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let valid = s.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
     let camera = CameraRays::new(&s.camera, 23, 17);
     for (m, options) in sampling_modes().iter().enumerate() {
         let cancel = AtomicBool::new(false);
@@ -387,7 +396,8 @@ fn one_sample_pixels_equal_trace_primary_ray_by_ray() {
         material: MaterialId(0),
     });
     let (w, h) = (s.image.width, s.image.height);
-    let tracer = Tracer::new(&s, &BuildOptions::default()).unwrap();
+    let valid = s.clone().validate().expect("a valid scene");
+    let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
     let camera = CameraRays::new(&s.camera, w, h);
     let cancel = AtomicBool::new(false);
     let (fb, stats) = render(

@@ -53,6 +53,7 @@ mod overrides;
 pub mod polygon;
 pub mod toml_format;
 pub mod transform;
+mod valid;
 
 pub use anchor::Anchor;
 pub use camera::{frame_bounds, headlight, scene_bounds};
@@ -66,6 +67,7 @@ pub use overrides::{OverrideError, Overrides, Spd};
 pub use polygon::{newell_normal, triangulate_polygon};
 pub use toml_format::parse_toml;
 pub use transform::Transform;
+pub use valid::{Invalid, ValidScene};
 
 /// Loads a scene, choosing the format by the file's extension (case-insensitive):
 /// `.toml` is a TOML scene ([`parse_toml`]), `.obj` a bare OBJ ([`load_obj_scene`]), `.nff` an

@@ -11,7 +11,8 @@
 //! use whitted_accel::{BuildOptions, Ray};
 //!
 //! let scene = whitted_scene::default_scene();
-//! let tracer = Tracer::new(&scene, &BuildOptions::default()).unwrap();
+//! let valid = scene.clone().validate().unwrap();
+//! let tracer = Tracer::new(&valid, &BuildOptions::default()).unwrap();
 //! let mut stats = RayStats::default();
 //! let eye = scene.camera.eye;
 //! let sample = tracer.trace_primary(&Ray::new(eye, -eye.normalize(), 0.0, f32::INFINITY), &mut stats);

@@ -6,7 +6,7 @@ use crate::stats::RayStats;
 use crate::ShadeError;
 use glam::Vec3;
 use whitted_accel::{Accel, AccelBuilder, BuildOptions, Hit, Ray};
-use whitted_scene::{FaceMaterial, Material, Object, Scene, Shape};
+use whitted_scene::{FaceMaterial, Material, Object, Scene, Shape, ValidScene};
 
 mod batch;
 mod caches;
@@ -90,7 +90,11 @@ pub fn accel_builder(scene: &Scene) -> Result<AccelBuilder, ShadeError> {
 
 impl<'s> Tracer<'s> {
     /// Builds the BVH over the scene's objects and precomputes the Gouraud or flat colours.
-    pub fn new(scene: &'s Scene, build_options: &BuildOptions) -> Result<Tracer<'s>, ShadeError> {
+    pub fn new(
+        scene: &'s ValidScene,
+        build_options: &BuildOptions,
+    ) -> Result<Tracer<'s>, ShadeError> {
+        let scene: &'s Scene = scene;
         let accel = accel_builder(scene)?.build(build_options);
         let camera = &scene.camera;
         let mut tracer = Tracer {
@@ -329,7 +333,8 @@ mod tests {
                         SpecularModel::Phong => SpecularModel::Blinn,
                     };
                 }
-                let mut tracer = Tracer::new(&scene, &BuildOptions::default()).expect("builds");
+                let valid = scene.clone().validate().expect("a valid scene");
+                let mut tracer = Tracer::new(&valid, &BuildOptions::default()).expect("builds");
                 if !tracer.is_local_only() {
                     continue;
                 }

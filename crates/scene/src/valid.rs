@@ -1,0 +1,259 @@
+//! The scene model's rules in one place, and the type that says a scene keeps them.
+//!
+//! Loaders check what they read as they read it, so their errors can name the line; the front
+//! door (`whitted_render::setup`) then hands every scene, loaded or built by hand and changed
+//! by overrides, to [`Scene::validate`], and the tracer accepts only the [`ValidScene`] it
+//! returns. A consumer of a `ValidScene` re-checks nothing.
+
+use std::ops::Deref;
+
+use glam::{Vec3, Vec4};
+
+use crate::model::{FaceMaterial, Light, Material, Object, Scene, Shape};
+use crate::toml_format::{MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE};
+
+/// A scene that keeps every rule of the model ([`Scene::validate`] made it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidScene(Scene);
+
+impl Deref for ValidScene {
+    type Target = Scene;
+
+    fn deref(&self) -> &Scene {
+        &self.0
+    }
+}
+
+impl ValidScene {
+    /// The scene, to change it (it must then be validated again).
+    pub fn into_inner(self) -> Scene {
+        self.0
+    }
+}
+
+/// A broken rule: the key path of the value, spelled as in a TOML scene
+/// (`lights[0].spot_cutoff`, `objects[2].mesh.indices[7]`), and what is wrong.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{path}: {message}")]
+pub struct Invalid {
+    /// Where the value is.
+    pub path: String,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+/// Shorthand for a broken rule at `path`.
+fn invalid(path: impl Into<String>, message: impl Into<String>) -> Invalid {
+    Invalid {
+        path: path.into(),
+        message: message.into(),
+    }
+}
+
+/// A colour (or reflectance): finite and not negative.
+fn color(path: &str, c: Vec3) -> Result<(), Invalid> {
+    if !c.is_finite() || c.min_element() < 0.0 {
+        return Err(invalid(path, format!("must be finite and >= 0, got {c}")));
+    }
+    Ok(())
+}
+
+/// How far from 1 a stored unit vector's squared length may be: a few f32 roundings.
+const UNIT_TOLERANCE: f32 = 1e-4;
+
+fn unit(path: &str, v: Vec3) -> Result<(), Invalid> {
+    if !v.is_finite() || (v.length_squared() - 1.0).abs() > UNIT_TOLERANCE {
+        return Err(invalid(path, format!("must be a unit vector, got {v}")));
+    }
+    Ok(())
+}
+
+impl Scene {
+    /// Checks every rule the model documents, and returns the scene as a [`ValidScene`]:
+    /// finite numbers; an image of 1 to 65535 pixels a side and at most 2^26 pixels, at least
+    /// one sample; a camera that forms an image; depth at least 1; lights with glLight's
+    /// ranges (unit spot axis, exponent in [0, 128], cutoff in [0, 90] or 180, attenuation
+    /// not negative and not all 0, a directional light's direction non-zero); colours and
+    /// reflectances not negative, shininess not negative, a positive ior; material ids in
+    /// range; meshes with one unit normal per vertex and indices in range; spheres of positive
+    /// radius; cones with radii not negative, not both 0, and distinct ends.
+    pub fn validate(self) -> Result<ValidScene, Invalid> {
+        self.check()?;
+        Ok(ValidScene(self))
+    }
+
+    fn check(&self) -> Result<(), Invalid> {
+        self.camera
+            .validate()
+            .map_err(|message| invalid("camera", message))?;
+        let image = &self.image;
+        let (w, h) = (i64::from(image.width), i64::from(image.height));
+        if !(1..=MAX_IMAGE_SIDE).contains(&w) || !(1..=MAX_IMAGE_SIDE).contains(&h) {
+            return Err(invalid(
+                "image",
+                format!("sides must be 1 to {MAX_IMAGE_SIDE}, got {w} x {h}"),
+            ));
+        }
+        if w * h > MAX_IMAGE_PIXELS {
+            return Err(invalid("image", format!("{w} x {h} exceeds 2^26 pixels")));
+        }
+        if image.samples == 0 {
+            return Err(invalid("image.samples", "must be at least 1"));
+        }
+        color("image.background", image.background)?;
+        let lighting = &self.lighting;
+        color("lighting.ambient", lighting.ambient)?;
+        if lighting.max_depth == 0 {
+            return Err(invalid("lighting.max_depth", "must be at least 1"));
+        }
+        let t = lighting.adaptive_threshold;
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(invalid(
+                "lighting.adaptive_threshold",
+                format!("must be finite and >= 0, got {t}"),
+            ));
+        }
+        for (i, light) in self.lights.iter().enumerate() {
+            check_light(&format!("lights[{i}]"), light)?;
+        }
+        for (name, m) in self.materials.iter().map(|m| (&m.name, m)) {
+            check_material(&format!("materials.{name}"), m)?;
+        }
+        for (i, object) in self.objects.iter().enumerate() {
+            self.check_object(&format!("objects[{i}]"), object)?;
+        }
+        Ok(())
+    }
+
+    fn check_object(&self, path: &str, object: &Object) -> Result<(), Invalid> {
+        if object.material.0 as usize >= self.materials.len() {
+            return Err(invalid(
+                format!("{path}.material"),
+                format!(
+                    "material {} out of range ({} materials)",
+                    object.material.0,
+                    self.materials.len()
+                ),
+            ));
+        }
+        match &object.shape {
+            Shape::Mesh(mesh) => {
+                let n = mesh.positions.len();
+                if mesh.normals.len() != n {
+                    return Err(invalid(
+                        format!("{path}.mesh.normals"),
+                        format!("{} normals for {n} vertices", mesh.normals.len()),
+                    ));
+                }
+                if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
+                    return Err(invalid(format!("{path}.mesh.positions[{i}]"), "not finite"));
+                }
+                for (i, &normal) in mesh.normals.iter().enumerate() {
+                    unit(&format!("{path}.mesh.normals[{i}]"), normal)?;
+                }
+                if let Some(i) = mesh
+                    .indices
+                    .iter()
+                    .position(|t| t.iter().any(|&v| v as usize >= n))
+                {
+                    return Err(invalid(
+                        format!("{path}.mesh.indices[{i}]"),
+                        format!("index out of range ({n} vertices)"),
+                    ));
+                }
+            }
+            Shape::Sphere(s) => {
+                if !(s.center.is_finite() && s.radius.is_finite() && s.radius > 0.0) {
+                    return Err(invalid(
+                        format!("{path}.sphere"),
+                        format!(
+                            "needs a finite centre and a radius > 0, got {} and {}",
+                            s.center, s.radius
+                        ),
+                    ));
+                }
+            }
+            Shape::Cone(c) => {
+                let finite = c.base.is_finite()
+                    && c.apex.is_finite()
+                    && c.base_radius.is_finite()
+                    && c.apex_radius.is_finite();
+                let radii = c.base_radius >= 0.0
+                    && c.apex_radius >= 0.0
+                    && (c.base_radius > 0.0 || c.apex_radius > 0.0);
+                if !finite || !radii || c.base == c.apex {
+                    return Err(invalid(
+                        format!("{path}.cone"),
+                        "needs finite, distinct ends and radii >= 0, not both 0",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_light(path: &str, light: &Light) -> Result<(), Invalid> {
+    let p: Vec4 = light.position;
+    if !p.is_finite() || (p.w == 0.0 && p.truncate() == Vec3::ZERO) {
+        return Err(invalid(
+            format!("{path}.position"),
+            format!("must be finite, and non-zero for a directional light, got {p}"),
+        ));
+    }
+    color(&format!("{path}.ambient"), light.ambient)?;
+    color(&format!("{path}.diffuse"), light.diffuse)?;
+    color(&format!("{path}.specular"), light.specular)?;
+    unit(&format!("{path}.spot_direction"), light.spot_direction)?;
+    if !(0.0..=128.0).contains(&light.spot_exponent) {
+        return Err(invalid(
+            format!("{path}.spot_exponent"),
+            format!("must be in [0, 128], got {}", light.spot_exponent),
+        ));
+    }
+    let cutoff = light.spot_cutoff;
+    if !((0.0..=90.0).contains(&cutoff) || cutoff == 180.0) {
+        return Err(invalid(
+            format!("{path}.spot_cutoff"),
+            format!("must be in [0, 90] or 180, got {cutoff}"),
+        ));
+    }
+    let k = light.attenuation;
+    if k.iter().any(|&x| !(x.is_finite() && x >= 0.0)) || k.iter().sum::<f32>() <= 0.0 {
+        return Err(invalid(
+            format!("{path}.attenuation"),
+            format!("must be finite, >= 0 and not all 0, got {k:?}"),
+        ));
+    }
+    Ok(())
+}
+
+fn check_material(path: &str, m: &Material) -> Result<(), Invalid> {
+    check_face(path, &m.front_face())?;
+    if let Some(back) = &m.back {
+        check_face(&format!("{path}.back"), back)?;
+    }
+    color(&format!("{path}.reflectivity"), m.reflectivity)?;
+    color(&format!("{path}.transparency"), m.transparency)?;
+    if !(m.ior.is_finite() && m.ior > 0.0) {
+        return Err(invalid(
+            format!("{path}.ior"),
+            format!("must be finite and > 0, got {}", m.ior),
+        ));
+    }
+    Ok(())
+}
+
+fn check_face(path: &str, f: &FaceMaterial) -> Result<(), Invalid> {
+    color(&format!("{path}.ambient"), f.ambient)?;
+    color(&format!("{path}.diffuse"), f.diffuse)?;
+    color(&format!("{path}.specular"), f.specular)?;
+    color(&format!("{path}.emission"), f.emission)?;
+    if !(f.shininess.is_finite() && f.shininess >= 0.0) {
+        return Err(invalid(
+            format!("{path}.shininess"),
+            format!("must be finite and >= 0, got {}", f.shininess),
+        ));
+    }
+    Ok(())
+}
