@@ -19,7 +19,7 @@
 //!
 //!    The `uniform` and `adaptive` rows use the scene's own depth and threshold.
 //! 3. **Error** of each setting against the reference: RMSE, PSNR, SSIM and FLIP from
-//!    [`whitted_render::compare`], on display values (the scene's encoding applied).
+//!    [`whitted_metrics`], on display values (the scene's encoding applied).
 //! 4. **Outputs** in `--out` (default `bench-error/`): `bench_error.csv`, `bench_error.json`
 //!    (with the machine, from /proc/cpuinfo, and the UTC date), and `bench_error.svg` /
 //!    `bench_error.png`: RMSE against time, both on log scales, one marker shape per group,
@@ -44,8 +44,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 use whitted_accel::BuildOptions;
+use whitted_metrics::{ImageRef, Metrics};
 use whitted_render::adaptive::render_adaptive;
-use whitted_render::compare::{ImageRef, Metrics};
 use whitted_render::output;
 use whitted_render::{camera::CameraRays, render, Framebuffer, RenderOptions};
 use whitted_scene::{Encoding, Scene};

@@ -3,15 +3,16 @@
 //! * `whitted compare SCENE [--modes A,B] [--size WxH] [--threads N] [-o FILE] [--json] [-q]`
 //!   renders SCENE in mode A (default `gl`: Gouraud, no shadows, depth 1, as OpenGL's
 //!   fixed-function pipeline) and mode B (default `rt`: Phong, shadows, the scene's depth, as a
-//!   Whitted ray tracer). The mode syntax is [`Mode`]'s.
+//!   Whitted ray tracer). The mode syntax is [`Mode`]'s (`compare_modes.rs`).
 //! * `whitted compare IMG1 IMG2 [-o FILE] [--json]` compares two image files (.png, .ppm,
 //!   .pfm, .exr) of the same size; IMG1 is the reference.
 //!
 //! Either way it writes one 8-bit picture (`-o`, default `compare.png`; .png or .ppm): A, B and
-//! the difference heatmap side by side over a caption band (see `whitted_render::compare`), and
+//! the difference heatmap side by side over a caption band (see `whitted_metrics`), and
 //! prints the metrics on stdout, as text or, with `--json`, as one JSON object.
 
 use crate::args::parse_size;
+use crate::compare_modes::{self, Mode};
 use crate::failure::{bad_input, Classify, Failure};
 use clap::Args;
 use glam::Vec3;
@@ -22,9 +23,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use whitted_accel::BuildOptions;
-use whitted_render::compare::{self, ImageRef, Metrics, Mode};
+use whitted_metrics::{ImageRef, Metrics};
 use whitted_render::output::{self, ImageFormat};
-use whitted_render::{camera::CameraRays, render, RenderError, RenderOptions};
+use whitted_render::{camera::CameraRays, render, Framebuffer, RenderError, RenderOptions};
 use whitted_scene::{Encoding, Scene};
 use whitted_shade::Tracer;
 
@@ -86,7 +87,15 @@ pub fn run(args: &CompareArgs) -> Result<(), Failure> {
     );
     let metrics = Metrics::compute(&ia, &ib).bad_input()?;
     let picture =
-        compare::composite(&ia, &ib, [&sides[0].label, &sides[1].label], &metrics).failed()?;
+        whitted_metrics::composite(&ia, &ib, [&sides[0].label, &sides[1].label], &metrics)
+            .failed()?;
+    let picture = Framebuffer {
+        width: picture.width,
+        height: picture.height,
+        color: picture.pixels,
+        depth: Vec::new(),
+        normal: Vec::new(),
+    };
     output::write_color(&args.output, &picture, Encoding::Linear).failed()?;
 
     let report = Report::new(&args.output, width, height, sides, &metrics);
@@ -236,9 +245,13 @@ fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
         mode.apply(&mut variant.lighting);
         images.push(render_mode(args, &variant, &mode.name, &cancel)?);
         sides.push(Side {
-            label: format!("{} ({})", mode.name, compare::describe(&variant.lighting)),
+            label: format!(
+                "{} ({})",
+                mode.name,
+                compare_modes::describe(&variant.lighting)
+            ),
             path: None,
-            shading: Some(compare::shading_name(variant.lighting.shading)),
+            shading: Some(compare_modes::shading_name(variant.lighting.shading)),
             shadows: Some(variant.lighting.shadows),
             max_depth: Some(variant.lighting.max_depth),
         });
@@ -359,7 +372,7 @@ impl Report {
             max_difference: m.max_difference,
             fraction_above_1_255: m.fraction_above_1,
             fraction_above_8_255: m.fraction_above_8,
-            heatmap_max: compare::heat_scale(m),
+            heatmap_max: whitted_metrics::heat_scale(m),
             output: output.display().to_string(),
         }
     }

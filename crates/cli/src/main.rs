@@ -5,6 +5,7 @@ mod args;
 mod bench_cmd;
 mod bench_error;
 mod compare_cmd;
+mod compare_modes;
 mod failure;
 mod render_cmd;
 

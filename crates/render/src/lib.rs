@@ -7,8 +7,6 @@
 //!   for any thread count, with progress and cancellation; [`render_into`] reuses a
 //!   framebuffer across frames.
 //! * [`framebuffer`]: the colour image plus depth and normal AOVs.
-//! * [`compare`]: error metrics (RMSE, PSNR, SSIM, FLIP) and the side-by-side picture of
-//!   two renders with their difference heatmap.
 //! * [`output`]: atomic PNG / PPM / PFM / EXR writing, and reading images back.
 //!
 //! # Example
@@ -36,7 +34,6 @@
 
 pub mod adaptive;
 pub mod camera;
-pub mod compare;
 mod error;
 pub mod framebuffer;
 pub mod output;
