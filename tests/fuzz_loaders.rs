@@ -5,16 +5,19 @@
 //! flips, insertions, deletions, line splices between seeds, number tokens replaced by huge,
 //! tiny, negative, NaN and infinite ones, hostile lines such as `p 4000000000`, truncation)
 //! and fed to `parse_toml`, `parse_nff` or `load` (OBJ + MTL written to a tempdir). For every
-//! input: no panic (caught, the input printed), no hang (a 2 s limit per input, on a worker
-//! thread), allocation bounded (a counting global allocator: at most 256 MiB live on the
-//! loading thread), and every rejection is one non-empty line that starts with the file's
-//! name.
+//! input: no panic (caught, the input printed), bounded work (a counting global allocator on
+//! the loading thread: at most 256 MiB live and 1 GiB allocated in all), and every rejection
+//! is one non-empty line that starts with the file's name. Nothing here measures time: a
+//! loader stuck in a loop is caught by a watchdog (the input printed) that a working load,
+//! taking milliseconds, never comes near however loaded the machine is.
 //!
-//! `WHITTED_FUZZ_SECONDS` sets the budget of the random pass (default 20; `.ci/run` runs 30
-//! more, keeping the suite within 10 minutes), `WHITTED_FUZZ_SEED` its seed (default: from
-//! the clock, printed), and `WHITTED_FUZZ_SAVE` a directory that receives one input per
-//! distinct error class (how `tests/fuzz_corpus/found/` was sampled).
-//! `tests/fuzz_corpus/found/` is replayed on every run.
+//! `cargo test` runs the random pass with a fixed seed and a fixed number of inputs, so it
+//! does the same work on every run. `WHITTED_FUZZ_SEED` sets another seed (`random`: one
+//! drawn from the operating system, printed; `.ci/run` runs such an extra pass) and
+//! `WHITTED_FUZZ_ITERATIONS` the number of inputs; a failure prints both. `WHITTED_FUZZ_SAVE`
+//! names a directory that receives one input per distinct error class (how
+//! `tests/fuzz_corpus/found/` was sampled). `tests/fuzz_corpus/found/` is replayed on every
+//! run.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -22,17 +25,25 @@ use std::collections::BTreeMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-/// Counts the bytes live on each thread and their peak since the last reset.
+#[path = "common/rng.rs"]
+mod rng;
+use rng::Rng;
+
+/// Counts, on each thread, the bytes live and their peak since the last reset, and the bytes
+/// and the allocations made in all: the measure of a load's work.
 struct Counting;
 
 thread_local! {
     static LIVE: Cell<isize> = const { Cell::new(0) };
     static PEAK: Cell<isize> = const { Cell::new(0) };
+    static ALLOCATED: Cell<u64> = const { Cell::new(0) };
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
 }
 
-fn track(delta: isize) {
+/// Records a change of `delta` live bytes, of which `fresh` newly allocated.
+fn track(delta: isize, fresh: usize) {
     // `try_with`: thread-locals may be gone while a thread shuts down.
     let _ = LIVE.try_with(|live| {
         let now = live.get() + delta;
@@ -43,24 +54,29 @@ fn track(delta: isize) {
             }
         });
     });
+    if fresh > 0 {
+        let _ = ALLOCATED.try_with(|a| a.set(a.get() + fresh as u64));
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+    }
 }
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         let p = unsafe { System.alloc(layout) };
         if !p.is_null() {
-            track(layout.size() as isize);
+            track(layout.size() as isize, layout.size());
         }
         p
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) };
-        track(-(layout.size() as isize));
+        track(-(layout.size() as isize), 0);
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         let p = unsafe { System.realloc(ptr, layout, new_size) };
         if !p.is_null() {
-            track(new_size as isize - layout.size() as isize);
+            // A reallocation counts as a new allocation of the new size (what a copy costs).
+            track(new_size as isize - layout.size() as isize, new_size);
         }
         p
     }
@@ -69,8 +85,19 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
 
-const ALLOC_CAP: isize = 256 << 20;
-const TIME_LIMIT: Duration = Duration::from_secs(2);
+/// The most bytes one load may hold live at once.
+const LIVE_CAP: isize = 256 << 20;
+/// The most bytes one load may allocate in all: its work, bounded. The most a load of the
+/// fixed-seed pass allocates is 0.7 MiB; the cap leaves room for what other seeds find.
+const ALLOCATED_CAP: u64 = 1 << 30;
+/// How long the worker may take to answer before its load counts as stuck in a loop. Not a
+/// measure of speed: loads of these inputs take milliseconds, so only a loader that never
+/// finishes reaches it, on any machine.
+const HANG_WATCHDOG: Duration = Duration::from_secs(120);
+/// The random pass's seed under `cargo test`.
+const FIXED_SEED: u64 = 0x5EED_F022;
+/// The random pass's inputs under `cargo test`: about 16 s on an idle 2-core machine.
+const DEFAULT_ITERATIONS: u64 = 80_000;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 enum Kind {
@@ -93,7 +120,19 @@ struct Input {
 struct Outcome {
     /// `Ok(())` or the error's text, with the error's file.
     result: Result<(), (String, PathBuf)>,
+    /// The work it did.
+    work: Work,
+}
+
+/// A load's work, as the counting allocator saw it on the loading thread.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Work {
+    /// The most bytes it held live at once, beyond what was live before it.
     peak: isize,
+    /// The bytes it allocated in all.
+    allocated: u64,
+    /// The allocations it made.
+    allocations: u64,
 }
 
 fn root() -> PathBuf {
@@ -118,12 +157,17 @@ fn load_once(input: &Input, dir: &Path) -> Result<Outcome, String> {
     };
     let before = LIVE.with(Cell::get);
     PEAK.with(|p| p.set(before));
+    let (allocated, allocations) = (ALLOCATED.with(Cell::get), ALLOCATIONS.with(Cell::get));
     let result = catch_unwind(AssertUnwindSafe(run));
-    let peak = PEAK.with(Cell::get) - before;
+    let work = Work {
+        peak: PEAK.with(Cell::get) - before,
+        allocated: ALLOCATED.with(Cell::get) - allocated,
+        allocations: ALLOCATIONS.with(Cell::get) - allocations,
+    };
     match result {
         Ok(r) => Ok(Outcome {
             result: r.map_err(|e| (e.to_string(), e.file.clone())),
-            peak,
+            work,
         }),
         Err(payload) => {
             let msg = payload
@@ -136,7 +180,8 @@ fn load_once(input: &Input, dir: &Path) -> Result<Outcome, String> {
     }
 }
 
-/// A worker thread that loads inputs one at a time, so a hang is detected by a timeout.
+/// A worker thread that loads inputs one at a time, so a loader stuck in a loop is reported
+/// (by the watchdog) rather than hanging the suite.
 struct Worker {
     send: mpsc::Sender<(Input, PathBuf)>,
     recv: mpsc::Receiver<Result<Outcome, String>>,
@@ -156,8 +201,9 @@ impl Worker {
         Worker { send, recv }
     }
 
-    /// Checks one input; `Err` describes the failure. The OBJ and MTL are written to `tmp`.
-    fn check(&self, input: &Input, tmp: &Path) -> Result<Result<(), String>, String> {
+    /// Checks one input: `Ok` with the load's result (the rejection's message) and its work,
+    /// or `Err` describing the failure. The OBJ and MTL are written to `tmp`.
+    fn check(&self, input: &Input, tmp: &Path) -> Result<(Result<(), String>, Work), String> {
         let dir = match input.kind {
             Kind::Obj => {
                 std::fs::write(tmp.join("fuzz.obj"), &input.text).unwrap();
@@ -169,20 +215,25 @@ impl Worker {
             _ => input.dir.clone(),
         };
         self.send.send((input.clone(), dir.clone())).unwrap();
-        let outcome = match self.recv.recv_timeout(TIME_LIMIT) {
+        let outcome = match self.recv.recv_timeout(HANG_WATCHDOG) {
             Ok(outcome) => outcome?,
-            Err(_) => return Err(format!("no answer within {TIME_LIMIT:?} (hang)")),
+            Err(_) => return Err(format!("no answer within {HANG_WATCHDOG:?}: stuck")),
         };
-        if outcome.peak > ALLOC_CAP {
-            return Err(format!("allocated {} MiB", outcome.peak >> 20));
+        let work = outcome.work;
+        if work.peak > LIVE_CAP {
+            return Err(format!("held {} MiB live", work.peak >> 20));
         }
-        Ok(match outcome.result {
+        if work.allocated > ALLOCATED_CAP {
+            return Err(format!("allocated {} MiB in all", work.allocated >> 20));
+        }
+        let result = match outcome.result {
             Ok(()) => Ok(()),
             Err((message, file)) => {
                 check_message(&message, &file, &dir, input)?;
                 Err(message)
             }
-        })
+        };
+        Ok((result, work))
     }
 }
 
@@ -308,25 +359,6 @@ fn input_from(path: &Path) -> Option<Input> {
     })
 }
 
-/// splitmix64.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-    fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
-        &items[self.below(items.len())]
-    }
-}
-
 const NUMBERS: &[&str] = &[
     "0",
     "-0",
@@ -434,7 +466,7 @@ fn mutate(text: &[u8], other: &[u8], rng: &mut Rng) -> Vec<u8> {
             let bytes: Vec<u8> = (0..n)
                 .map(|_| {
                     if rng.below(4) == 0 {
-                        rng.next() as u8
+                        rng.u64() as u8
                     } else {
                         *rng.pick(b" \n\t-+.0123456789e#[]{}=\",/abcfnpsv")
                     }
@@ -562,8 +594,13 @@ fn error_class(kind: Kind, message: &str) -> String {
         .join(" ")
 }
 
+/// The most bytes one load of a found-corpus file may allocate in all. The files are under
+/// 1 KiB and name no mesh that exists, so their loads allocate a few KiB (at most 23 KiB
+/// measured): the bound is 40 times that, a bound on work rather than a measurement.
+const FOUND_ALLOCATED_CAP: u64 = 1 << 20;
+
 #[test]
-fn the_found_corpus_replays_cleanly() {
+fn the_found_corpus_replays_cleanly_within_a_bound_on_work() {
     let tmp = tempfile::tempdir().unwrap();
     let worker = Worker::new();
     let mut dir: Vec<PathBuf> = std::fs::read_dir(root().join("tests/fuzz_corpus/found"))
@@ -576,29 +613,38 @@ fn the_found_corpus_replays_cleanly() {
         let Some(input) = input_from(&path) else {
             continue;
         };
-        let start = Instant::now();
-        match worker.check(&input, tmp.path()) {
-            Ok(Ok(())) => ok += 1,
-            Ok(Err(message)) => {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let (result, work) = worker
+            .check(&input, tmp.path())
+            .unwrap_or_else(|failure| panic!("{name}: {failure}\n{}", describe(&input)));
+        match result {
+            Ok(()) => ok += 1,
+            Err(message) => {
                 rejected += 1;
-                eprintln!("{}: {message}", path.file_name().unwrap().to_string_lossy());
+                eprintln!("{name}: {message}");
             }
-            Err(failure) => panic!("{}: {failure}\n{}", path.display(), describe(&input)),
         }
+        eprintln!("  {work:?}");
         assert!(
-            start.elapsed() < Duration::from_millis(500),
-            "{} took {:?} to load",
-            path.display(),
-            start.elapsed()
+            work.allocated <= FOUND_ALLOCATED_CAP,
+            "{name}: allocated {} bytes in {} allocations",
+            work.allocated,
+            work.allocations
         );
     }
     eprintln!("found corpus: {ok} loaded, {rejected} rejected cleanly");
     assert!(ok + rejected >= 15);
 }
 
-/// The hostile sizes are refused up front, quickly, without allocating for them.
+/// The most bytes a loader may allocate before refusing a hostile count or size: what
+/// reading a few short lines takes (at most 11 KiB measured), nothing that grows with the
+/// count or size.
+const REFUSAL_ALLOCATED_CAP: u64 = 64 << 10;
+
+/// The hostile sizes are refused up front: before the loader allocates for them, so the
+/// refusal's work does not grow with the count or size asked for.
 #[test]
-fn huge_counts_and_sizes_are_refused_quickly_and_cheaply() {
+fn huge_counts_and_sizes_are_refused_before_allocating_for_them() {
     let tmp = tempfile::tempdir().unwrap();
     let worker = Worker::new();
     let view = "v\nfrom 0 0 5\nat 0 0 0\nup 0 1 0\nangle 40\n";
@@ -638,48 +684,60 @@ fn huge_counts_and_sizes_are_refused_quickly_and_cheaply() {
             mtl: None,
             dir: tmp.path().to_path_buf(),
         };
-        let start = Instant::now();
-        let result = worker
+        let (result, work) = worker
             .check(&input, tmp.path())
             .unwrap_or_else(|f| panic!("{f}\n{}", describe(&input)));
-        let elapsed = start.elapsed();
         let message = result.expect_err(&describe(&input));
-        eprintln!("refused in {elapsed:?}: {message}");
+        eprintln!("refused after {work:?}: {message}");
         assert!(
-            elapsed < Duration::from_millis(200),
-            "{elapsed:?} for {message}"
+            work.allocated <= REFUSAL_ALLOCATED_CAP,
+            "{work:?} for {message}"
         );
     }
 }
 
+/// The random pass's seed and number of inputs, from the environment (module docs).
+fn random_pass_settings() -> (u64, u64) {
+    if std::env::var_os("WHITTED_FUZZ_SECONDS").is_some() {
+        eprintln!(
+            "note: WHITTED_FUZZ_SECONDS is no longer read: the pass is bounded by \
+             WHITTED_FUZZ_ITERATIONS, not by time"
+        );
+    }
+    let seed = match std::env::var("WHITTED_FUZZ_SEED") {
+        Err(_) => FIXED_SEED,
+        Ok(s) if s.trim() == "random" => fastrand::u64(..),
+        Ok(s) => s
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("WHITTED_FUZZ_SEED={s:?}: expected a number or random")),
+    };
+    let iterations = match std::env::var("WHITTED_FUZZ_ITERATIONS") {
+        Err(_) => DEFAULT_ITERATIONS,
+        Ok(s) => s
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("WHITTED_FUZZ_ITERATIONS={s:?}: expected a number")),
+    };
+    (seed, iterations)
+}
+
 #[test]
-fn mutated_scenes_never_crash_hang_or_allocate_without_bound() {
-    let seconds: f64 = std::env::var("WHITTED_FUZZ_SECONDS")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(20.0);
-    let seed: u64 = std::env::var("WHITTED_FUZZ_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| {
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .unwrap()
-                .as_nanos() as u64
-        });
+fn mutated_scenes_never_crash_hang_or_do_unbounded_work() {
+    let (seed, iterations) = random_pass_settings();
     let save = std::env::var_os("WHITTED_FUZZ_SAVE").map(PathBuf::from);
-    eprintln!("fuzzing the loaders for {seconds} s, WHITTED_FUZZ_SEED={seed}");
+    eprintln!("fuzzing the loaders: WHITTED_FUZZ_SEED={seed} WHITTED_FUZZ_ITERATIONS={iterations}");
     let seeds = seeds();
     assert!(seeds.iter().any(|s| s.kind == Kind::Toml));
     assert!(seeds.iter().any(|s| s.kind == Kind::Nff));
     assert!(seeds.iter().any(|s| s.kind == Kind::Obj && s.mtl.is_some()));
     let tmp = tempfile::tempdir().unwrap();
     let worker = Worker::new();
-    let mut rng = Rng(seed);
-    let deadline = Instant::now() + Duration::from_secs_f64(seconds);
+    let mut rng = Rng::new(seed);
     let mut classes: BTreeMap<String, usize> = BTreeMap::new();
-    let (mut runs, mut accepted) = (0u64, 0u64);
-    while Instant::now() < deadline {
+    let mut accepted = 0u64;
+    let mut most = Work::default();
+    for run in 1..=iterations {
         let base = rng.pick(&seeds).clone();
         let mut input = base.clone();
         // Splice partners of the same kind, so the lines make sense to the loader.
@@ -693,24 +751,31 @@ fn mutated_scenes_never_crash_hang_or_allocate_without_bound() {
                 input.text = mutate(&input.text, &other, &mut rng);
             }
         }
-        runs += 1;
         match worker.check(&input, tmp.path()) {
-            Ok(Ok(())) => accepted += 1,
-            Ok(Err(message)) => {
-                let class = error_class(input.kind, &message);
-                let count = classes.entry(class.clone()).or_insert(0);
-                *count += 1;
-                if *count == 1 {
-                    if let Some(dir) = &save {
-                        save_input(dir, &input, classes.len());
+            Ok((result, work)) => {
+                most.peak = most.peak.max(work.peak);
+                most.allocated = most.allocated.max(work.allocated);
+                most.allocations = most.allocations.max(work.allocations);
+                match result {
+                    Ok(()) => accepted += 1,
+                    Err(message) => {
+                        let class = error_class(input.kind, &message);
+                        let count = classes.entry(class.clone()).or_insert(0);
+                        *count += 1;
+                        if *count == 1 {
+                            if let Some(dir) = &save {
+                                save_input(dir, &input, classes.len());
+                            }
+                        }
                     }
                 }
             }
             Err(failure) => {
-                let dump = std::env::temp_dir().join(format!("whitted-fuzz-{seed}-{runs}"));
+                let dump = std::env::temp_dir().join(format!("whitted-fuzz-{seed}-{run}"));
                 save_input(&dump, &input, 0);
                 panic!(
-                    "{failure} (seed {seed}, run {runs}, saved in {})\n{}",
+                    "{failure} (WHITTED_FUZZ_SEED={seed}, input {run} of \
+                     WHITTED_FUZZ_ITERATIONS={iterations}, saved in {})\n{}",
                     dump.display(),
                     describe(&input)
                 );
@@ -718,11 +783,15 @@ fn mutated_scenes_never_crash_hang_or_allocate_without_bound() {
         }
     }
     eprintln!(
-        "{runs} inputs: {accepted} accepted, {} rejected in {} distinct error classes",
-        runs - accepted,
+        "{iterations} inputs: {accepted} accepted, {} rejected in {} distinct error classes; \
+         the most work of one load: {most:?}",
+        iterations - accepted,
         classes.len()
     );
-    assert!(runs > 100, "only {runs} inputs in {seconds} s");
+    // Both outcomes, or the mutations are too tame or too wild to test much.
+    if iterations >= 1000 {
+        assert!(accepted > 0 && accepted < iterations, "{accepted} accepted");
+    }
 }
 
 fn save_input(dir: &Path, input: &Input, n: usize) {
