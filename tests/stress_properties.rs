@@ -14,27 +14,9 @@
 use glam::{DVec3, Vec3};
 use whitted_accel::{Accel, AccelBuilder, BuildOptions, Hit, Ray};
 
-/// splitmix64.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn f32(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * ((self.next() >> 40) as f32 / (1u64 << 24) as f32)
-    }
-    fn v3(&mut self, r: f32) -> Vec3 {
-        Vec3::new(self.f32(-r, r), self.f32(-r, r), self.f32(-r, r))
-    }
-    fn int(&mut self, lo: i32, hi: i32) -> i32 {
-        lo + (self.next() % (hi - lo + 1) as u64) as i32
-    }
-}
+#[path = "common/rng.rs"]
+mod rng;
+use rng::Rng;
 
 #[derive(Clone, Copy, Debug)]
 enum Prim {
@@ -67,13 +49,17 @@ fn accel(prims: &[Prim]) -> Accel {
 }
 
 fn random_prim(rng: &mut Rng) -> Prim {
-    match rng.next() % 3 {
-        0 => Prim::Tri([rng.v3(4.0), rng.v3(4.0), rng.v3(4.0)]),
-        1 => Prim::Sphere(rng.v3(4.0), rng.f32(0.1, 2.0)),
+    match rng.below(3) {
+        0 => Prim::Tri([
+            rng.vec3(-4.0, 4.0),
+            rng.vec3(-4.0, 4.0),
+            rng.vec3(-4.0, 4.0),
+        ]),
+        1 => Prim::Sphere(rng.vec3(-4.0, 4.0), rng.range(0.1, 2.0)),
         _ => loop {
-            let (a, b) = (rng.v3(4.0), rng.v3(4.0));
+            let (a, b) = (rng.vec3(-4.0, 4.0), rng.vec3(-4.0, 4.0));
             if (a - b).length() > 0.5 {
-                break Prim::Cylinder(a, b, rng.f32(0.1, 1.5));
+                break Prim::Cylinder(a, b, rng.range(0.1, 1.5));
             }
         },
     }
@@ -81,18 +67,18 @@ fn random_prim(rng: &mut Rng) -> Prim {
 
 #[test]
 fn scaling_the_scene_and_rays_by_a_power_of_two_scales_t_exactly() {
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     let (mut cases, mut hits) = (0, 0);
     for _ in 0..300 {
-        let prims: Vec<Prim> = (0..1 + rng.next() % 6)
+        let prims: Vec<Prim> = (0..1 + rng.below(6))
             .map(|_| random_prim(&mut rng))
             .collect();
         let unit = accel(&prims);
         // The unit-scale rays, aimed at the primitives so that many hit.
         let rays: Vec<Ray> = (0..64)
             .map(|_| {
-                let o = rng.v3(10.0);
-                let target = rng.v3(4.0);
+                let o = rng.vec3(-10.0, 10.0);
+                let target = rng.vec3(-4.0, 4.0);
                 Ray::new(o, target - o, 0.0, f32::INFINITY)
             })
             .collect();
@@ -201,14 +187,14 @@ fn ref_hit(p: &Prim, o: DVec3, d: DVec3) -> Option<(f64, f64)> {
 
 #[test]
 fn single_primitives_agree_with_f64_at_scales_from_2_pow_minus_20_to_2_pow_20() {
-    let mut rng = Rng(99);
+    let mut rng = Rng::new(99);
     let (mut agree, mut undecided) = (0, 0);
     for case in 0..30_000 {
         let k = rng.int(-20, 20);
         let s = 2f32.powi(k);
         let prim = random_prim(&mut rng).scaled(s);
-        let o = rng.v3(10.0) * s;
-        let target = rng.v3(4.0) * s;
+        let o = rng.vec3(-10.0, 10.0) * s;
+        let target = rng.vec3(-4.0, 4.0) * s;
         let dir = target - o;
         let a = accel(&[prim]);
         let ray = Ray::new(o, dir, 0.0, f32::INFINITY);
@@ -248,20 +234,20 @@ fn single_primitives_agree_with_f64_at_scales_from_2_pow_minus_20_to_2_pow_20() 
 
 #[test]
 fn rays_through_a_shared_edge_never_pass_between_the_two_triangles() {
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     let (mut rays, mut cracks) = (0, 0);
     for _ in 0..2_000 {
         let k = rng.int(-16, 16);
         let s = 2f32.powi(k);
-        let (a, b) = (rng.v3(2.0) * s, rng.v3(2.0) * s);
-        let (c, d) = (rng.v3(2.0) * s, rng.v3(2.0) * s);
+        let (a, b) = (rng.vec3(-2.0, 2.0) * s, rng.vec3(-2.0, 2.0) * s);
+        let (c, d) = (rng.vec3(-2.0, 2.0) * s, rng.vec3(-2.0, 2.0) * s);
         let mut builder = AccelBuilder::new();
         builder
             .add_triangles(&[a, b, c, d], &[[0, 1, 2], [1, 0, 3]])
             .unwrap();
         let accel = builder.build(&BuildOptions::default());
         for _ in 0..32 {
-            let o = rng.v3(8.0) * s;
+            let o = rng.vec3(-8.0, 8.0) * s;
             // Seen from o, c and d must lie on opposite sides of the plane through o, a, b
             // (with a clear margin), so the pair covers both sides of the edge.
             let (od, ad, bd) = (o.as_dvec3(), a.as_dvec3(), b.as_dvec3());
@@ -271,7 +257,7 @@ fn rays_through_a_shared_edge_never_pass_between_the_two_triangles() {
             if side(c) * side(d) > -1e-6 || side(c).abs() < 1e-3 || side(d).abs() < 1e-3 {
                 continue;
             }
-            let target = a.lerp(b, rng.f32(0.0, 1.0));
+            let target = a.lerp(b, rng.range(0.0, 1.0));
             rays += 1;
             if accel
                 .closest_hit(&Ray::new(o, target - o, 0.0, f32::INFINITY))

@@ -10,36 +10,6 @@ use whitted_accel::{AccelBuilder, BuildOptions, Ray};
 use whitted_render::camera::CameraRays;
 use whitted_scene::*;
 
-/// splitmix64: a small deterministic generator.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [lo, hi).
-    fn f32(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * ((self.next() >> 40) as f32 / (1u64 << 24) as f32)
-    }
-    fn unit(&mut self) -> Vec3 {
-        loop {
-            let v = Vec3::new(
-                self.f32(-1.0, 1.0),
-                self.f32(-1.0, 1.0),
-                self.f32(-1.0, 1.0),
-            );
-            let l = v.length();
-            if l > 0.1 && l <= 1.0 {
-                return v / l;
-            }
-        }
-    }
-}
-
 /// The 8-corner cube [-1, 1]^3 with shared vertices, outward winding.
 fn cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
     let p = (0..8)
@@ -78,7 +48,7 @@ fn mesh(p: Vec<Vec3>, f: Vec<[u32; 3]>) -> Mesh {
 
 #[test]
 fn a_mesh_with_vertices_on_the_pixel_centre_rays_is_hit_by_every_ray() {
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     let mut total = 0;
     for (eye, look_at, depth) in [
         (Vec3::ZERO, Vec3::new(0.0, 0.0, -1.0), (4.0, 8.0)),
@@ -104,7 +74,7 @@ fn a_mesh_with_vertices_on_the_pixel_centre_rays_is_hit_by_every_ray() {
         for j in 0..gh {
             for i in 0..gw {
                 let ray = rays.ray(i as f32 - 0.5, j as f32 - 0.5);
-                positions.push(ray.origin + rng.f32(depth.0, depth.1) * ray.dir);
+                positions.push(ray.origin + rng.range(depth.0, depth.1) * ray.dir);
             }
         }
         let mut indices = Vec::new();
@@ -219,7 +189,7 @@ fn no_ray_escapes_a_closed_mesh_around_the_camera() {
 
 #[test]
 fn random_rays_through_shared_edges_and_vertices_of_random_closed_meshes_never_leak() {
-    let mut rng = Rng(2024);
+    let mut rng = Rng::new(2024);
     let (mut rays, mut leaks_out, mut leaks_in, mut wrong_t) = (0u64, 0u64, 0u64, 0u64);
     for round in 0..24 {
         // A star-shaped closed mesh: an icosphere with every vertex at a random radius, then
@@ -227,12 +197,11 @@ fn random_rays_through_shared_edges_and_vertices_of_random_closed_meshes_never_l
         let (base, f) = icosphere(2);
         let k = round % 13 - 6;
         let scale = 2f32.powi(k * 2);
-        let center =
-            Vec3::new(rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0), rng.f32(-1.0, 1.0)) * scale * 10.0;
-        let rot = glam::Quat::from_axis_angle(rng.unit(), rng.f32(0.0, std::f32::consts::TAU));
+        let center = rng.vec3(-1.0, 1.0) * scale * 10.0;
+        let rot = glam::Quat::from_axis_angle(rng.unit(), rng.range(0.0, std::f32::consts::TAU));
         let p: Vec<Vec3> = base
             .iter()
-            .map(|&v| center + rot * (v * rng.f32(0.5, 1.5) * scale))
+            .map(|&v| center + rot * (v * rng.range(0.5, 1.5) * scale))
             .collect();
         let mut builder = AccelBuilder::new();
         builder.add_triangles(&p, &f).unwrap();
@@ -245,7 +214,7 @@ fn random_rays_through_shared_edges_and_vertices_of_random_closed_meshes_never_l
             for (x, y) in [(a, b), (b, c), (c, a)] {
                 let (x, y) = (p[x as usize], p[y as usize]);
                 targets.push(x.lerp(y, 0.5));
-                targets.push(x.lerp(y, rng.f32(0.0, 1.0)));
+                targets.push(x.lerp(y, rng.range(0.0, 1.0)));
             }
         }
         for target in targets {

@@ -1,4 +1,5 @@
-//! Shared inputs of the criterion benches: a deterministic icosphere and camera rays.
+//! Shared inputs of the criterion benches: a deterministic icosphere, camera rays and seeded
+//! random rays.
 #![allow(dead_code)]
 
 use glam::Vec3;
@@ -28,19 +29,13 @@ pub fn camera_rays(n: u32) -> Vec<Ray> {
     rays
 }
 
-/// SplitMix64 in [0, 1).
-pub fn unit(state: &mut u64) -> f32 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-}
+#[path = "../../tests/common/rng.rs"]
+mod rng;
 
 /// `n` rays from random points on a radius-3 sphere toward random points in the unit cube.
 pub fn incoherent_rays(n: usize) -> Vec<Ray> {
-    let mut s = 1u64;
-    let mut r = || unit(&mut s) * 2.0 - 1.0;
+    let mut rng = rng::Rng::new(1);
+    let mut r = || rng.range(-1.0, 1.0);
     (0..n)
         .map(|_| {
             let o = Vec3::new(r(), r(), r()).normalize_or(Vec3::X) * 3.0;

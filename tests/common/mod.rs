@@ -8,6 +8,9 @@ use glam::DVec3;
 mod icosphere;
 #[allow(unused_imports)]
 pub use icosphere::icosphere;
+mod rng;
+#[allow(unused_imports)]
+pub use rng::Rng;
 
 /// A glLight, in f64.
 #[derive(Clone, Copy, Debug)]

@@ -298,12 +298,8 @@ fn edge_lanes_hit(packet: &Triangle4, mut edge: u32, r: &PreparedRay, tmax: f32)
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_rng::Rng;
     use crate::{AccelBuilder, BuildOptions, BuildPreset};
-
-    /// Uniform in [-1, 1).
-    fn rng(state: &mut u64) -> f32 {
-        (crate::test_rng::splitmix64(state) >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
-    }
 
     /// Reference without any BVH: the nearest t over every primitive.
     fn linear_closest(a: &Accel, ray: &Ray) -> Option<f32> {
@@ -333,20 +329,18 @@ mod tests {
     }
 
     fn soup_builder(seed: u64, n: usize) -> AccelBuilder {
-        let mut s = seed;
+        let mut rng = Rng::new(seed);
         let mut b = AccelBuilder::new();
         for i in 0..n {
-            let c = Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 10.0;
+            let c = rng.vec3(-1.0, 1.0) * 10.0;
             if i % 10 == 0 {
-                b.add_sphere(c, 0.3 + rng(&mut s).abs()).unwrap();
+                b.add_sphere(c, 0.3 + rng.f32()).unwrap();
             } else if i % 10 == 5 {
-                let apex = c + Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s));
-                let (r0, r1) = (rng(&mut s).abs(), rng(&mut s).abs() * 0.5);
+                let apex = c + rng.vec3(-1.0, 1.0);
+                let (r0, r1) = (rng.f32(), rng.f32() * 0.5);
                 b.add_cone(c, r0 + 0.1, apex, r1).unwrap();
             } else {
-                let p: Vec<Vec3> = (0..3)
-                    .map(|_| c + Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)))
-                    .collect();
+                let p: Vec<Vec3> = (0..3).map(|_| c + rng.vec3(-1.0, 1.0)).collect();
                 b.add_triangles(&p, &[[0, 1, 2]]).unwrap();
             }
         }
@@ -354,10 +348,10 @@ mod tests {
     }
 
     fn check_against_linear(a: &Accel, seed: u64) {
-        let mut s = seed;
+        let mut rng = Rng::new(seed);
         for _ in 0..2000 {
-            let o = Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 15.0;
-            let d = Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s));
+            let o = rng.vec3(-1.0, 1.0) * 15.0;
+            let d = rng.vec3(-1.0, 1.0);
             let ray = Ray::new(o, d, 0.0, f32::INFINITY);
             let got = a.closest_hit(&ray).map(|h| h.t);
             assert_eq!(got, linear_closest(a, &ray), "ray {ray:?}");

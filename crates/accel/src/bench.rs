@@ -96,13 +96,8 @@ fn bench_traversal() {
             camera.push(Ray::new(Vec3::new(0.0, 0.0, 3.0), d, 0.0, f32::INFINITY));
         }
     }
-    let mut s = 1u64;
-    let mut r = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((s >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-    };
+    let mut rng = crate::test_rng::Rng::new(1);
+    let mut r = || rng.range(-1.0, 1.0);
     let random: Vec<Ray> = (0..262_144)
         .map(|_| {
             let o = Vec3::new(r(), r(), r()).normalize_or(Vec3::X) * 3.0;

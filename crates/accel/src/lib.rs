@@ -119,7 +119,9 @@ mod triangle;
 
 #[cfg(test)]
 mod bench;
+/// The unit tests' random numbers: the tests' and benches' one generator.
 #[cfg(test)]
+#[path = "../../../tests/common/rng.rs"]
 mod test_rng;
 
 pub use accel::{Accel, BvhStats};

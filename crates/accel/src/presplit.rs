@@ -257,11 +257,6 @@ fn outward(lo: DVec3, hi: DVec3, magnitude: f64) -> (Vec3A, Vec3A) {
 mod tests {
     use super::*;
 
-    /// Uniform in [0, 1).
-    fn rng(state: &mut u64) -> f64 {
-        (crate::test_rng::splitmix64(state) >> 11) as f64 / (1u64 << 53) as f64
-    }
-
     /// The boxes of triangle `i` among `references`' output.
     fn parts_of<'a>(boxes: &'a [Aabb], owner: &[u32], i: usize) -> Vec<&'a Aabb> {
         boxes
@@ -303,7 +298,7 @@ mod tests {
 
     #[test]
     fn the_parts_of_a_split_triangle_cover_all_of_it() {
-        let mut state = 7u64;
+        let mut rng = crate::test_rng::Rng::new(7);
         for (centre, radius) in [
             (Vec3::ZERO, 1.0),
             (Vec3::new(1e4, -3e3, 7e3), 0.5),
@@ -319,14 +314,14 @@ mod tests {
                 // on each edge and inside.
                 let mut points = vec![a, b, c];
                 for _ in 0..400 {
-                    let (x, y) = (rng(&mut state), rng(&mut state));
+                    let (x, y) = (rng.f64(), rng.f64());
                     let (x, y) = if x + y > 1.0 {
                         (1.0 - x, 1.0 - y)
                     } else {
                         (x, y)
                     };
                     points.push(a + (b - a) * x + (c - a) * y);
-                    let e = rng(&mut state);
+                    let e = rng.f64();
                     points.extend([a + (b - a) * e, b + (c - b) * e, c + (a - c) * e]);
                 }
                 for p in points {

@@ -115,7 +115,7 @@ fn box_hit_reports_unit_normal_and_barycentrics() {
     let (p, i) = common::box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0));
     b.add_triangles(&p, &i).unwrap();
     let accel = b.build(&BuildOptions::default());
-    let mut rng = common::Rng(7);
+    let mut rng = common::Rng::new(7);
     for _ in 0..1000 {
         let d = rng.unit();
         let ray = Ray::new(Vec3::ZERO, d, 0.0, INF);

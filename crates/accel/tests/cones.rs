@@ -259,14 +259,23 @@ fn check_against_reference(
                 let ng = h.ng.as_dvec3();
                 assert!((ng.length() - 1.0).abs() < 1e-6);
                 // Far away the f32 t quantises the point (below), so compare with the
-                // gradient at the reported point itself.
+                // gradient at the reported point itself. So too where the point's own
+                // rounding could turn the exact normal by more than 1e-5: near the apex the
+                // radial direction turns by (point error) / (local radius).
                 let p = ray.origin.as_dvec3() + t * ray.dir.as_dvec3();
-                let nref = match world_tol {
-                    Some(_) => ref_cone_gradient(p, cone.0, cone.1, cone.2, cone.3),
-                    None => r.normal,
+                let point_err = (t - r.t).abs() * ray.dir.as_dvec3().length();
+                let local_r = (cone.1 as f64 + (cone.3 as f64 - cone.1 as f64) * r.z_frac).abs();
+                let nref = if world_tol.is_some() || point_err > 1e-5 * local_r {
+                    ref_cone_gradient(p, cone.0, cone.1, cone.2, cone.3)
+                } else {
+                    r.normal
                 };
                 let ntol = if world_tol.is_some() { 1e-3 } else { 1e-4 };
-                assert!((ng - nref).length() < ntol, "ng {ng} vs {nref}");
+                assert!(
+                    (ng - nref).length() < ntol,
+                    "ng {ng} vs {nref} at u {}, {ray:?}",
+                    h.u
+                );
                 // Far away, t in f32 (spacing ~6e-8 at t ~ 1) quantises the hit point along a
                 // 1e5-long direction to ~0.006 world units: u inherits that.
                 let h_len = (cone.2 - cone.0).as_dvec3().length();
@@ -286,7 +295,7 @@ fn check_against_reference(
 
 #[test]
 fn rotated_cone_agrees_with_f64_implicit_surface() {
-    let mut rng = Rng(77);
+    let mut rng = Rng::new(77);
     for _ in 0..20 {
         let axis = rng.unit();
         let base = rng.vec3(-3.0, 3.0);
@@ -313,7 +322,7 @@ fn rotated_cone_agrees_with_f64_implicit_surface() {
 
 #[test]
 fn rotated_frustum_and_cylinder_agree_with_f64() {
-    let mut rng = Rng(78);
+    let mut rng = Rng::new(78);
     for i in 0..20 {
         let axis = rng.unit() * rng.range(0.5, 4.0);
         let base = rng.vec3(-3.0, 3.0);
@@ -339,14 +348,14 @@ fn rotated_frustum_and_cylinder_agree_with_f64() {
 
 #[test]
 fn far_from_origin_matches_f64() {
-    let mut rng = Rng(79);
+    let mut rng = Rng::new(79);
     for i in 0..200 {
         let center = rng.unit() * 1e5;
         let axis = rng.unit();
         let (r0, r1) = if i % 2 == 0 { (1.0, 0.0) } else { (1.0, 0.5) };
         let base = center - axis;
         let apex = center + axis;
-        let mut far = Rng(i);
+        let mut far = Rng::new(i);
         // From the world origin (t ~ 1, world distance 1e5) and from nearby origins.
         let rays = (0..40).map(move |k| {
             let target = center + far.vec3(-0.8, 0.8);

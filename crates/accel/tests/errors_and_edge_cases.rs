@@ -79,7 +79,7 @@ fn empty_accel_misses_everything() {
     assert_eq!(accel.primitive_count(), 0);
     assert_eq!(accel.bounds(), None);
     assert_eq!(accel.stats().nodes, 0);
-    let mut rng = common::Rng(1);
+    let mut rng = common::Rng::new(1);
     for _ in 0..100 {
         let ray = Ray::new(rng.vec3(-1.0, 1.0), rng.unit(), 0.0, f32::INFINITY);
         assert!(accel.closest_hit(&ray).is_none());

@@ -9,7 +9,7 @@ use whitted_accel::{AccelBuilder, BuildOptions, Ray};
 
 #[test]
 fn far_sphere_matches_f64() {
-    let mut rng = Rng(3);
+    let mut rng = Rng::new(3);
     let mut worst = 0.0f64;
     let mut hits = 0;
     for _ in 0..2000 {

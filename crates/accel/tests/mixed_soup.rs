@@ -107,7 +107,7 @@ fn brute_force(
 
 #[test]
 fn mixed_soup_closest_hit_matches_f64_brute_force_and_occluded_agrees() {
-    let mut rng = Rng(4321);
+    let mut rng = Rng::new(4321);
     let s = soup(&mut rng);
     let presets = [
         BuildPreset::FastestBuild,

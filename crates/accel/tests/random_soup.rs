@@ -64,7 +64,7 @@ fn brute_force(s: &Soup, o: Vec3, d: Vec3, tmin: f32, tmax: f32) -> (Option<f64>
 
 #[test]
 fn closest_hit_matches_f64_brute_force_and_occluded_agrees() {
-    let mut rng = Rng(1234);
+    let mut rng = Rng::new(1234);
     let s = soup(&mut rng);
     let presets = [
         BuildPreset::FastestBuild,

@@ -36,7 +36,7 @@ fn triangle_at_distance_1e6_is_found() {
 #[test]
 fn scene_scaled_by_1e5_matches_unit_scene() {
     let s = 1e-5f32;
-    let mut rng = common::Rng(11);
+    let mut rng = common::Rng::new(11);
     let mut b = AccelBuilder::new();
     let (p, i) = common::box_mesh(Vec3::splat(-s), Vec3::splat(s));
     b.add_triangles(&p, &i).unwrap();

@@ -57,7 +57,7 @@ fn count_misses(
 #[test]
 fn icosphere_has_no_leaks() {
     let (p, i) = icosphere(3);
-    let mut rng = Rng(99);
+    let mut rng = Rng::new(99);
     let targets = targets(&p, &i, &mut rng);
     for (preset, layout) in configs() {
         let accel = build(&p, &i, preset, layout);
@@ -76,7 +76,7 @@ fn icosphere_has_no_leaks() {
 #[test]
 fn cube_has_no_leaks() {
     let (p, i) = box_mesh(Vec3::splat(-1.0), Vec3::splat(1.0));
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     let targets = targets(&p, &i, &mut rng);
     for (preset, layout) in configs() {
         let accel = build(&p, &i, preset, layout);
@@ -161,7 +161,7 @@ fn fan_prism(n: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
 #[test]
 fn fan_triangulated_slivers_have_no_leaks() {
     let (p, i) = fan_prism(200);
-    let mut rng = Rng(31);
+    let mut rng = Rng::new(31);
     let targets = targets(&p, &i, &mut rng);
     // Points inside the slivers too, not only on their edges.
     let mut targets = targets;

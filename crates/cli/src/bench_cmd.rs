@@ -10,8 +10,8 @@
 //! - shadow: from each primary hit point `p` toward the point light, direction
 //!   `normalize(light - p)`, `tmin = 1e-4 dist`, `tmax = dist (1 - 1e-4)`, an occlusion query;
 //! - incoherent (`--incoherent`): from each primary hit point a uniformly random direction
-//!   (SplitMix64 seeded with the pixel index), `tmin = 1e-4 t_primary`, `tmax = inf`, both a
-//!   closest-hit and an occlusion query.
+//!   (`fastrand`'s generator seeded with the pixel index), `tmin = 1e-4 t_primary`,
+//!   `tmax = inf`, both a closest-hit and an occlusion query.
 //!
 //! Every timed pass runs `--repeat` times; the median is reported.
 
@@ -467,24 +467,15 @@ fn incoherent_rays(primary: &[Ray], hits: &[f32]) -> Vec<Ray> {
         .enumerate()
         .filter(|(_, (_, t))| !t.is_nan())
         .map(|(i, (ray, &t))| {
-            let mut s = i as u64 ^ 0x5EED_0FBE_EF00;
-            let z = 2.0 * unit(&mut s) - 1.0;
-            let phi = std::f32::consts::TAU * unit(&mut s);
+            let mut rng = fastrand::Rng::with_seed(i as u64 ^ 0x5EED_0FBE_EF00);
+            let z = 2.0 * rng.f32() - 1.0;
+            let phi = std::f32::consts::TAU * rng.f32();
             let r = (1.0 - z * z).max(0.0).sqrt();
             let dir = Vec3::new(r * phi.cos(), r * phi.sin(), z);
             // Eye rays are not unit length: 1e-4 of the distance to the hit, not of t.
             Ray::new(ray.at(t), dir, 1e-4 * t * ray.dir.length(), f32::INFINITY)
         })
         .collect()
-}
-
-/// SplitMix64, as a float in [0, 1).
-fn unit(state: &mut u64) -> f32 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
 }
 
 /// Rays per rayon task: small enough to balance, large enough to amortise the scheduling.

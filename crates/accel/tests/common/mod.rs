@@ -1,42 +1,15 @@
-//! Shared helpers of the integration tests: meshes, a tiny RNG, f64 reference intersections.
+//! Shared helpers of the integration tests: meshes, the seeded RNG, f64 reference intersections.
 #![allow(dead_code)]
 
 use std::collections::HashMap;
 
 use glam::{DVec3, Vec3};
 
-/// SplitMix64: small, deterministic, good enough for test inputs.
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn f32(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.f32()
-    }
-    pub fn vec3(&mut self, lo: f32, hi: f32) -> Vec3 {
-        Vec3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
-    }
-    /// Uniform on the unit sphere.
-    pub fn unit(&mut self) -> Vec3 {
-        loop {
-            let v = self.vec3(-1.0, 1.0);
-            let l = v.length_squared();
-            if l > 1e-4 && l <= 1.0 {
-                return v / l.sqrt();
-            }
-        }
-    }
-}
+#[path = "../../../../tests/common/rng.rs"]
+mod rng;
+/// The tests' one seeded generator (`tests/common/rng.rs` of the workspace).
+#[allow(unused_imports)]
+pub use rng::Rng;
 
 /// The axis-aligned box [lo, hi] as 8 shared vertices and 12 outward-wound triangles.
 pub fn box_mesh(lo: Vec3, hi: Vec3) -> (Vec<Vec3>, Vec<[u32; 3]>) {
