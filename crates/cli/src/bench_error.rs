@@ -332,9 +332,10 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
         rows,
         target,
     };
-    write_atomic(&args.out.join("bench_error.csv"), csv(&report).as_bytes()).failed()?;
+    output::write_bytes_atomic(&args.out.join("bench_error.csv"), csv(&report).as_bytes())
+        .failed()?;
     let json = serde_json::to_string_pretty(&report).failed()?;
-    write_atomic(&args.out.join("bench_error.json"), json.as_bytes()).failed()?;
+    output::write_bytes_atomic(&args.out.join("bench_error.json"), json.as_bytes()).failed()?;
     write_plots(&args.out, &report).failed()?;
     print!("{}", text(&report));
     Ok(())
@@ -616,22 +617,6 @@ fn text(report: &Report) -> String {
     s
 }
 
-/// Writes `bytes` to `path` atomically (temporary file in the same directory, then rename).
-fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    use anyhow::Context;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut file = tempfile::NamedTempFile::new_in(dir)
-        .with_context(|| format!("{}: cannot create", path.display()))?;
-    std::io::Write::write_all(&mut file, bytes)
-        .with_context(|| format!("{}: cannot write", path.display()))?;
-    file.persist(path)
-        .with_context(|| format!("{}: cannot write", path.display()))?;
-    Ok(())
-}
-
 // ---------------------------------------------------------------------------------------------
 // The plot
 
@@ -675,7 +660,7 @@ fn write_plots(dir: &Path, report: &Report) -> anyhow::Result<()> {
         }
         root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     }
-    write_atomic(&dir.join("bench_error.svg"), svg.as_bytes())?;
+    output::write_bytes_atomic(&dir.join("bench_error.svg"), svg.as_bytes())?;
 
     let mut rgb = vec![0u8; (PLOT_W * PLOT_H * 3) as usize];
     let labels = {

@@ -310,17 +310,7 @@ impl StatsReport {
 
 /// Writes JSON atomically (temporary file, then rename), like the images.
 fn write_json(path: &Path, report: &StatsReport) -> anyhow::Result<()> {
-    use anyhow::Context;
     let text = serde_json::to_string_pretty(report)?;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut file = tempfile::NamedTempFile::new_in(dir)
-        .with_context(|| format!("{}: cannot create", path.display()))?;
-    std::io::Write::write_all(&mut file, text.as_bytes())
-        .with_context(|| format!("{}: cannot write", path.display()))?;
-    file.persist(path)
-        .with_context(|| format!("{}: cannot write", path.display()))?;
+    output::write_bytes_atomic(path, text.as_bytes())?;
     Ok(())
 }

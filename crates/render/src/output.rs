@@ -28,6 +28,7 @@
 //! directory, flushed and synced, then renamed over the target. A failed write therefore never
 //! leaves a truncated image, never alters an existing file and leaves no temporary file behind.
 //! Format checks happen before any file is created. On Unix the new file gets mode 0644.
+//! [`write_bytes_atomic`] writes any other file (JSON, CSV, SVG) the same way.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
@@ -226,6 +227,13 @@ pub fn write_aov(path: &Path, fb: &Framebuffer, aov: Aov) -> Result<(), OutputEr
         }),
         (_, Aov::Normal) => write_atomic(path, |out| write_exr(out, w, h, |i| fb.normal[i])),
     }
+}
+
+/// Writes `bytes` to `path` atomically, as every image is written (module docs): a temporary
+/// file in `path`'s directory, flushed, synced and renamed over `path`. On any error the
+/// temporary file is removed and an existing `path` is left as it was.
+pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    write_atomic(path, |out| Ok(out.write_all(bytes)?))
 }
 
 /// Reads an image back as linear-as-stored floats: `(width, height, pixels)`, row-major with

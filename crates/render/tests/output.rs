@@ -317,3 +317,28 @@ fn overwrite_replaces_atomically_without_leftovers() {
     assert_eq!(png_bytes(&p), LINEAR_BYTES);
     assert_eq!(files_in(dir.path()), ["img.png"]);
 }
+
+#[test]
+fn bytes_are_written_atomically_in_the_targets_directory_and_cleaned_up_on_failure() {
+    use whitted_render::output::write_bytes_atomic;
+    let dir = tempfile::tempdir().unwrap();
+    // Replaces an existing file, leaving nothing else.
+    let (p, _) = existing(dir.path(), "stats.json");
+    write_bytes_atomic(&p, b"{\"new\": 1}").unwrap();
+    assert_eq!(fs::read(&p).unwrap(), b"{\"new\": 1}");
+    assert_eq!(files_in(dir.path()), ["stats.json"]);
+    // A missing directory: an I/O error naming the file, and nothing created.
+    let missing = dir.path().join("no/such/dir/a.csv");
+    let err = write_bytes_atomic(&missing, b"x").unwrap_err();
+    assert!(matches!(err, OutputError::Io { .. }), "{err:?}");
+    assert!(err.to_string().contains("no/such/dir/a.csv"), "{err}");
+    // The rename fails (the target is a non-empty directory): the temporary file, made in the
+    // target's directory, is removed again.
+    let target = dir.path().join("out.svg");
+    fs::create_dir(&target).unwrap();
+    fs::write(target.join("inside"), b"x").unwrap();
+    let err = write_bytes_atomic(&target, b"<svg/>").unwrap_err();
+    assert!(err.to_string().contains("out.svg"), "{err}");
+    assert_eq!(files_in(dir.path()), ["out.svg", "stats.json"]);
+    assert_eq!(files_in(&target), ["inside"]);
+}
