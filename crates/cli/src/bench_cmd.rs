@@ -537,6 +537,11 @@ fn process_cpu_ns() -> Option<u64> {
     Some(total)
 }
 
+/// The median of `values` (sorted in place by `f64::total_cmp`): the middle value, or the
+/// mean of the two middle values of an even count. Every bench's medians are this one's.
+///
+/// # Panics
+/// If `values` is empty.
 pub(crate) fn median(values: &mut [f64]) -> f64 {
     values.sort_by(f64::total_cmp);
     let n = values.len();

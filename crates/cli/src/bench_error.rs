@@ -32,6 +32,7 @@
 //!    stored in the JSON as `target`.
 
 use crate::args::parse_size;
+use crate::bench_cmd::median;
 use crate::failure::{bad_input, Classify, Failure};
 use clap::Args;
 use glam::Vec3;
@@ -460,16 +461,6 @@ fn display(fb: &Framebuffer, encoding: Encoding) -> Vec<Vec3> {
             }
         })
         .collect()
-}
-
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
-    }
 }
 
 /// Marks the rows (other than the reference) that no other row beats on both time and RMSE.
