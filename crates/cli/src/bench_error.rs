@@ -26,7 +26,8 @@
 //!    with the Pareto front (no other setting is both faster and more accurate) drawn as a line
 //!    and ringed. plotters draws both; its bitmap backend needs a TrueType font for text and no
 //!    crate ships one, so the PNG's text is drawn afterwards with the public-domain 8x8 bitmap
-//!    font of the `font8x8` crate (the SVG uses SVG text).
+//!    font of the `font8x8` crate, by [`whitted_metrics::text`] as the comparison picture's
+//!    captions are (the SVG uses SVG text).
 //! 5. **The target**: the fastest adaptive setting whose RMSE is at most 16-spp uniform
 //!    sampling's, and its time over 16 spp's (the issue asks for at most 0.40). Printed and
 //!    stored in the JSON as `target`.
@@ -45,7 +46,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 use whitted_accel::BuildOptions;
-use whitted_metrics::{ImageRef, Metrics};
+use whitted_metrics::{text, ImageRef, Metrics};
 use whitted_render::adaptive::render_adaptive;
 use whitted_render::output;
 use whitted_render::{camera::CameraRays, render, Framebuffer, RenderOptions};
@@ -614,7 +615,8 @@ fn text(report: &Report) -> String {
 const PLOT_W: u32 = 960;
 const PLOT_H: u32 = 640;
 
-/// A text label to draw: the SVG draws it as SVG text, the PNG with the 8x8 bitmap font.
+/// A text label to draw: the SVG draws it as SVG text, the PNG with the 8x8 bitmap font
+/// ([`whitted_metrics::text`]), centred vertically on `y`.
 struct Label {
     text: String,
     x: i32,
@@ -660,12 +662,28 @@ fn write_plots(dir: &Path, report: &Report) -> anyhow::Result<()> {
         root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
         labels
     };
-    for l in &labels {
-        stamp(&mut rgb, l);
-    }
     let mut fb = Framebuffer::new(PLOT_W, PLOT_H)?;
     for (c, p) in fb.color.iter_mut().zip(rgb.chunks_exact(3)) {
         *c = Vec3::new(f32::from(p[0]), f32::from(p[1]), f32::from(p[2])) / 255.0;
+    }
+    for l in &labels {
+        let s = l.scale.max(1) as u32;
+        let width = i64::from(text::text_width(&l.text, s));
+        let x = match l.align {
+            -1 => i64::from(l.x),
+            0 => i64::from(l.x) - width / 2,
+            _ => i64::from(l.x) - width,
+        };
+        let y = i64::from(l.y) - 4 * i64::from(s);
+        text::draw_text(
+            &mut fb.color,
+            PLOT_W,
+            &l.text,
+            (x, y),
+            s,
+            Vec3::ZERO,
+            0..i64::from(PLOT_W),
+        );
     }
     output::write_color(&dir.join("bench_error.png"), &fb, Encoding::Linear)?;
     Ok(())
@@ -869,39 +887,6 @@ where
         scale: 1,
     });
     Ok(labels)
-}
-
-/// Draws a label into an RGB buffer of the plot's size with the 8x8 bitmap font, in black.
-fn stamp(rgb: &mut [u8], label: &Label) {
-    use font8x8::UnicodeFonts;
-    let s = label.scale.max(1);
-    let width = label.text.chars().count() as i32 * 8 * s;
-    let x0 = match label.align {
-        -1 => label.x,
-        0 => label.x - width / 2,
-        _ => label.x - width,
-    };
-    let y0 = label.y - 4 * s;
-    for (k, ch) in label.text.chars().enumerate() {
-        let glyph = font8x8::BASIC_FONTS.get(ch).unwrap_or([0; 8]);
-        for (row, bits) in glyph.iter().enumerate() {
-            for col in 0..8 {
-                if bits >> col & 1 == 0 {
-                    continue;
-                }
-                for dy in 0..s {
-                    for dx in 0..s {
-                        let x = x0 + (k as i32 * 8 + col) * s + dx;
-                        let y = y0 + row as i32 * s + dy;
-                        if (0..PLOT_W as i32).contains(&x) && (0..PLOT_H as i32).contains(&y) {
-                            let i = (y as usize * PLOT_W as usize + x as usize) * 3;
-                            rgb[i..i + 3].copy_from_slice(&[0, 0, 0]);
-                        }
-                    }
-                }
-            }
-        }
-    }
 }
 
 // ---------------------------------------------------------------------------------------------
