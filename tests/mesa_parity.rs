@@ -703,13 +703,13 @@ fn cases() -> Vec<Case> {
         ));
     }
     // The external models, when the shared folder is there.
-    let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/external/models");
     for (file, count) in [("suzanne.obj", 4), ("spot.obj", 3)] {
-        let path = models.join(file);
-        if !path.exists() {
-            eprintln!("skipping {file}: {} not found", path.display());
+        let Some(path) = common::external(
+            &format!("models/{file}"),
+            "its cases of whitted_matches_mesa_fixed_function",
+        ) else {
             continue;
-        }
+        };
         let parts = load_obj(&path).expect("model loads");
         let meshes: Vec<Mesh> = parts.into_iter().map(|(m, _)| m).collect();
         for k in 0..count {

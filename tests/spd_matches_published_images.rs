@@ -8,7 +8,6 @@ mod common;
 mod cli;
 
 use cli::*;
-use std::path::PathBuf;
 
 /// (file, reference image, least background agreement, least luminance correlation).
 /// The floors sit just under the figures measured on 2026-12-14 (0.932 .. 1.0 and
@@ -23,11 +22,6 @@ const SCENES: &[(&str, &str, f64, f64)] = &[
     ("tetra_s6", "tetra", 0.97, 0.50),
     ("tree_s11", "tree", 0.97, 0.90),
 ];
-
-fn spd_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/external/spd");
-    dir.is_dir().then_some(dir)
-}
 
 fn luminance(img: &image::RgbImage) -> Vec<f64> {
     img.pixels()
@@ -46,8 +40,8 @@ fn correlation(a: &[f64], b: &[f64]) -> f64 {
 
 #[test]
 fn every_spd_database_matches_its_published_image() {
-    let Some(spd) = spd_dir() else {
-        eprintln!("skipped: ../shared/external/spd is not here");
+    let Some(spd) = common::external("spd", "every_spd_database_matches_its_published_image")
+    else {
         return;
     };
     let out = tempfile::tempdir().unwrap();

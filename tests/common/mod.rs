@@ -11,6 +11,9 @@ pub use icosphere::icosphere;
 mod rng;
 #[allow(unused_imports)]
 pub use rng::Rng;
+mod external;
+#[allow(unused_imports)]
+pub use external::external;
 
 /// A glLight, in f64.
 #[derive(Clone, Copy, Debug)]

@@ -1,6 +1,6 @@
 //! The NFF reader: every entity mapped onto the model, malformed input as located errors, our
-//! own scenes, and (when /work/shared/external/spd exists) the SPD files against the counts in
-//! /work/shared/external/SOURCES.md and their winding.
+//! own scenes, and (when ../shared/external/spd exists beside the repository) the SPD files
+//! against the counts in ../shared/external/SOURCES.md and their winding.
 
 use std::path::{Path, PathBuf};
 
@@ -377,16 +377,12 @@ fn our_demo_scene() {
 
 // ---- The SPD data (skipped when the folder is absent) ----
 
-const SPD: &str = "/work/shared/external/spd";
+#[path = "../../../tests/common/external.rs"]
+mod external;
 
-fn spd_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(SPD);
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        println!("note: {SPD} not found; skipping the SPD part of this test");
-        None
-    }
+/// The SPD folder, or `None` (the skip printed) when it is absent.
+fn spd_dir(test: &str) -> Option<PathBuf> {
+    external::external("spd", test)
 }
 
 /// SOURCES.md's table: file, spheres, cylinders, cones, polygons with their vertex-count
@@ -425,7 +421,9 @@ const TABLE: &[(
 
 #[test]
 fn spd_files_parse_with_the_documented_counts() {
-    let Some(dir) = spd_dir() else { return };
+    let Some(dir) = spd_dir("spd_files_parse_with_the_documented_counts") else {
+        return;
+    };
     let mut seen = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
@@ -531,7 +529,9 @@ fn shoelace(p: &[Vec3]) -> DVec3 {
 /// gives the outward / visible side, and pp normals agree with it.
 #[test]
 fn spd_winding_is_counter_clockwise_right_handed() {
-    let Some(dir) = spd_dir() else { return };
+    let Some(dir) = spd_dir("spd_winding_is_counter_clockwise_right_handed") else {
+        return;
+    };
     let read = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
     // tetra: groups of 4 triangles are closed tetrahedra; every face normal points outward.
     let polys = raw_polygons(&read("tetra_s4.nff"));
@@ -582,7 +582,9 @@ fn spd_winding_is_counter_clockwise_right_handed() {
 
 #[test]
 fn spd_gear_faces_triangulate_to_their_area() {
-    let Some(dir) = spd_dir() else { return };
+    let Some(dir) = spd_dir("spd_gear_faces_triangulate_to_their_area") else {
+        return;
+    };
     let text = std::fs::read_to_string(dir.join("gears_s4.nff")).unwrap();
     let faces: Vec<_> = raw_polygons(&text)
         .into_iter()
