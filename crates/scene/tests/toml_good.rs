@@ -1,5 +1,6 @@
-//! A scene using every key parses to exactly the values written; omitted keys take OpenGL's
-//! defaults (the numbers below are the OpenGL 2.1 specification's, written out literally).
+//! A scene using every key the README documents parses to exactly the values written (and
+//! the README's key list is checked against it); omitted keys take OpenGL's defaults (the
+//! numbers below are the OpenGL 2.1 specification's, written out literally).
 
 use std::fs;
 
@@ -28,6 +29,10 @@ shading = "gouraud"
 specular = "phong"
 shadows = false
 max_depth = 3
+transparent_shadows = false
+adaptive_threshold = 0.25
+fresnel = "schlick"
+shadow_terminator = false
 
 [[lights]]
 position = [1, 2, 3, 1]
@@ -51,6 +56,14 @@ shininess = 51.2
 reflectivity = 0.3
 transparency = [0.1, 0.2, 0.3]
 ior = 1.5
+fresnel = true
+
+[materials.gold.back]
+ambient = [0.01, 0.02, 0.03]
+diffuse = [0, 0, 1]
+specular = 0.25
+emission = [0.3, 0.2, 0.1]
+shininess = 7.5
 
 [materials.plain]
 
@@ -68,10 +81,17 @@ material = "plain"
 
 [[objects]]
 mesh = "tri.obj"
+
+[[objects]]
+mesh = "tri.obj"
+material = "plain"
+scale = [2, 3, 4]
+rotate = [0, 0, 90]
+translate = [1, 0, 0]
 "#;
 
 #[test]
-fn every_key_round_trips() {
+fn every_documented_key_parses_to_the_value_written() {
     let dir = tempfile::tempdir().unwrap();
     fs::write(
         dir.path().join("tri.obj"),
@@ -100,6 +120,10 @@ fn every_key_round_trips() {
     assert_eq!(s.lighting.specular, SpecularModel::Phong);
     assert!(!s.lighting.shadows);
     assert_eq!(s.lighting.max_depth, 3);
+    assert!(!s.lighting.transparent_shadows);
+    assert_eq!(s.lighting.adaptive_threshold, 0.25);
+    assert_eq!(s.lighting.fresnel, FresnelModel::Schlick);
+    assert!(!s.lighting.shadow_terminator);
 
     assert_eq!(s.lights.len(), 2);
     let l = &s.lights[0];
@@ -126,11 +150,22 @@ fn every_key_round_trips() {
     assert_eq!(g.reflectivity, Vec3::splat(0.3));
     assert_eq!(g.transparency, Vec3::new(0.1, 0.2, 0.3));
     assert_eq!(g.ior, 1.5);
+    assert!(g.fresnel);
+    assert_eq!(
+        g.back,
+        Some(FaceMaterial {
+            ambient: Vec3::new(0.01, 0.02, 0.03),
+            diffuse: Vec3::new(0.0, 0.0, 1.0),
+            specular: Vec3::splat(0.25),
+            emission: Vec3::new(0.3, 0.2, 0.1),
+            shininess: 7.5,
+        })
+    );
     assert_eq!(g.illum, None);
     assert_eq!(s.materials[1].name, "plain");
     assert_eq!(s.materials[2], Material::default());
 
-    assert_eq!(s.objects.len(), 4);
+    assert_eq!(s.objects.len(), 5);
     assert_eq!(
         s.objects[0].shape,
         Shape::Sphere(Sphere {
@@ -154,6 +189,66 @@ fn every_key_round_trips() {
     };
     assert_eq!(m.indices, vec![[0, 1, 2]]);
     assert_eq!(m.normals, vec![Vec3::Z; 3]);
+
+    // scale, then rotate 90 degrees about z, then translate: (x, y, z) -> (1 - 3y, 2x, 4z).
+    assert_eq!(s.objects[4].material, MaterialId(1));
+    let Shape::Mesh(m) = &s.objects[4].shape else {
+        panic!("not a mesh")
+    };
+    let expected = [
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(1.0, 2.0, 0.0),
+        Vec3::new(-2.0, 0.0, 0.0),
+    ];
+    for (got, want) in m.positions.iter().zip(expected) {
+        assert!((*got - want).length() < 1e-6, "{got} vs {want}");
+    }
+    assert_eq!(m.positions.len(), 3);
+    for n in &m.normals {
+        assert!((*n - Vec3::Z).length() < 1e-6, "{n}");
+    }
+}
+
+/// The keys of a TOML text by section, `[materials.NAME]` and `[materials.NAME.back]` written
+/// as `[materials.*]` and `[materials.*.back]`; keys inside inline tables and comments are
+/// not counted.
+fn keys_by_section(text: &str) -> std::collections::BTreeSet<(String, String)> {
+    let mut section = String::new();
+    let mut keys = std::collections::BTreeSet::new();
+    for line in text.lines() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if let Some(header) = line.strip_prefix('[') {
+            let name = header.trim_matches(|c| c == '[' || c == ']');
+            let mut parts: Vec<&str> = name.split('.').collect();
+            if parts[0] == "materials" && parts.len() > 1 {
+                parts[1] = "*";
+            }
+            section = parts.join(".");
+        } else if let Some((key, _)) = line.split_once('=') {
+            keys.insert((section.clone(), key.trim().to_string()));
+        }
+    }
+    keys
+}
+
+#[test]
+fn the_full_scene_uses_every_key_the_readme_documents() {
+    let readme = fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md"))
+        .expect("the workspace README");
+    let block = readme
+        .split("### TOML")
+        .nth(1)
+        .and_then(|rest| rest.split("```toml").nth(1))
+        .and_then(|rest| rest.split("```").next())
+        .expect("the README's TOML block");
+    let documented = keys_by_section(block);
+    assert!(documented.len() > 40, "{documented:?}");
+    let used = keys_by_section(FULL);
+    let missing: Vec<_> = documented.difference(&used).collect();
+    assert!(
+        missing.is_empty(),
+        "documented keys FULL does not set: {missing:?}"
+    );
 }
 
 #[test]
@@ -244,7 +339,7 @@ fn no_camera_frames_the_bounds_and_no_lights_adds_a_headlight() {
 }
 
 #[test]
-fn camera_validate_rules() {
+fn camera_validate_accepts_a_good_camera_and_rejects_each_bad_field() {
     let good = Camera {
         eye: Vec3::new(0.0, 0.0, 5.0),
         look_at: Vec3::ZERO,
