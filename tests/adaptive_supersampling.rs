@@ -289,7 +289,7 @@ fn one_and_two_threads_are_bit_identical() {
 mod cli;
 
 #[test]
-fn cli_adaptive_flag() {
+fn the_adaptive_flag_bounds_the_eye_rays_and_rejects_bad_values() {
     let dir = tempfile::tempdir().unwrap();
     let run = cli::whitted(
         dir.path(),

@@ -178,7 +178,7 @@ mod tests {
     }
 
     #[test]
-    fn small_inputs() {
+    fn fewer_than_three_vertices_give_no_triangle_and_three_give_one() {
         assert!(triangulate_polygon(&[]).is_empty());
         assert!(triangulate_polygon(&[Vec3::ZERO, Vec3::X]).is_empty());
         assert_eq!(

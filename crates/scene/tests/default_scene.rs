@@ -4,7 +4,7 @@ use glam::{Vec3, Vec4};
 use whitted_scene::*;
 
 #[test]
-fn red_book_numbers() {
+fn the_default_scene_has_the_red_book_lit_sphere_numbers() {
     let s = default_scene();
     assert_eq!(s.camera.eye, Vec3::new(0.0, 0.0, 5.0));
     assert_eq!(s.camera.look_at, Vec3::new(0.0, 0.0, 0.0));

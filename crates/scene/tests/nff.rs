@@ -107,7 +107,7 @@ fn lights_get_the_spd_intensity_unless_coloured() {
 }
 
 #[test]
-fn material_mapping() {
+fn fill_colours_map_onto_materials_in_order_of_use() {
     let s = parse(&format!(
         "{VIEW}f 1 0.5 0.25 0.8 0.3 25 0 0\ns 0 0 0 1\nf 0.9 0.9 1 0.1 0.2 60 0.7 1.5\ns 1 1 1 -2\n"
     ));
@@ -329,7 +329,7 @@ fn scenes_dir() -> PathBuf {
 }
 
 #[test]
-fn our_demo_scene() {
+fn the_demo_scene_has_its_entity_counts_lights_and_areas() {
     let path = scenes_dir().join("nff_demo.nff");
     let (s, counts) = parse_nff_counted(&std::fs::read_to_string(&path).unwrap(), &path).unwrap();
     assert_eq!(

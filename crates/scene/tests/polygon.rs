@@ -93,7 +93,7 @@ fn reversed(mut v: Vec<DVec2>) -> Vec<DVec2> {
 }
 
 #[test]
-fn l_shape() {
+fn an_l_shape_is_tiled_exactly_in_both_windings_and_planes() {
     let l = pts(&[
         (0.0, 0.0),
         (2.0, 0.0),
@@ -108,14 +108,14 @@ fn l_shape() {
 }
 
 #[test]
-fn stars() {
+fn stars_are_tiled_exactly() {
     check(&star(5, 1.0, 0.38), flat);
     check(&star(12, 2.0, 0.3), tilted);
     check(&reversed(star(7, 1.0, 0.1)), tilted);
 }
 
 #[test]
-fn comb() {
+fn a_comb_of_ten_teeth_is_tiled_exactly() {
     // A base bar with 10 teeth pointing up.
     let mut v = vec![(0.0, 0.0), (20.0, 0.0)];
     for k in (0..10).rev() {
@@ -134,7 +134,7 @@ fn comb() {
 }
 
 #[test]
-fn gear_with_144_vertices() {
+fn a_144_vertex_gear_face_is_tiled_exactly() {
     // 36 teeth, 4 vertices each, as the SPD gears' faces.
     let mut v = Vec::new();
     for k in 0..36 {
@@ -151,7 +151,7 @@ fn gear_with_144_vertices() {
 }
 
 #[test]
-fn spiral() {
+fn a_spiral_band_of_reflex_vertices_is_tiled_exactly() {
     // A thin concave spiral band: many reflex vertices in a row.
     let n = 40;
     let mut outer = Vec::new();
@@ -168,7 +168,7 @@ fn spiral() {
 }
 
 #[test]
-fn collinear_vertices() {
+fn collinear_vertices_are_tiled_exactly() {
     let sq = pts(&[
         (0.0, 0.0),
         (1.0, 0.0),
