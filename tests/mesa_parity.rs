@@ -59,6 +59,13 @@ use whitted_render::output::quantize;
 use whitted_scene::*;
 
 /// SplitMix64: a fixed seed gives the same cases on every machine.
+///
+/// The one generator not yet on tests/common/rng.rs: the cases that stream makes fail 5 of
+/// 62 (4 only the 99.9 % bar, through edge-ownership ties on small or dense flat-shaded
+/// images; 1, "mix torus flat_prov 2side+back 4L local", through a new face of the
+/// shininess-0 quirk: a front shininess of 0 with a back material of another shininess makes
+/// Mesa's front colour depend on the back shininess). The generator must avoid that before
+/// the stream can change.
 struct Rng(u64);
 
 impl Rng {
