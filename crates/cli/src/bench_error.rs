@@ -19,19 +19,21 @@
 //!
 //!    The `uniform` and `adaptive` rows use the scene's own depth and threshold.
 //! 3. **Error** of each setting against the reference: RMSE, PSNR, SSIM and FLIP from
-//!    [`whitted_render::compare`], on display values (the scene's encoding applied).
+//!    [`whitted_metrics`], on display values (the scene's encoding applied).
 //! 4. **Outputs** in `--out` (default `bench-error/`): `bench_error.csv`, `bench_error.json`
 //!    (with the machine, from /proc/cpuinfo, and the UTC date), and `bench_error.svg` /
 //!    `bench_error.png`: RMSE against time, both on log scales, one marker shape per group,
 //!    with the Pareto front (no other setting is both faster and more accurate) drawn as a line
 //!    and ringed. plotters draws both; its bitmap backend needs a TrueType font for text and no
 //!    crate ships one, so the PNG's text is drawn afterwards with the public-domain 8x8 bitmap
-//!    font of the `font8x8` crate (the SVG uses SVG text).
+//!    font of the `font8x8` crate, by [`whitted_metrics::text`] as the comparison picture's
+//!    captions are (the SVG uses SVG text).
 //! 5. **The target**: the fastest adaptive setting whose RMSE is at most 16-spp uniform
 //!    sampling's, and its time over 16 spp's (the issue asks for at most 0.40). Printed and
 //!    stored in the JSON as `target`.
 
 use crate::args::parse_size;
+use crate::bench_cmd::median;
 use crate::failure::{bad_input, Classify, Failure};
 use clap::Args;
 use glam::Vec3;
@@ -44,8 +46,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 use whitted_accel::BuildOptions;
+use whitted_metrics::{text, ImageRef, Metrics};
 use whitted_render::adaptive::render_adaptive;
-use whitted_render::compare::{ImageRef, Metrics};
 use whitted_render::output;
 use whitted_render::{camera::CameraRays, open, render, Framebuffer, RenderOptions};
 use whitted_scene::{Encoding, Overrides, Scene, ValidScene};
@@ -329,9 +331,10 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
         rows,
         target,
     };
-    write_atomic(&args.out.join("bench_error.csv"), csv(&report).as_bytes()).failed()?;
+    output::write_bytes_atomic(&args.out.join("bench_error.csv"), csv(&report).as_bytes())
+        .failed()?;
     let json = serde_json::to_string_pretty(&report).failed()?;
-    write_atomic(&args.out.join("bench_error.json"), json.as_bytes()).failed()?;
+    output::write_bytes_atomic(&args.out.join("bench_error.json"), json.as_bytes()).failed()?;
     write_plots(&args.out, &report).failed()?;
     print!("{}", text(&report));
     Ok(())
@@ -456,16 +459,6 @@ fn display(fb: &Framebuffer, encoding: Encoding) -> Vec<Vec3> {
             }
         })
         .collect()
-}
-
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
-    }
 }
 
 /// Marks the rows (other than the reference) that no other row beats on both time and RMSE.
@@ -613,29 +606,14 @@ fn text(report: &Report) -> String {
     s
 }
 
-/// Writes `bytes` to `path` atomically (temporary file in the same directory, then rename).
-fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    use anyhow::Context;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut file = tempfile::NamedTempFile::new_in(dir)
-        .with_context(|| format!("{}: cannot create", path.display()))?;
-    std::io::Write::write_all(&mut file, bytes)
-        .with_context(|| format!("{}: cannot write", path.display()))?;
-    file.persist(path)
-        .with_context(|| format!("{}: cannot write", path.display()))?;
-    Ok(())
-}
-
 // ---------------------------------------------------------------------------------------------
 // The plot
 
 const PLOT_W: u32 = 960;
 const PLOT_H: u32 = 640;
 
-/// A text label to draw: the SVG draws it as SVG text, the PNG with the 8x8 bitmap font.
+/// A text label to draw: the SVG draws it as SVG text, the PNG with the 8x8 bitmap font
+/// ([`whitted_metrics::text`]), centred vertically on `y`.
 struct Label {
     text: String,
     x: i32,
@@ -672,7 +650,7 @@ fn write_plots(dir: &Path, report: &Report) -> anyhow::Result<()> {
         }
         root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     }
-    write_atomic(&dir.join("bench_error.svg"), svg.as_bytes())?;
+    output::write_bytes_atomic(&dir.join("bench_error.svg"), svg.as_bytes())?;
 
     let mut rgb = vec![0u8; (PLOT_W * PLOT_H * 3) as usize];
     let labels = {
@@ -681,12 +659,28 @@ fn write_plots(dir: &Path, report: &Report) -> anyhow::Result<()> {
         root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
         labels
     };
-    for l in &labels {
-        stamp(&mut rgb, l);
-    }
     let mut fb = Framebuffer::new(PLOT_W, PLOT_H)?;
     for (c, p) in fb.color.iter_mut().zip(rgb.chunks_exact(3)) {
         *c = Vec3::new(f32::from(p[0]), f32::from(p[1]), f32::from(p[2])) / 255.0;
+    }
+    for l in &labels {
+        let s = l.scale.max(1) as u32;
+        let width = i64::from(text::text_width(&l.text, s));
+        let x = match l.align {
+            -1 => i64::from(l.x),
+            0 => i64::from(l.x) - width / 2,
+            _ => i64::from(l.x) - width,
+        };
+        let y = i64::from(l.y) - 4 * i64::from(s);
+        text::draw_text(
+            &mut fb.color,
+            PLOT_W,
+            &l.text,
+            (x, y),
+            s,
+            Vec3::ZERO,
+            0..i64::from(PLOT_W),
+        );
     }
     output::write_color(&dir.join("bench_error.png"), &fb, Encoding::Linear)?;
     Ok(())
@@ -892,39 +886,6 @@ where
     Ok(labels)
 }
 
-/// Draws a label into an RGB buffer of the plot's size with the 8x8 bitmap font, in black.
-fn stamp(rgb: &mut [u8], label: &Label) {
-    use font8x8::UnicodeFonts;
-    let s = label.scale.max(1);
-    let width = label.text.chars().count() as i32 * 8 * s;
-    let x0 = match label.align {
-        -1 => label.x,
-        0 => label.x - width / 2,
-        _ => label.x - width,
-    };
-    let y0 = label.y - 4 * s;
-    for (k, ch) in label.text.chars().enumerate() {
-        let glyph = font8x8::BASIC_FONTS.get(ch).unwrap_or([0; 8]);
-        for (row, bits) in glyph.iter().enumerate() {
-            for col in 0..8 {
-                if bits >> col & 1 == 0 {
-                    continue;
-                }
-                for dy in 0..s {
-                    for dx in 0..s {
-                        let x = x0 + (k as i32 * 8 + col) * s + dx;
-                        let y = y0 + row as i32 * s + dy;
-                        if (0..PLOT_W as i32).contains(&x) && (0..PLOT_H as i32).contains(&y) {
-                            let i = (y as usize * PLOT_W as usize + x as usize) * 3;
-                            rgb[i..i + 3].copy_from_slice(&[0, 0, 0]);
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
-
 // ---------------------------------------------------------------------------------------------
 // Machine and date
 
@@ -943,24 +904,25 @@ fn machine() -> String {
     format!("{model}, {cores} cores")
 }
 
-/// Now in UTC, `YYYY-MM-DD HH:MM UTC` (Hinnant's civil-from-days).
+/// Now in UTC, `YYYY-MM-DD HH:MM UTC`.
 fn date_utc() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs()) as i64;
-    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}-{month:02}-{day:02} {:02}:{:02} UTC",
-        rem / 3600,
-        rem % 3600 / 60
-    )
+    let format = time::macros::format_description!("[year]-[month]-[day] [hour]:[minute] UTC");
+    time::OffsetDateTime::now_utc()
+        .format(&format)
+        .unwrap_or_else(|_| "unknown date UTC".to_owned())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn date_utc_is_year_month_day_hours_minutes_utc() {
+        let date = date_utc();
+        let shape: String = date
+            .chars()
+            .map(|c| if c.is_ascii_digit() { '9' } else { c })
+            .collect();
+        assert_eq!(shape, "9999-99-99 99:99 UTC", "{date}");
+    }
 }
