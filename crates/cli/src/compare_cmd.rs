@@ -254,7 +254,7 @@ fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
         sides.push(Side {
             label: format!("{} ({})", mode.name, compare_modes::describe(lighting)),
             path: None,
-            shading: Some(compare_modes::shading_name(lighting.shading)),
+            shading: Some(lighting.shading.name()),
             shadows: Some(lighting.shadows),
             max_depth: Some(lighting.max_depth),
         });

@@ -108,13 +108,8 @@ impl Mode {
                 continue;
             }
             let slot = match token {
-                "flat" | "flat_provoking" | "gouraud" | "phong" => {
-                    mode.shading = Some(match token {
-                        "flat" => ShadingMode::Flat,
-                        "flat_provoking" => ShadingMode::FlatProvoking,
-                        "gouraud" => ShadingMode::Gouraud,
-                        _ => ShadingMode::Phong,
-                    });
+                _ if ShadingMode::NAMES.contains(&token) => {
+                    mode.shading = token.parse().ok();
                     0
                 }
                 "shadows" | "noshadows" => {
@@ -181,21 +176,11 @@ impl Mode {
     }
 }
 
-/// The lower-case name of a shading mode, as the scene file spells it.
-pub fn shading_name(mode: ShadingMode) -> &'static str {
-    match mode {
-        ShadingMode::Flat => "flat",
-        ShadingMode::FlatProvoking => "flat_provoking",
-        ShadingMode::Gouraud => "gouraud",
-        ShadingMode::Phong => "phong",
-    }
-}
-
 /// A one-line description of resolved settings, e.g. `gouraud, no shadows, depth 1`.
 pub fn describe(lighting: &Lighting) -> String {
     format!(
         "{}, {}, depth {}",
-        shading_name(lighting.shading),
+        lighting.shading.name(),
         if lighting.shadows {
             "shadows"
         } else {
