@@ -112,9 +112,8 @@ impl PreparedLight {
                 distance: f32::INFINITY,
                 factor: 1.0,
             }),
-            // The common light (no attenuation, no cone) needs no factor arithmetic at all: an
-            // arm of its own measured about 20 fewer instructions per light per hit than an early
-            // return from the general arm.
+            // The common light (no attenuation, no cone) needs no factor arithmetic at all, so
+            // it has an arm of its own rather than an early return from the general arm.
             LightKind::Positional {
                 position,
                 attenuation: None,

@@ -9,16 +9,14 @@ use whitted_scene::{Mesh, Shape};
 /// Eye rays traced before any of them is shaded, in [`Tracer::trace_primaries`]: enough for
 /// the hits' memory loads to overlap and for the traversal loop to run long between shading
 /// runs, few enough that the hits and the lanes' samples stay in L1 (256 x 36 + 256 x 28
-/// bytes). Against 64 and 1024 on the bench's five scenes (diffuse-only render over bare
-/// traversal, 2-core Xeon VM, 2026-12-16), 256 was at least as fast as either nearly
-/// everywhere, by up to 0.1 of a traversal against 64.
+/// bytes). It was at least as fast as 64 and 1024 on the bench's five scenes (figures in
+/// docs/performance.md, "Why the renderer is built this way").
 pub(super) const BATCH: usize = 256;
 
 /// Vertex data beyond which [`Tracer::trace_primaries`] prefetches each hit's vertices while
 /// tracing: about a last-level cache share. Below it the data stays cached and the
-/// prefetches are only instructions (on the bench's 70k-triangle bunny and SPD scenes they
-/// measured no gain; on the 1.3M-triangle sphere the diffuse-only render went from 1.27 to
-/// 1.17 of the bare traversal, medians of 4 runs side by side, 2-core Xeon VM, 2026-12-16).
+/// prefetches are only instructions: they pay on meshes larger than the caches, not on small
+/// ones (docs/performance.md, "Why the renderer is built this way").
 pub(super) const LARGE_MESH_BYTES: usize = 8 << 20;
 
 /// How many hits apart [`Tracer::trace_primaries`] prefetches a hit's indices and its
