@@ -285,10 +285,11 @@ pub fn flip(a: &ImageRef<'_>, b: &ImageRef<'_>) -> Result<f64, CompareError> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn img(w: u32, h: u32, f: impl Fn(u32, u32) -> Vec3) -> Vec<Vec3> {
+    /// A `w` x `h` image of `f(x, y)`, row by row (also used by `picture.rs`'s tests).
+    pub(crate) fn img(w: u32, h: u32, f: impl Fn(u32, u32) -> Vec3) -> Vec<Vec3> {
         (0..h)
             .flat_map(|y| (0..w).map(move |x| (x, y)))
             .map(|(x, y)| f(x, y))

@@ -200,13 +200,7 @@ impl Pen<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn img(w: u32, h: u32, f: impl Fn(u32, u32) -> Vec3) -> Vec<Vec3> {
-        (0..h)
-            .flat_map(|y| (0..w).map(move |x| (x, y)))
-            .map(|(x, y)| f(x, y))
-            .collect()
-    }
+    use crate::tests::img;
 
     #[test]
     fn composite_puts_a_b_and_the_heatmap_side_by_side_over_the_band() {
