@@ -58,6 +58,20 @@ const CASES: &[(&str, &str, usize, &str, &str)] = &[
     ("bad encoding", "[image]\nencoding = \"gamma\"\n", 2, "image.encoding", "\"srgb\""),
     ("bad shading", "[lighting]\nshading = \"smooth\"\n", 2, "lighting.shading", "\"gouraud\""),
     ("rotate with 2 numbers", "[[objects]]\nsphere = { radius = 1 }\nrotate = [90, 0]\n", 3, "objects[0].rotate", "3 numbers"),
+    // The same keys written every way TOML allows: inline tables, arrays of tables, dotted
+    // keys, implicit tables, values running over several lines.
+    ("inline table in an array, on a later line", "lights = [\n  { spot_cutoff = 10 },\n  { spot_exponent = 200 },\n]\n", 3, "lights[1].spot_exponent", "[0, 128]"),
+    ("unknown key in a nested inline table", "objects = [\n  { sphere = { radius = 1 } },\n  { sphere = { radius = 1, centre = [0, 0, 0] } },\n]\n", 3, "objects[1].sphere.centre", "unknown field"),
+    ("inline table as a section", "camera = { eye = [0, 0, 5] }\n", 1, "camera", "look_at"),
+    ("third table of an array of tables", "[[lights]]\n[[lights]]\n\n[[lights]]\nposition = [0, 0, 0, 0]\n", 5, "lights[2].position", "direction"),
+    ("array-of-tables element, its header's line", "[[objects]]\nsphere = { radius = 1 }\n\n[[objects]]\n\nmaterial = \"x\"\n", 4, "objects[1]", "needs mesh"),
+    ("dotted key", "[[objects]]\nsphere.center = [0, 0, 0]\nsphere.radius = 0\n", 3, "objects[0].sphere.radius", "positive"),
+    ("unknown key through a dotted key", "[[objects]]\nsphere.radius = 1\nsphere.colour = 1\n", 3, "objects[0].sphere.colour", "unknown field"),
+    ("absent key of a dotted-key table: its first mention", "\ncamera.eye = [0, 5, 0]\ncamera.look_at = [0, 0, 0]\n", 2, "camera.up", "parallel"),
+    ("implicit tables from a header", "[materials.a]\n[materials.b.back]\n\nshininess = -1\n", 4, "materials.b.back.shininess", ">= 0"),
+    ("array value over several lines: the key's line", "[[objects]]\nsphere = { radius = 1 }\nscale = [\n  1,\n  2,\n  1,\n]\n", 3, "objects[0].scale", "uniform"),
+    ("wrong type in an element on a later line: the element's line", "[[lights]]\nposition = [\n  0,\n  \"up\",\n  1,\n  0,\n]\n", 4, "lights[0].position[1]", "invalid type"),
+    ("string over several lines: the key's line", "[[objects]]\nmesh = \"\"\"\nmissing/teapot.obj\"\"\"\n", 2, "objects[0].mesh", "teapot.obj"),
 ];
 
 #[test]
