@@ -1,6 +1,12 @@
 //! The TOML scene format: serde's raw view of the file, then conversion and validation into the
 //! [`Scene`] model, with every error located by line and key path.
 //!
+//! Errors are located in `toml_edit`'s parse of the same text, which gives every key and value
+//! its byte range: a syntax error's span gives its line; a serde error (unknown key, wrong type,
+//! missing key) gives a span, located as the deepest key or value covering it; a validation
+//! error names its key path, located on that key's line (an array element's first line, or the
+//! line of the deepest prefix written in the file when the key itself is absent).
+//!
 //! Keys follow OpenGL's names so code ports by name. Defaults are OpenGL's where OpenGL has one.
 //! Relative paths are resolved against the scene file's directory.
 //!
@@ -37,6 +43,7 @@
 //! - Shininess may be any value >= 0 (OpenGL itself stops at 128).
 
 use std::fmt;
+use std::ops::Range;
 use std::path::Path;
 
 use glam::{DVec3, Vec3, Vec4};
@@ -76,16 +83,14 @@ pub fn parse_toml(text: &str, file: &Path) -> Result<Scene, SceneError> {
 
 /// [`parse_toml`] with positions relative to `anchor` (see [`crate::load_with`]).
 pub fn parse_toml_with(text: &str, file: &Path, anchor: Anchor) -> Result<Scene, SceneError> {
-    let tree: SpanNode = toml::from_str(text).map_err(|e| {
+    // Parsed twice by the same parser (toml 0.8 parses with toml_edit 0.22): here for the
+    // spans, then inside `toml::from_str` for serde.
+    let parsed = toml_edit::ImDocument::parse(text).map_err(|e| {
         let mut err = SceneError::new(file, one_line(e.message()));
         err.line = e.span().map(|s| line_of(text, s.start));
         err
     })?;
-    let doc = Doc {
-        text,
-        file,
-        tree: tree.node,
-    };
+    let doc = Doc { text, file, parsed };
     let raw: RawScene = toml::from_str(text).map_err(|e| {
         let mut err = SceneError::new(file, one_line(e.message()));
         if let Some(span) = e.span() {
@@ -108,156 +113,10 @@ fn one_line(message: &str) -> String {
         .join("; ")
 }
 
-// ----- the span tree: every key and value with its byte range, for locating errors -----
-
-/// The document as a tree of keys and values with their byte ranges where toml knows them
-/// (implicit tables made by dotted keys such as `[materials.red]` have none).
-enum Node {
-    Table(Vec<(SpanKey, SpanNode)>),
-    Array(Vec<SpanNode>),
-    Leaf,
-}
-
-/// The names of `serde_spanned`'s protocol, which toml's deserializer answers with spans.
-const SPANNED_NAME: &str = "$__serde_spanned_private_Spanned";
-const SPANNED_START: &str = "$__serde_spanned_private_start";
-const SPANNED_END: &str = "$__serde_spanned_private_end";
-const SPANNED_VALUE: &str = "$__serde_spanned_private_value";
-const SPANNED_FIELDS: &[&str] = &[SPANNED_START, SPANNED_END, SPANNED_VALUE];
-
-/// A table key, with its span when toml gives one.
-struct SpanKey {
-    name: String,
-    span: Option<std::ops::Range<usize>>,
-}
-
-/// A value, with its span when toml gives one.
-struct SpanNode {
-    node: Node,
-    span: Option<std::ops::Range<usize>>,
-}
-
-fn leaf<E>() -> Result<SpanNode, E> {
-    Ok(SpanNode {
-        node: Node::Leaf,
-        span: None,
-    })
-}
-
-impl<'de> Deserialize<'de> for SpanKey {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = SpanKey;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a key")
-            }
-            fn visit_str<E>(self, s: &str) -> Result<SpanKey, E> {
-                Ok(SpanKey {
-                    name: s.to_string(),
-                    span: None,
-                })
-            }
-            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<SpanKey, A::Error> {
-                let (mut start, mut end, mut name) = (0, 0, String::new());
-                while let Some(k) = a.next_key::<String>()? {
-                    match k.as_str() {
-                        SPANNED_START => start = a.next_value()?,
-                        SPANNED_END => end = a.next_value()?,
-                        _ => name = a.next_value()?,
-                    }
-                }
-                Ok(SpanKey {
-                    name,
-                    span: Some(start..end),
-                })
-            }
-        }
-        d.deserialize_struct(SPANNED_NAME, SPANNED_FIELDS, V)
-    }
-}
-
-/// Visits one value; asked through `deserialize_struct` with the spanned protocol's names it
-/// also receives the span.
-struct NodeVisitor;
-
-impl<'de> Deserialize<'de> for SpanNode {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        d.deserialize_struct(SPANNED_NAME, SPANNED_FIELDS, NodeVisitor)
-    }
-}
-
-impl<'de> Deserialize<'de> for Node {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        d.deserialize_any(NodeVisitor).map(|s| s.node)
-    }
-}
-
-impl<'de> Visitor<'de> for NodeVisitor {
-    type Value = SpanNode;
-    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str("any TOML value")
-    }
-    fn visit_bool<E>(self, _: bool) -> Result<SpanNode, E> {
-        leaf()
-    }
-    fn visit_i64<E>(self, _: i64) -> Result<SpanNode, E> {
-        leaf()
-    }
-    fn visit_u64<E>(self, _: u64) -> Result<SpanNode, E> {
-        leaf()
-    }
-    fn visit_f64<E>(self, _: f64) -> Result<SpanNode, E> {
-        leaf()
-    }
-    fn visit_str<E>(self, _: &str) -> Result<SpanNode, E> {
-        leaf()
-    }
-    fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<SpanNode, A::Error> {
-        let mut v = Vec::new();
-        while let Some(x) = a.next_element()? {
-            v.push(x);
-        }
-        Ok(SpanNode {
-            node: Node::Array(v),
-            span: None,
-        })
-    }
-    fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<SpanNode, A::Error> {
-        let (mut start, mut end, mut value) = (0, 0, None);
-        let mut entries = Vec::new();
-        loop {
-            // A datetime arrives as a one-entry map with a private key: a leaf.
-            let key = match a.next_key::<SpanKey>() {
-                Ok(Some(k)) => k,
-                Ok(None) => break,
-                Err(_) => return leaf(),
-            };
-            match (key.span.is_none(), key.name.as_str()) {
-                (true, SPANNED_START) => start = a.next_value()?,
-                (true, SPANNED_END) => end = a.next_value()?,
-                (true, SPANNED_VALUE) => value = Some(a.next_value::<Node>()?),
-                _ => match a.next_value::<SpanNode>() {
-                    Ok(v) => entries.push((key, v)),
-                    Err(_) => return leaf(),
-                },
-            }
-        }
-        Ok(match value {
-            Some(node) => SpanNode {
-                node,
-                span: Some(start..end),
-            },
-            None => SpanNode {
-                node: Node::Table(entries),
-                span: None,
-            },
-        })
-    }
-}
+// ----- locating errors: toml_edit's parse of the file, every key and value with its span -----
 
 /// One step of a key path.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 enum Seg {
     Key(String),
     Index(usize),
@@ -268,15 +127,16 @@ enum Seg {
 struct KeyPath(Vec<Seg>);
 
 impl KeyPath {
-    fn key(&self, k: &str) -> KeyPath {
+    fn push(&self, seg: Seg) -> KeyPath {
         let mut p = self.clone();
-        p.0.push(Seg::Key(k.to_string()));
+        p.0.push(seg);
         p
     }
+    fn key(&self, k: &str) -> KeyPath {
+        self.push(Seg::Key(k.to_string()))
+    }
     fn index(&self, i: usize) -> KeyPath {
-        let mut p = self.clone();
-        p.0.push(Seg::Index(i));
-        p
+        self.push(Seg::Index(i))
     }
 }
 
@@ -293,80 +153,142 @@ impl fmt::Display for KeyPath {
     }
 }
 
-fn contains(span: &Option<std::ops::Range<usize>>, offset: usize) -> bool {
-    span.as_ref()
-        .is_some_and(|s| s.contains(&offset) || (s.is_empty() && s.start == offset))
+/// A node of toml_edit's document, the ways TOML writes a table or an array seen alike: a
+/// `[table]`, a dotted key's table (`sphere.radius = 1`) or an implicit one (`materials` in
+/// `[materials.red]`); an inline table; an `[[array of tables]]`; any other value (an array,
+/// or a leaf: string, number, boolean, datetime).
+#[derive(Clone, Copy)]
+enum Node<'a> {
+    Table(&'a toml_edit::Table),
+    Inline(&'a toml_edit::InlineTable),
+    Tables(&'a toml_edit::ArrayOfTables),
+    Value(&'a toml_edit::Value),
+}
+
+/// A key or array element of a [`Node`]: its step in the key path, its key's span (none for an
+/// element) and its value.
+struct Child<'a> {
+    seg: Seg,
+    key: Option<Range<usize>>,
+    node: Node<'a>,
+}
+
+impl<'a> Node<'a> {
+    fn item(item: &'a toml_edit::Item) -> Option<Node<'a>> {
+        match item {
+            toml_edit::Item::None => None,
+            toml_edit::Item::Table(t) => Some(Node::Table(t)),
+            toml_edit::Item::ArrayOfTables(a) => Some(Node::Tables(a)),
+            toml_edit::Item::Value(v) => Some(Node::value(v)),
+        }
+    }
+
+    fn value(value: &'a toml_edit::Value) -> Node<'a> {
+        match value {
+            toml_edit::Value::InlineTable(t) => Node::Inline(t),
+            v => Node::Value(v),
+        }
+    }
+
+    /// The value's byte range; toml_edit has none for a dotted key's or an implicit table. A
+    /// `[table]`'s runs from its header to its last value, an array of tables' from the first
+    /// header to the last table's end.
+    fn span(self) -> Option<Range<usize>> {
+        match self {
+            Node::Table(t) => t.span(),
+            Node::Inline(t) => t.span(),
+            Node::Tables(a) => a.span(),
+            Node::Value(v) => v.span(),
+        }
+    }
+
+    /// The keys of a table, or the elements of an array, in file order.
+    fn children(self) -> Vec<Child<'a>> {
+        let entry = |name: &str, key: Option<&toml_edit::Key>, node| Child {
+            seg: Seg::Key(name.to_string()),
+            key: key.and_then(toml_edit::Key::span),
+            node,
+        };
+        let element = |i, node| Child {
+            seg: Seg::Index(i),
+            key: None,
+            node,
+        };
+        match self {
+            Node::Table(t) => t
+                .iter()
+                .filter_map(|(name, item)| Some(entry(name, t.key(name), Node::item(item)?)))
+                .collect(),
+            Node::Inline(t) => t
+                .iter()
+                .map(|(name, v)| entry(name, t.key(name), Node::value(v)))
+                .collect(),
+            Node::Tables(a) => a
+                .iter()
+                .enumerate()
+                .map(|(i, t)| element(i, Node::Table(t)))
+                .collect(),
+            Node::Value(toml_edit::Value::Array(a)) => a
+                .iter()
+                .enumerate()
+                .map(|(i, v)| element(i, Node::value(v)))
+                .collect(),
+            Node::Value(_) => Vec::new(),
+        }
+    }
+}
+
+fn contains(span: Option<&Range<usize>>, offset: usize) -> bool {
+    span.is_some_and(|s| s.contains(&offset) || (s.is_empty() && s.start == offset))
 }
 
 struct Doc<'a> {
     text: &'a str,
     file: &'a Path,
-    tree: Node,
+    /// toml_edit's parse of `text`, kept for its spans.
+    parsed: toml_edit::ImDocument<&'a str>,
 }
 
 impl Doc<'_> {
+    fn root(&self) -> Node<'_> {
+        Node::Table(self.parsed.as_table())
+    }
+
     /// The deepest key path whose key or value covers byte `offset`.
     fn path_at(&self, offset: usize) -> Option<KeyPath> {
-        fn search(node: &Node, offset: usize, path: &KeyPath) -> Option<KeyPath> {
-            match node {
-                Node::Table(entries) => {
-                    for (k, v) in entries {
-                        let here = path.key(&k.name);
-                        if contains(&k.span, offset) {
-                            return Some(here);
-                        }
-                        if let Some(found) = search(&v.node, offset, &here) {
-                            return Some(found);
-                        }
-                        if contains(&v.span, offset) {
-                            return Some(here);
-                        }
-                    }
-                    None
+        fn search(node: Node, offset: usize, path: &KeyPath) -> Option<KeyPath> {
+            for child in node.children() {
+                let here = path.push(child.seg);
+                if contains(child.key.as_ref(), offset) {
+                    return Some(here);
                 }
-                Node::Array(items) => {
-                    for (i, v) in items.iter().enumerate() {
-                        let here = path.index(i);
-                        if let Some(found) = search(&v.node, offset, &here) {
-                            return Some(found);
-                        }
-                        if contains(&v.span, offset) {
-                            return Some(here);
-                        }
-                    }
-                    None
+                if let Some(found) = search(child.node, offset, &here) {
+                    return Some(found);
                 }
-                Node::Leaf => None,
+                if contains(child.node.span().as_ref(), offset) {
+                    return Some(here);
+                }
             }
+            None
         }
-        search(&self.tree, offset, &KeyPath::default())
+        search(self.root(), offset, &KeyPath::default())
     }
 
     /// The line of the deepest existing prefix of `path` (the key's line, or for an array
     /// element the line it starts on).
     fn line_of_path(&self, path: &KeyPath) -> Option<usize> {
-        let mut node = &self.tree;
+        let mut node = self.root();
         let mut span = None;
         for seg in &path.0 {
-            match (seg, node) {
-                (Seg::Key(key), Node::Table(entries)) => {
-                    match entries.iter().find(|(k, _)| &k.name == key) {
-                        Some((k, v)) => {
-                            span = k.span.clone().or(span);
-                            node = &v.node;
-                        }
-                        None => break,
-                    }
-                }
-                (Seg::Index(i), Node::Array(items)) => match items.get(*i) {
-                    Some(v) => {
-                        span = v.span.clone().or(span);
-                        node = &v.node;
-                    }
-                    None => break,
-                },
-                _ => break,
-            }
+            let Some(child) = node.children().into_iter().find(|c| &c.seg == seg) else {
+                break;
+            };
+            let named = match seg {
+                Seg::Key(_) => child.key,
+                Seg::Index(_) => child.node.span(),
+            };
+            span = named.or(span);
+            node = child.node;
         }
         span.map(|s| line_of(self.text, s.start))
     }
