@@ -65,12 +65,12 @@ pub struct RenderArgs {
     #[arg(long, conflicts_with_all = ["size", "spp", "max_depth"])]
     pub spd: bool,
     /// Worker threads (default: all cores).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = crate::args::parse_threads)]
     pub threads: Option<usize>,
     /// Extra output: depth=FILE or normal=FILE (.pfm or .exr). Repeatable.
     #[arg(long, value_name = "NAME=FILE")]
     pub aov: Vec<String>,
-    /// Write ray counts and timings as JSON.
+    /// Write ray counts and timings as JSON (`-`: to stdout).
     #[arg(long, value_name = "FILE")]
     pub stats_json: Option<PathBuf>,
     /// No progress bar.
@@ -126,6 +126,18 @@ impl RenderArgs {
             spd: self.spd.then_some(Spd { from_nff }),
             ..self.camera.overrides()
         }
+    }
+}
+
+/// The most worker threads a command may ask for: far above any core count a render can use,
+/// and low enough that making the pool is immediate.
+pub(crate) const MAX_THREADS: usize = 1024;
+
+/// `--threads N`: 1 to [`MAX_THREADS`].
+pub(crate) fn parse_threads(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if (1..=MAX_THREADS).contains(&n) => Ok(n),
+        _ => Err(format!("expected a whole number from 1 to {MAX_THREADS}")),
     }
 }
 

@@ -68,7 +68,7 @@ pub struct TraversalArgs {
     #[arg(long, value_name = "N", default_value_t = 5)]
     pub repeat: usize,
     /// Worker threads (default: all cores).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = crate::args::parse_threads)]
     pub threads: Option<usize>,
     /// BVH build preset: fastest, very_fast, fast, medium, slow or very_slow.
     #[arg(long, value_name = "PRESET", default_value = "medium")]
@@ -219,12 +219,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
     })?;
     let layout = Layout::from_str(&args.layout)
         .map_err(|_| bad_input(format!("--layout {:?}: expected auto, 4 or 8", args.layout)))?;
-    if args.repeat == 0 {
-        return Err(bad_input("--repeat must be at least 1"));
-    }
-    if args.threads == Some(0) {
-        return Err(bad_input("--threads must be at least 1"));
-    }
+    check_repeat(args.repeat)?;
     let load_start = Instant::now();
     let overrides = Overrides {
         size: args.size,
@@ -381,7 +376,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
     let _ = &incoherent_rays;
     report.incoherent = incoherent.map(|(r, _, _)| r);
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report).failed()?);
+        say!("{}", serde_json::to_string_pretty(&report).failed()?);
     } else {
         print_text(&report);
     }
@@ -517,6 +512,19 @@ pub(crate) fn mrays(rays: usize, seconds: f64) -> f64 {
     }
 }
 
+/// The most runs `--repeat` may ask for: each is a whole build or pass.
+const MAX_REPEAT: usize = 1000;
+
+/// `--repeat N`: 1 to [`MAX_REPEAT`].
+pub(crate) fn check_repeat(repeat: usize) -> Result<(), Failure> {
+    if !(1..=MAX_REPEAT).contains(&repeat) {
+        return Err(bad_input(format!(
+            "--repeat must be 1 to {MAX_REPEAT}, got {repeat}"
+        )));
+    }
+    Ok(())
+}
+
 /// The CPU model and core count, from /proc/cpuinfo where it exists.
 /// Times the diffuse-only, shadowless render of `scene`'s view and the bare primary pass
 /// (`primary` through `accel`) alternately, `repeat` rounds after one untimed round of each.
@@ -620,17 +628,21 @@ pub(crate) fn machine() -> String {
 }
 
 fn print_text(r: &Report) {
-    println!(
+    say!(
         "{} ({}x{}), {}, {} threads",
-        r.scene, r.width, r.height, r.machine, r.threads
+        r.scene,
+        r.width,
+        r.height,
+        r.machine,
+        r.threads
     );
-    println!(
+    say!(
         "load: {:.3} s; peak memory {:.1} MiB ({:.0} bytes/primitive)",
         r.load_s,
         r.peak_rss_bytes as f64 / (1024.0 * 1024.0),
         r.peak_bytes_per_triangle
     );
-    println!(
+    say!(
         "build ({}, {}-wide): {:.3} ms median of {} ({:.2} Mprims/s), SAH cost {:.2}, {} nodes, stack need {}, {:.1} bytes/primitive, {} primitives ({} triangles)",
         r.preset,
         r.layout,
@@ -644,26 +656,36 @@ fn print_text(r: &Report) {
         r.primitives,
         r.triangles
     );
-    println!(
+    say!(
         "primary:  {:>9} rays, {:>9} hits,    {:8.3} Mrays/s ({:.3} per CPU-second)",
-        r.primary_rays, r.primary_hits, r.primary_mrays, r.primary_mrays_per_cpu_s
+        r.primary_rays,
+        r.primary_hits,
+        r.primary_mrays,
+        r.primary_mrays_per_cpu_s
     );
-    println!(
+    say!(
         "shadow:   {:>9} rays, {:>9} blocked, {:8.3} Mrays/s ({:.3} per CPU-second)",
-        r.shadow_rays, r.shadow_blocked, r.shadow_mrays, r.shadow_mrays_per_cpu_s
+        r.shadow_rays,
+        r.shadow_blocked,
+        r.shadow_mrays,
+        r.shadow_mrays_per_cpu_s
     );
     if let Some(i) = &r.incoherent {
-        println!(
+        say!(
             "incoherent closest:  {:>9} rays, {:>9} hits,    {:8.3} Mrays/s",
-            i.rays, i.hits, i.closest_mrays
+            i.rays,
+            i.hits,
+            i.closest_mrays
         );
-        println!(
+        say!(
             "incoherent occluded: {:>9} rays, {:>9} blocked, {:8.3} Mrays/s",
-            i.rays, i.occluded, i.occluded_mrays
+            i.rays,
+            i.occluded,
+            i.occluded_mrays
         );
     }
     if let Some(s) = &r.shade {
-        println!(
+        say!(
             "diffuse-only shadowless render: {:.3} ms, {:.3}x the bare primary pass (CPU time: {:.3}x) ({} eye, {} shadow, {} secondary rays)",
             s.render_s * 1e3,
             s.render_over_primary,
@@ -674,7 +696,7 @@ fn print_text(r: &Report) {
         );
     }
     if let Some(e) = &r.embree {
-        println!(
+        say!(
             "embree{}: build {:.3} ms; primary {:.3} Mrays/s ({} hits), shadow {:.3} Mrays/s ({} blocked)",
             if e.robust { " (robust)" } else { "" },
             e.build_s * 1e3,
@@ -683,7 +705,7 @@ fn print_text(r: &Report) {
             e.shadow_mrays,
             e.shadow_blocked
         );
-        println!(
+        say!(
             "ours/embree: primary {:.3}x, shadow {:.3}x (CPU time: {:.3}x, {:.3}x){}{}; counts {}",
             e.primary_ratio,
             e.shadow_ratio,

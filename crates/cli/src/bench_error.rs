@@ -67,7 +67,7 @@ pub struct ErrorArgs {
     #[arg(long, value_name = "N", default_value_t = 3)]
     pub repeat: usize,
     /// Worker threads (default: all cores).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = crate::args::parse_threads)]
     pub threads: Option<usize>,
     /// Output directory for the CSV, JSON, SVG and PNG files (created if missing).
     #[arg(long, value_name = "DIR", default_value = "bench-error")]
@@ -161,14 +161,13 @@ struct Report {
 
 /// Runs `whitted bench error`.
 pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
-    if args.repeat == 0 {
-        return Err(bad_input("--repeat must be at least 1"));
-    }
-    if args.reference_spp == 0 {
-        return Err(bad_input("--reference-spp must be at least 1"));
-    }
-    if args.threads == Some(0) {
-        return Err(bad_input("--threads must be at least 1"));
+    crate::bench_cmd::check_repeat(args.repeat)?;
+    if !(1..=whitted_scene::MAX_SAMPLES).contains(&args.reference_spp) {
+        return Err(bad_input(format!(
+            "--reference-spp must be 1 to {}, got {}",
+            whitted_scene::MAX_SAMPLES,
+            args.reference_spp
+        )));
     }
     let overrides = Overrides {
         size: args.size,
@@ -191,7 +190,7 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
     let camera = prepared.camera();
     let log = |text: String| {
         if !args.quiet {
-            eprintln!("whitted bench error: {text}");
+            note!("whitted bench error: {text}");
         }
     };
 
@@ -335,7 +334,7 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
     let json = serde_json::to_string_pretty(&report).failed()?;
     output::write_bytes_atomic(&args.out.join("bench_error.json"), json.as_bytes()).failed()?;
     plot::write_plots(&args.out, &report).failed()?;
-    print!("{}", text(&report));
+    out!("{}", text(&report));
     Ok(())
 }
 

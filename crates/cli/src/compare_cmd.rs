@@ -53,7 +53,7 @@ pub struct CompareArgs {
     #[command(flatten)]
     pub camera: CameraArgs,
     /// Worker threads (default: all cores). Scene only.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = crate::args::parse_threads)]
     pub threads: Option<usize>,
     /// No progress bar and no "wrote" line.
     #[arg(short, long)]
@@ -103,12 +103,12 @@ pub fn run(args: &CompareArgs) -> Result<(), Failure> {
     let report = Report::new(&args.output, width, height, sides, &metrics);
     if args.json {
         let text = serde_json::to_string_pretty(&report).failed()?;
-        println!("{text}");
+        say!("{text}");
     } else {
-        print!("{}", report.text());
+        out!("{}", report.text());
     }
     if !args.quiet {
-        eprintln!(
+        note!(
             "whitted: wrote {} ({}x{})",
             args.output.display(),
             picture.width,
@@ -156,30 +156,8 @@ fn check_output(args: &CompareArgs) -> Result<(), Failure> {
             )))
         }
     }
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    if !dir.is_dir() {
-        return Err(bad_input(format!(
-            "{}: no such directory {}",
-            path.display(),
-            dir.display()
-        )));
-    }
-    if path.is_dir() {
-        return Err(bad_input(format!("{}: is a directory", path.display())));
-    }
-    if let Ok(out) = path.canonicalize() {
-        for input in &args.inputs {
-            if input.canonicalize().is_ok_and(|i| i == out) {
-                return Err(bad_input(format!(
-                    "{}: the output would overwrite an input",
-                    path.display()
-                )));
-            }
-        }
-    }
+    let inputs: Vec<&Path> = args.inputs.iter().map(PathBuf::as_path).collect();
+    crate::outputs::check_outputs(&[path], &inputs)?;
     Ok(())
 }
 
@@ -234,9 +212,6 @@ fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
         ..args.camera.overrides()
     };
     let scene = whitted_scene::load_with(path, overrides.anchor()).bad_input()?;
-    if args.threads == Some(0) {
-        return Err(bad_input("--threads must be at least 1"));
-    }
     let cancel = Arc::new(AtomicBool::new(false));
     {
         let cancel = Arc::clone(&cancel);

@@ -1,12 +1,16 @@
 //! The `whitted` binary: argument parsing, progress, error reporting. All rendering lives in
 //! the library crates; this crate only wires them to a terminal.
 
+#[macro_use]
+mod console;
+
 mod args;
 mod bench_cmd;
 mod bench_error;
 mod compare_cmd;
 mod compare_modes;
 mod failure;
+mod outputs;
 mod render_cmd;
 
 use clap::error::ErrorKind;
@@ -23,7 +27,7 @@ fn main() {
                 // One line, like every other error; clap's own text adds a usage hint on later lines.
                 let text = error.to_string();
                 let first = text.lines().next().unwrap_or("invalid arguments");
-                eprintln!("whitted: {first} (see whitted --help)");
+                note!("whitted: {first} (see whitted --help)");
                 std::process::exit(2);
             }
         },
@@ -34,7 +38,7 @@ fn main() {
         args::Command::Bench(args) => bench_cmd::run(&args),
     };
     if let Err(failure) = result {
-        eprintln!("whitted: error: {failure}");
+        note!("whitted: error: {failure}");
         std::process::exit(failure.exit_code());
     }
 }

@@ -35,9 +35,13 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     // Check every output path before the (possibly long) render, so a typo costs nothing.
     ImageFormat::from_path(&args.output).bad_input()?;
     let aovs = parse_aovs(&args.aov)?;
-    if args.threads == Some(0) {
-        return Err(bad_input("--threads must be at least 1"));
-    }
+    let mut outputs: Vec<&Path> = vec![&args.output];
+    outputs.extend(aovs.iter().map(|(_, p)| p.as_path()));
+    outputs.extend(args.stats_json.as_deref().filter(|p| *p != Path::new("-")));
+    crate::outputs::check_outputs(
+        &outputs,
+        &args.scene.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
+    )?;
     let load_s = start.elapsed().as_secs_f64();
 
     let build_start = Instant::now();
@@ -94,7 +98,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         write_json(path, &report).failed()?;
     }
     if !args.quiet {
-        eprintln!(
+        note!(
             "whitted: wrote {} ({}x{}, {} rays, {:.3} s)",
             args.output.display(),
             width,
@@ -225,8 +229,13 @@ impl StatsReport {
 }
 
 /// Writes JSON atomically (temporary file, then rename), like the images.
+/// Writes the stats JSON atomically, or to stdout for `-`.
 fn write_json(path: &Path, report: &StatsReport) -> anyhow::Result<()> {
     let text = serde_json::to_string_pretty(report)?;
-    output::write_bytes_atomic(path, text.as_bytes())?;
+    if path == Path::new("-") {
+        say!("{text}");
+    } else {
+        output::write_bytes_atomic(path, text.as_bytes())?;
+    }
     Ok(())
 }

@@ -242,11 +242,13 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> 
 /// grey) and EXR (via the `image` crate) come back as stored.
 pub fn read_image(path: &Path) -> Result<(u32, u32, Vec<Vec3>), OutputError> {
     let format = ImageFormat::from_path(path)?;
+    // A FIFO, a device or a huge file is refused before it is opened.
+    let unreadable = |e: whitted_scene::input::InputError| OutputError::Malformed {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    };
     if format == ImageFormat::Pfm {
-        let bytes = std::fs::read(path).map_err(|source| OutputError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let bytes = whitted_scene::input::read_input(path).map_err(unreadable)?;
         return parse_pfm(&bytes).map_err(|reason| OutputError::Malformed {
             path: path.to_path_buf(),
             reason,
@@ -256,6 +258,7 @@ pub fn read_image(path: &Path) -> Result<(u32, u32, Vec<Vec3>), OutputError> {
         path: path.to_path_buf(),
         source,
     };
+    whitted_scene::input::check_input(path).map_err(unreadable)?;
     let img = ImageReader::open(path)
         .map_err(|source| OutputError::Io {
             path: path.to_path_buf(),
@@ -448,7 +451,14 @@ fn parse_pfm(bytes: &[u8]) -> Result<(u32, u32, Vec<Vec3>), String> {
         return Err("no whitespace after the header".into());
     }
     let data = &bytes[pos + 1..];
-    let n = w as usize * h as usize;
+    if w == 0 || h == 0 {
+        return Err(format!("{w}x{h}: an image needs at least one pixel"));
+    }
+    // Checked: a header may claim any size (2^31 x 2^31 would wrap to 0 bytes needed).
+    let n = (w as usize)
+        .checked_mul(h as usize)
+        .filter(|n| n.checked_mul(channels * 4).is_some())
+        .ok_or_else(|| format!("{w}x{h} is too large"))?;
     let need = n * channels * 4;
     if data.len() != need {
         return Err(format!(

@@ -141,6 +141,14 @@ pub fn render_into<F: Fn(u64, u64) + Sync>(
     }
 }
 
+/// Eye rays a worker makes and traces at a time when pixels have several samples, so a
+/// render's memory does not grow with the sample count.
+const CHUNK_RAYS: usize = 4096;
+
+/// The most column parts (`CameraRays::column`, width x samples) made once per image; a
+/// larger table would grow with the sample count.
+const COLUMN_CACHE: usize = 1 << 16;
+
 fn render_rows<F: Fn(u64, u64) + Sync>(
     tracer: &Tracer,
     camera: &CameraRays,
@@ -161,17 +169,25 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
     // The directions' x parts (`CameraRays::column`) are the same on every row, so they are
     // made once for all workers: a row's rays then cost an f64 sum and a rounding each (the
     // same bits as `CameraRays::ray`).
-    let row_rays = width * offsets.len();
-    let columns: Vec<DVec3> = (0..width)
-        .flat_map(|x| offsets.iter().map(move |o| camera.column(x as f32 + o.x)))
-        .collect();
+    let spp = offsets.len();
+    let row_rays = width * spp;
+    // Column parts for every ray of a row while that is a small table; past it (many samples)
+    // each ray's is made as it is needed, the same bits, so memory does not grow with spp.
+    let cached = row_rays <= COLUMN_CACHE;
+    let columns: Vec<DVec3> = if cached {
+        (0..width)
+            .flat_map(|x| offsets.iter().map(move |o| camera.column(x as f32 + o.x)))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let capacity = if spp == 1 {
+        width
+    } else {
+        row_rays.min(CHUNK_RAYS)
+    };
     rows.map_init(
-        || {
-            (
-                Vec::with_capacity(row_rays),
-                Vec::with_capacity(offsets.len()),
-            )
-        },
+        || (Vec::with_capacity(capacity), Vec::with_capacity(spp)),
         |(rays, sample_rows): &mut (Vec<Ray>, Vec<DVec3>), (y, row)| {
             if cancel.load(Ordering::Relaxed) {
                 return Err(RenderError::Cancelled);
@@ -193,17 +209,6 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
             if let [o] = offsets[..] {
                 let row = camera.row(yf + o.y);
                 rays.extend(columns.iter().map(|&c| camera.ray_from(c, row)));
-            } else {
-                sample_rows.clear();
-                sample_rows.extend(offsets.iter().map(|o| camera.row(yf + o.y)));
-                for pixel in columns.chunks_exact(offsets.len()) {
-                    for (&c, &r) in pixel.iter().zip(sample_rows.iter()) {
-                        rays.push(camera.ray_from(c, r));
-                    }
-                }
-            }
-            let spp = offsets.len();
-            if spp == 1 {
                 tracer.trace_primaries(rays, &mut stats, |x, s| {
                     // `ZERO +`: the one-sample mean, summed from zero as below.
                     color[x] = Vec3::ZERO + s.color;
@@ -214,23 +219,41 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 return Ok(stats);
             }
-            // Samples arrive in order, so the pixel and sample are counted, not divided out.
+            sample_rows.clear();
+            sample_rows.extend(offsets.iter().map(|o| camera.row(yf + o.y)));
+            // The row's rays in order (pixel by pixel, its samples in turn), made and traced
+            // CHUNK_RAYS at a time; samples arrive in order, so the pixel and sample are
+            // counted across chunks, not divided out.
             let (mut x, mut k) = (0, 0);
-            tracer.trace_primaries(rays, &mut stats, |_, s| {
-                if k == 0 {
-                    color[x] = Vec3::ZERO;
-                    if keep {
-                        (depth[x], normal[x]) = (s.depth, s.normal);
+            let mut start = 0;
+            while start < row_rays {
+                let end = (start + CHUNK_RAYS).min(row_rays);
+                rays.clear();
+                rays.extend((start..end).map(|i| {
+                    let c = if cached {
+                        columns[i]
+                    } else {
+                        camera.column((i / spp) as f32 + offsets[i % spp].x)
+                    };
+                    camera.ray_from(c, sample_rows[i % spp])
+                }));
+                tracer.trace_primaries(rays, &mut stats, |_, s| {
+                    if k == 0 {
+                        color[x] = Vec3::ZERO;
+                        if keep {
+                            (depth[x], normal[x]) = (s.depth, s.normal);
+                        }
                     }
-                }
-                // Summed in sample order from zero, then divided once: the mean.
-                color[x] += s.color;
-                k += 1;
-                if k == spp {
-                    color[x] /= n;
-                    (x, k) = (x + 1, 0);
-                }
-            });
+                    // Summed in sample order from zero, then divided once: the mean.
+                    color[x] += s.color;
+                    k += 1;
+                    if k == spp {
+                        color[x] /= n;
+                        (x, k) = (x + 1, 0);
+                    }
+                });
+                start = end;
+            }
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             Ok(stats)
         },

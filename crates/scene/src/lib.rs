@@ -45,6 +45,7 @@ mod anchor;
 mod camera;
 mod default_scene;
 mod error;
+pub mod input;
 pub mod model;
 pub mod nff;
 mod normals;
@@ -88,7 +89,7 @@ pub fn load_with(path: &Path, anchor: Anchor) -> Result<Scene, SceneError> {
         .unwrap_or_default();
     match ext.as_str() {
         "toml" => {
-            let text = std::fs::read_to_string(path)
+            let text = input::read_input_text(path)
                 .map_err(|e| SceneError::new(path, format!("cannot read scene file: {e}")))?;
             toml_format::parse_toml_with(&text, path, anchor)
         }

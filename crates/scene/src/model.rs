@@ -67,7 +67,7 @@ pub struct ImageSettings {
     pub background: Vec3,
     /// 8-bit encoding.
     pub encoding: Encoding,
-    /// Samples per pixel, at least 1; 1 is the pixel centre.
+    /// Samples per pixel, 1 to [`MAX_SAMPLES`]; 1 is the pixel centre.
     pub samples: u32,
 }
 
@@ -157,7 +157,7 @@ pub struct Lighting {
     pub specular: SpecularModel,
     /// Cast shadow rays.
     pub shadows: bool,
-    /// Ray-tree depth; the eye ray is depth 1. At least 1.
+    /// Ray-tree depth, 1 to [`MAX_DEPTH`]; the eye ray is depth 1.
     pub max_depth: u32,
     /// Shadow rays pass through transparent occluders, filtered by their `transparency`
     /// (true, the default), or every occluder blocks (false). Opaque occluders always block.
@@ -183,6 +183,14 @@ pub enum FresnelModel {
     /// Schlick's approximation `F0 + (1 - F0)(1 - cos)^5`.
     Schlick,
 }
+
+/// The most samples per pixel a scene may ask for ([`ImageSettings::samples`]): a render's
+/// memory does not grow with the count, but its time does, linearly.
+pub const MAX_SAMPLES: u32 = 1 << 16;
+
+/// The deepest ray tree a scene may ask for ([`Lighting::max_depth`]): the recursion keeps a
+/// few hundred bytes of stack per level, so this depth fits a 2 MiB worker stack many times.
+pub const MAX_DEPTH: u32 = 256;
 
 /// The default [`Lighting::adaptive_threshold`]: a branch below it cannot change an 8-bit
 /// pixel by more than half a level (for radiance <= 1).

@@ -117,7 +117,7 @@ pub fn load_nff(path: &Path) -> Result<Scene, SceneError> {
 
 /// [`load_nff`] with positions relative to `anchor` (see [`crate::load_with`]).
 pub(crate) fn load_nff_with(path: &Path, anchor: Anchor) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path)
+    let text = crate::input::read_input_text(path)
         .map_err(|e| SceneError::new(path, format!("cannot read NFF file: {e}")))?;
     parse_nff_with(&text, path, anchor).map(|(scene, _)| scene)
 }

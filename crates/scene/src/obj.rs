@@ -96,7 +96,7 @@ pub(crate) fn load_obj_placed(
     transform: &Transform,
     origin: Origin,
 ) -> Result<(Vec<Part>, DVec3), SceneError> {
-    let text = std::fs::read_to_string(path)
+    let text = crate::input::read_input_text(path)
         .map_err(|e| SceneError::new(path, format!("cannot read OBJ file: {e}")))?;
     parse_obj(text, path, transform, origin)
 }
@@ -186,7 +186,7 @@ pub(crate) fn parse_obj(
     let options = load_options();
     let loader = |mtl: &Path| -> tobj::MTLLoadResult {
         let file = dir.join(mtl);
-        let result = std::fs::read_to_string(&file)
+        let result = crate::input::read_input_text(&file)
             .map_err(|e| SceneError::new(&file, format!("cannot read MTL file: {e}")))
             .and_then(|t| preprocess_mtl(&t, &file));
         match result {

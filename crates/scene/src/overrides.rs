@@ -10,7 +10,7 @@ use glam::{DVec3, Vec3};
 use crate::anchor::{local, Anchor};
 
 use crate::camera::headlight;
-use crate::model::{Scene, ShadingMode};
+use crate::model::{Scene, ShadingMode, MAX_DEPTH, MAX_SAMPLES};
 
 /// Changes to a loaded scene; `None` (or `false`) keeps the scene's own value.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -56,12 +56,12 @@ pub enum OverrideError {
     /// The camera after the overrides cannot form an image.
     #[error("camera: {0}")]
     Camera(String),
-    /// `--spp 0`.
-    #[error("--spp must be at least 1")]
-    NoSamples,
-    /// `--max-depth 0`.
-    #[error("--max-depth must be at least 1 (the eye ray is depth 1)")]
-    NoDepth,
+    /// `--spp` outside 1 to [`MAX_SAMPLES`].
+    #[error("--spp must be 1 to {MAX_SAMPLES}, got {0}")]
+    Samples(u32),
+    /// `--max-depth` outside 1 to [`MAX_DEPTH`].
+    #[error("--max-depth must be 1 to {MAX_DEPTH} (the eye ray is depth 1), got {0}")]
+    Depth(u32),
     /// `--size` with a zero side.
     #[error("--size: sizes must be at least 1")]
     EmptyImage,
@@ -99,14 +99,14 @@ impl Scene {
             self.lighting.shading = mode;
         }
         if let Some(samples) = overrides.samples {
-            if samples == 0 {
-                return Err(OverrideError::NoSamples);
+            if !(1..=MAX_SAMPLES).contains(&samples) {
+                return Err(OverrideError::Samples(samples));
             }
             self.image.samples = samples;
         }
         if let Some(depth) = overrides.max_depth {
-            if depth == 0 {
-                return Err(OverrideError::NoDepth);
+            if !(1..=MAX_DEPTH).contains(&depth) {
+                return Err(OverrideError::Depth(depth));
             }
             self.lighting.max_depth = depth;
         }

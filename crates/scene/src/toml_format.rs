@@ -57,6 +57,7 @@ use crate::model::{
     Camera, Encoding, FaceMaterial, FresnelModel, ImageSettings, Light, Lighting, Material,
     MaterialId, Object, Scene, ShadingMode, Shape, SpecularModel, Sphere,
 };
+use crate::model::{MAX_DEPTH, MAX_SAMPLES};
 use crate::transform::Transform;
 
 /// The largest width or height accepted.
@@ -750,7 +751,7 @@ impl Doc<'_> {
                 Encoding::Linear,
                 &[("linear", Encoding::Linear), ("srgb", Encoding::Srgb)],
             )?,
-            samples: self.count(i.samples, &path.key("samples"), 1, u32::MAX.into())?,
+            samples: self.count(i.samples, &path.key("samples"), 1, MAX_SAMPLES.into())?,
         })
     }
 
@@ -785,7 +786,7 @@ impl Doc<'_> {
                 l.max_depth,
                 &path.key("max_depth"),
                 d.max_depth,
-                u32::MAX.into(),
+                MAX_DEPTH.into(),
             )?,
             transparent_shadows: l.transparent_shadows.unwrap_or(d.transparent_shadows),
             shadow_terminator: l.shadow_terminator.unwrap_or(d.shadow_terminator),

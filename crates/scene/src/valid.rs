@@ -9,7 +9,7 @@ use std::ops::Deref;
 
 use glam::{Vec3, Vec4};
 
-use crate::model::{FaceMaterial, Light, Material, Object, Scene, Shape};
+use crate::model::{FaceMaterial, Light, Material, Object, Scene, Shape, MAX_DEPTH, MAX_SAMPLES};
 use crate::toml_format::{MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE};
 
 /// A scene that keeps every rule of the model ([`Scene::validate`] made it).
@@ -97,14 +97,20 @@ impl Scene {
         if w * h > MAX_IMAGE_PIXELS {
             return Err(invalid("image", format!("{w} x {h} exceeds 2^26 pixels")));
         }
-        if image.samples == 0 {
-            return Err(invalid("image.samples", "must be at least 1"));
+        if !(1..=MAX_SAMPLES).contains(&image.samples) {
+            return Err(invalid(
+                "image.samples",
+                format!("must be 1 to {MAX_SAMPLES}, got {}", image.samples),
+            ));
         }
         color("image.background", image.background)?;
         let lighting = &self.lighting;
         color("lighting.ambient", lighting.ambient)?;
-        if lighting.max_depth == 0 {
-            return Err(invalid("lighting.max_depth", "must be at least 1"));
+        if !(1..=MAX_DEPTH).contains(&lighting.max_depth) {
+            return Err(invalid(
+                "lighting.max_depth",
+                format!("must be 1 to {MAX_DEPTH}, got {}", lighting.max_depth),
+            ));
         }
         let t = lighting.adaptive_threshold;
         if !(t.is_finite() && t >= 0.0) {

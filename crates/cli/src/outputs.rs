@@ -1,0 +1,75 @@
+//! Output paths, checked before any work: a run writes all its outputs or none, so every path
+//! must be writable, distinct from the others and from every input, and must not replace
+//! anything but a regular file.
+
+use crate::failure::{bad_input, Failure};
+use std::path::{Path, PathBuf};
+
+/// The longest file name most file systems take (NAME_MAX).
+const MAX_NAME_BYTES: usize = 255;
+
+/// Where `path` would be written, made absolute so two spellings of one file compare equal:
+/// the directory canonicalised, the file name kept.
+fn resolved(path: &Path) -> Result<PathBuf, Failure> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| bad_input(format!("{}: not a file name", path.display())))?;
+    if name.len() > MAX_NAME_BYTES {
+        return Err(bad_input(format!(
+            "{}: the file name is longer than {MAX_NAME_BYTES} bytes",
+            path.display()
+        )));
+    }
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let dir = dir
+        .canonicalize()
+        .ok()
+        .filter(|d| d.is_dir())
+        .ok_or_else(|| {
+            bad_input(format!(
+                "{}: no such directory {}",
+                path.display(),
+                dir.display()
+            ))
+        })?;
+    let target = dir.join(name);
+    if let Ok(meta) = std::fs::symlink_metadata(&target) {
+        if !meta.file_type().is_file() {
+            return Err(bad_input(format!(
+                "{}: exists and is not a regular file; it would be replaced",
+                path.display()
+            )));
+        }
+    }
+    Ok(target)
+}
+
+/// Checks `outputs` against each other and against `inputs` (files this run reads).
+pub fn check_outputs(outputs: &[&Path], inputs: &[&Path]) -> Result<(), Failure> {
+    let inputs: Vec<PathBuf> = inputs
+        .iter()
+        .filter_map(|p| p.canonicalize().ok())
+        .collect();
+    let mut seen: Vec<(PathBuf, &Path)> = Vec::with_capacity(outputs.len());
+    for &path in outputs {
+        let target = resolved(path)?;
+        if inputs.contains(&target) {
+            return Err(bad_input(format!(
+                "{}: the output would overwrite an input",
+                path.display()
+            )));
+        }
+        if let Some((_, first)) = seen.iter().find(|(t, _)| *t == target) {
+            return Err(bad_input(format!(
+                "{}: written twice (also as {})",
+                path.display(),
+                first.display()
+            )));
+        }
+        seen.push((target, path));
+    }
+    Ok(())
+}
