@@ -20,8 +20,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 use whitted_accel::BuildOptions;
 use whitted_metrics::{ImageRef, Metrics};
 use whitted_render::output::{self, ImageFormat};
@@ -212,12 +211,7 @@ fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
         ..args.camera.overrides()
     };
     let scene = whitted_scene::load_with(path, overrides.anchor()).bad_input()?;
-    let cancel = Arc::new(AtomicBool::new(false));
-    {
-        let cancel = Arc::clone(&cancel);
-        // Best effort, as in `whitted render`: the atomic write still protects the output.
-        let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::SeqCst));
-    }
+    let cancel = crate::failure::cancel_on_ctrl_c();
     let mut images = Vec::with_capacity(2);
     let mut sides = Vec::with_capacity(2);
     let mut size = (0, 0);
@@ -281,9 +275,7 @@ fn render_mode(
     bar.finish_and_clear();
     let framebuffer = match rendered {
         Ok((fb, _)) => fb,
-        Err(RenderError::Cancelled) => {
-            return Err(anyhow::anyhow!("interrupted; no image written")).failed()
-        }
+        Err(RenderError::Cancelled) => return Err(crate::failure::interrupted()),
         Err(error) => return Err(error).failed(),
     };
     let encode = |v: f32| -> f32 {

@@ -1,4 +1,6 @@
-//! Errors of the binary and their exit codes: 2 for bad input, 1 for anything else.
+//! Errors of the binary and their exit codes: 2 for bad input, 130 when interrupted (Ctrl-C,
+//! as a shell reports SIGINT), 1 for anything else: what a scheduler needs to decide whether a
+//! retry can help.
 
 use std::fmt;
 
@@ -9,6 +11,34 @@ pub enum Kind {
     BadInput,
     /// Something else failed (I/O, resources): exit code 1.
     Failed,
+    /// Ctrl-C stopped the work before any output was written: exit code 130.
+    Interrupted,
+}
+
+/// The exit code of an interrupted run (128 + SIGINT).
+pub const EXIT_INTERRUPTED: i32 = 130;
+
+/// The failure of a run stopped by Ctrl-C.
+pub fn interrupted() -> Failure {
+    Failure {
+        kind: Kind::Interrupted,
+        error: anyhow::anyhow!("interrupted; no image written"),
+    }
+}
+
+/// A flag that the first Ctrl-C raises (the render stops at its next chunk of rays and writes
+/// nothing); a second Ctrl-C exits at once with [`EXIT_INTERRUPTED`]. Best effort: without a
+/// handler Ctrl-C still kills the process, and the atomic writes still leave no partial file.
+pub fn cancel_on_ctrl_c() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let cancel = std::sync::Arc::new(AtomicBool::new(false));
+    let flag = std::sync::Arc::clone(&cancel);
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(EXIT_INTERRUPTED);
+        }
+    });
+    cancel
 }
 
 /// An error with its exit code.
@@ -26,6 +56,7 @@ impl Failure {
         match self.kind {
             Kind::BadInput => 2,
             Kind::Failed => 1,
+            Kind::Interrupted => EXIT_INTERRUPTED,
         }
     }
 }

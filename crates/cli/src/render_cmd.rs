@@ -6,8 +6,6 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::Instant;
 use whitted_accel::BuildOptions;
 use whitted_render::output::{self, Aov, ImageFormat};
@@ -48,13 +46,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let tracer = prepared.tracer(&BuildOptions::default()).bad_input()?;
     let build_s = build_start.elapsed().as_secs_f64();
 
-    let cancel = Arc::new(AtomicBool::new(false));
-    {
-        let cancel = Arc::clone(&cancel);
-        // Best effort: without a handler Ctrl-C still kills us, and the atomic writes still
-        // guarantee no truncated image.
-        let _ = ctrlc::set_handler(move || cancel.store(true, Ordering::SeqCst));
-    }
+    let cancel = crate::failure::cancel_on_ctrl_c();
     let (width, height) = (scene.image.width, scene.image.height);
     let camera = prepared.camera();
     let options = prepared.render_options(args.threads, args.adaptive);
@@ -81,9 +73,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     bar.finish_and_clear();
     let mut stats = match rendered {
         Ok(result) => result,
-        Err(RenderError::Cancelled) => {
-            return Err(anyhow::anyhow!("interrupted; no image written")).failed()
-        }
+        Err(RenderError::Cancelled) => return Err(crate::failure::interrupted()),
         Err(error) => return Err(error).failed(),
     };
     let render_s = render_start.elapsed().as_secs_f64();

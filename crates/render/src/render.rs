@@ -141,8 +141,9 @@ pub fn render_into<F: Fn(u64, u64) + Sync>(
     }
 }
 
-/// Eye rays a worker makes and traces at a time when pixels have several samples, so a
-/// render's memory does not grow with the sample count.
+/// Eye rays a worker traces at a time: when pixels have several samples the row's rays are
+/// also made this many at a time, so memory does not grow with the sample count; between two
+/// chunks the worker looks at the cancel flag.
 const CHUNK_RAYS: usize = 4096;
 
 /// The most column parts (`CameraRays::column`, width x samples) made once per image; a
@@ -209,13 +210,21 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
             if let [o] = offsets[..] {
                 let row = camera.row(yf + o.y);
                 rays.extend(columns.iter().map(|&c| camera.ray_from(c, row)));
-                tracer.trace_primaries(rays, &mut stats, |x, s| {
-                    // `ZERO +`: the one-sample mean, summed from zero as below.
-                    color[x] = Vec3::ZERO + s.color;
-                    if keep {
-                        (depth[x], normal[x]) = (s.depth, s.normal);
+                // Traced CHUNK_RAYS at a time, so Ctrl-C is seen within a chunk, not a row.
+                for (chunk, part) in rays.chunks(CHUNK_RAYS).enumerate() {
+                    if chunk > 0 && cancel.load(Ordering::Relaxed) {
+                        return Err(RenderError::Cancelled);
                     }
-                });
+                    let base = chunk * CHUNK_RAYS;
+                    tracer.trace_primaries(part, &mut stats, |i, s| {
+                        let x = base + i;
+                        // `ZERO +`: the one-sample mean, summed from zero as below.
+                        color[x] = Vec3::ZERO + s.color;
+                        if keep {
+                            (depth[x], normal[x]) = (s.depth, s.normal);
+                        }
+                    });
+                }
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 return Ok(stats);
             }
@@ -227,6 +236,9 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
             let (mut x, mut k) = (0, 0);
             let mut start = 0;
             while start < row_rays {
+                if start > 0 && cancel.load(Ordering::Relaxed) {
+                    return Err(RenderError::Cancelled);
+                }
                 let end = (start + CHUNK_RAYS).min(row_rays);
                 rays.clear();
                 rays.extend((start..end).map(|i| {
