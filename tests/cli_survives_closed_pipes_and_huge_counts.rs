@@ -102,6 +102,15 @@ fn counts_past_their_bounds_are_bad_input() {
     let scene = lit_sphere();
     std::fs::write(d.join("spp.toml"), "[image]\nsamples = 4294967295\n").unwrap();
     std::fs::write(d.join("depth.toml"), "\n[lighting]\nmax_depth = 3500\n").unwrap();
+    // A whole polygon of 100,000 vertices: ear clipping it took most of a minute.
+    let mut circle = String::from(
+        "v\nfrom 0 0 5\nat 0 0 0\nup 0 1 0\nangle 40\nhither 1\nresolution 8 8\np 100000\n",
+    );
+    for i in 0..100_000 {
+        let a = i as f64 * std::f64::consts::TAU / 100_000.0;
+        circle.push_str(&format!("{:.7} {:.7} 0\n", a.cos(), a.sin()));
+    }
+    std::fs::write(d.join("circle.nff"), circle).unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["render", "--threads", "100000"], "--threads"),
         (
@@ -126,6 +135,10 @@ fn counts_past_their_bounds_are_bad_input() {
             "depth.toml:3: lighting.max_depth: must be at most 256",
         ),
         (vec!["compare", &scene, "--threads", "5000"], "--threads"),
+        (
+            vec!["render", "circle.nff"],
+            "circle.nff:8: p: vertex count 100000 exceeds the limit 10000",
+        ),
         (
             vec![
                 "bench",

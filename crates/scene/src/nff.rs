@@ -88,8 +88,11 @@ use crate::model::{
 use crate::polygon::{newell_normal, triangulate_polygon};
 use crate::toml_format::{MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE};
 
-/// The largest vertex count accepted for one `p` or `pp`.
-pub const MAX_POLYGON_VERTICES: u64 = 1_000_000;
+/// The largest vertex count accepted for one `p` or `pp`. Ear clipping
+/// ([`triangulate_polygon`]) takes time quadratic in the count: a polygon of this many
+/// vertices, convex or star-shaped, triangulates in well under a second; one of 100,000 took
+/// most of a minute.
+pub const MAX_POLYGON_VERTICES: u64 = 10_000;
 
 /// How many entities of each kind an NFF file held, as read (before triangulation).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
