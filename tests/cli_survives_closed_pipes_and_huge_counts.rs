@@ -206,3 +206,43 @@ fn a_closed_mirror_renders_at_the_deepest_depth_on_worker_threads() {
     // Every eye ray reflects 255 times.
     assert_eq!(stats["rays"]["reflection"], 48 * 255, "{stats}");
 }
+
+/// Two nested spheres that reflect and transmit everything (kr = kt = 1, no adaptive cutoff)
+/// grow a tree that doubles at every level; at depth 40 the per-sample ray budget
+/// (whitted_shade::MAX_TREE_RAYS) bounds it, and the rays it cut are counted.
+#[test]
+fn a_ray_tree_that_cannot_fade_stops_at_its_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("glass.toml"),
+        "[camera]\neye = [0, 0, 4]\nlook_at = [0, 0, 0]\n\
+         [image]\nwidth = 6\nheight = 4\n\
+         [lighting]\nmax_depth = 40\nadaptive_threshold = 0\nshadows = false\n\
+         [materials.glass]\ndiffuse = 0\nreflectivity = 1\ntransparency = 1\nior = 1.5\n\
+         [[objects]]\nsphere = { center = [0, 0, 0], radius = 1 }\nmaterial = \"glass\"\n\
+         [[objects]]\nsphere = { center = [0, 0, 0], radius = 0.5 }\nmaterial = \"glass\"\n",
+    )
+    .unwrap();
+    let out = whitted(
+        d,
+        &[
+            "render",
+            "glass.toml",
+            "-q",
+            "-o",
+            "g.png",
+            "--stats-json",
+            "s.json",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stats: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("s.json")).unwrap()).unwrap();
+    let rays = &stats["rays"];
+    let hits = rays["eye_hits"].as_u64().unwrap();
+    let secondary = rays["reflection"].as_u64().unwrap() + rays["refraction"].as_u64().unwrap();
+    assert!(hits > 0, "{stats}");
+    assert!(secondary <= hits * 1024, "{stats}");
+    assert!(rays["budget_cut"].as_u64().unwrap() > 0, "{stats}");
+}

@@ -155,6 +155,8 @@ struct RaysReport {
     refraction: u64,
     /// Secondary rays not cast because of the adaptive depth threshold.
     adaptive_saved: u64,
+    /// Secondary rays not cast because their eye ray's tree had spent its ray budget.
+    budget_cut: u64,
     total: u64,
 }
 
@@ -196,6 +198,7 @@ impl StatsReport {
                 reflection: stats.reflection,
                 refraction: stats.refraction,
                 adaptive_saved: stats.adaptive_saved,
+                budget_cut: stats.budget_cut,
                 total: stats.total(),
             },
             time: TimeReport {

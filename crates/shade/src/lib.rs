@@ -28,6 +28,12 @@ mod stats;
 mod tracer;
 
 pub use stats::RayStats;
+
+/// The most reflection and refraction rays one eye ray's tree may cast (its per-sample ray
+/// budget): depth alone bounds a tree that branches (glass reflects and refracts) only at
+/// 2^depth rays. Trees within it are traced whole; past it the rays not cast are counted in
+/// [`RayStats::budget_cut`].
+pub const MAX_TREE_RAYS: u32 = 1024;
 pub use tracer::{accel_builder, Sample, Tracer};
 
 /// Why a scene cannot be traced.

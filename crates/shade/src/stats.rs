@@ -17,6 +17,10 @@ pub struct RayStats {
     /// Reflection and refraction rays not cast because their weight fell below the adaptive
     /// depth threshold (Hall and Greenberg 1983).
     pub adaptive_saved: u64,
+    /// Reflection and refraction rays not cast because their eye ray's tree had already cast
+    /// [`MAX_TREE_RAYS`](crate::MAX_TREE_RAYS): a tree whose weight cannot fall (kr = kt = 1
+    /// between two glass surfaces) would otherwise double with every level.
+    pub budget_cut: u64,
 }
 
 impl RayStats {
@@ -29,6 +33,7 @@ impl RayStats {
         self.reflection += other.reflection;
         self.refraction += other.refraction;
         self.adaptive_saved += other.adaptive_saved;
+        self.budget_cut += other.budget_cut;
     }
 
     /// All rays cast, of every kind.

@@ -208,7 +208,8 @@ impl<'s> Tracer<'s> {
         };
         stats.eye_hits += 1;
         let surface = self.surface(ray, &hit);
-        let color = self.radiance(ray, &hit, &surface, 1, Vec3::ONE, stats);
+        let mut budget = crate::MAX_TREE_RAYS;
+        let color = self.radiance(ray, &hit, &surface, 1, Vec3::ONE, &mut budget, stats);
         debug_assert!(!color.is_nan(), "NaN colour for ray {ray:?}");
         Sample {
             color: clamp_color(color),

@@ -9,18 +9,27 @@ use whitted_accel::{Hit, Ray};
 
 impl<'s> Tracer<'s> {
     /// The colour a secondary ray brings back: the background where it escapes.
-    pub(super) fn trace(&self, ray: &Ray, depth: u32, weight: Vec3, stats: &mut RayStats) -> Vec3 {
+    pub(super) fn trace(
+        &self,
+        ray: &Ray,
+        depth: u32,
+        weight: Vec3,
+        budget: &mut u32,
+        stats: &mut RayStats,
+    ) -> Vec3 {
         match self.closest_visible(ray) {
             None => self.scene.image.background,
             Some(hit) => {
                 let surface = self.surface(ray, &hit);
-                self.radiance(ray, &hit, &surface, depth, weight, stats)
+                self.radiance(ray, &hit, &surface, depth, weight, budget, stats)
             }
         }
     }
 
     /// Local shading plus the reflected and transmitted rays at one hit. `weight` is what this
-    /// hit's colour is multiplied by on its way to the pixel (adaptive depth).
+    /// hit's colour is multiplied by on its way to the pixel (adaptive depth); `budget` the
+    /// rays the eye ray's tree may still cast ([`crate::MAX_TREE_RAYS`]).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn radiance(
         &self,
         ray: &Ray,
@@ -28,6 +37,7 @@ impl<'s> Tracer<'s> {
         surface: &SurfacePoint,
         depth: u32,
         weight: Vec3,
+        budget: &mut u32,
         stats: &mut RayStats,
     ) -> Vec3 {
         let primary = depth == 1;
@@ -65,7 +75,10 @@ impl<'s> Tracer<'s> {
         // SPD rule: a reflection ray from every hit on a reflective or transmitting surface.
         if below(kr) {
             stats.adaptive_saved += 1;
+        } else if *budget == 0 {
+            stats.budget_cut += 1;
         } else {
+            *budget -= 1;
             let mut r = reflect(d, n);
             if r.dot(geometric) <= 0.0 {
                 // An interpolated normal can send the mirror ray into the surface; mirror
@@ -75,19 +88,22 @@ impl<'s> Tracer<'s> {
             stats.reflection += 1;
             let origin = offset_origin(surface.point, surface.error, geometric);
             let child = Ray::spawned(origin, r, 0.0, f32::INFINITY);
-            color += kr * self.trace(&child, depth + 1, weight * kr, stats);
+            color += kr * self.trace(&child, depth + 1, weight * kr, budget, stats);
         }
         if let Some(mut t) = transmitted {
             if below(kt) {
                 stats.adaptive_saved += 1;
+            } else if *budget == 0 {
+                stats.budget_cut += 1;
             } else {
+                *budget -= 1;
                 if t.dot(geometric) >= 0.0 {
                     t = refract(d, geometric, eta).unwrap_or(d);
                 }
                 stats.refraction += 1;
                 let origin = offset_origin(surface.point, surface.error, -geometric);
                 let child = Ray::spawned(origin, t, 0.0, f32::INFINITY);
-                color += kt * self.trace(&child, depth + 1, weight * kt, stats);
+                color += kt * self.trace(&child, depth + 1, weight * kt, budget, stats);
             }
         }
         color
