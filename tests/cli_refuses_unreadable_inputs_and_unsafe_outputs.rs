@@ -206,3 +206,52 @@ fn outputs_are_checked_before_the_render_and_touch_nothing_else() {
     let stats: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(stats["image"]["width"], 8);
 }
+
+/// An error quotes at most 40 characters of the user's token, and a list by its first few
+/// numbers: a 10 MB token or a 200,000-number array gives one short line, not megabytes.
+#[test]
+fn errors_quote_huge_tokens_and_lists_in_a_short_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let token = "z".repeat(10 << 20);
+    std::fs::write(d.join("token.nff"), format!("{token} 1 2 3\n")).unwrap();
+    std::fs::write(
+        d.join("index.obj"),
+        format!("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/{token} 2 3\n"),
+    )
+    .unwrap();
+    let list: Vec<String> = (0..200_000).map(|i| i.to_string()).collect();
+    std::fs::write(
+        d.join("list.toml"),
+        format!("[camera]\nlook_at = [0, 0, 0]\neye = [{}]\n", list.join(", ")),
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("big.toml"),
+        "[image]\nbackground = [1e308, 0, -1e300]\n",
+    )
+    .unwrap();
+    for (scene, expected) in [
+        (
+            "token.nff",
+            "token.nff:1: zzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzz...: unknown command",
+        ),
+        (
+            "index.obj",
+            "malformed index 'zzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzzz...'",
+        ),
+        ("list.toml", "[0, 1, 2, 3, 4, 5, ... (200000 numbers)]"),
+        ("big.toml", "out of range, got 1e308"),
+    ] {
+        let out = whitted(d, &["render", scene]);
+        let err = stderr(&out);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{scene}: {}",
+            &err[..err.len().min(300)]
+        );
+        assert!(err.len() < 300, "{scene}: {} bytes", err.len());
+        assert!(err.contains(expected), "{scene}: {err}");
+    }
+}

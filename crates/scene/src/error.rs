@@ -37,9 +37,9 @@ impl SceneError {
         self
     }
 
-    /// Sets the key path.
+    /// Sets the key path (quoted as [`quote`] does: a key can be a user's token).
     pub fn with_key(mut self, key: impl Into<String>) -> Self {
-        self.key = Some(key.into());
+        self.key = Some(quote(&key.into()));
         self
     }
 }
@@ -70,6 +70,29 @@ impl fmt::Display for SceneError {
     }
 }
 
+/// How many characters of a user's token an error quotes: enough to recognise it, never a
+/// whole line of someone else's file (a symlink to `/etc/shadow`) or a 10 MB token.
+pub(crate) const QUOTE_CHARS: usize = 40;
+
+/// `text` as an error message quotes it: at most [`QUOTE_CHARS`] characters, then `...`.
+/// (Control characters are escaped when the error is displayed.)
+pub(crate) fn quote(text: &str) -> String {
+    match text.char_indices().nth(QUOTE_CHARS) {
+        Some((cut, _)) => format!("{}...", &text[..cut]),
+        None => text.to_owned(),
+    }
+}
+
+/// A number as an error message shows it: plain in the usual range, in exponent form past it
+/// (1e308 is not printed with 309 digits).
+pub(crate) fn show_number(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e15).contains(&x.abs()) || !x.is_finite() {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// The 1-based line holding byte `offset` of `text`.
 pub(crate) fn line_of(text: &str, offset: usize) -> usize {
     let end = offset.min(text.len());
@@ -83,6 +106,19 @@ pub(crate) fn line_of(text: &str, offset: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quotes_keep_forty_characters_and_huge_numbers_an_exponent() {
+        let long = "x".repeat(10_000_000);
+        assert_eq!(quote(&long), format!("{}...", "x".repeat(40)));
+        assert_eq!(quote("short"), "short");
+        // Cut on a character boundary, not a byte.
+        assert_eq!(quote(&"é".repeat(50)), format!("{}...", "é".repeat(40)));
+        assert_eq!(show_number(1e308), "1e308");
+        assert_eq!(show_number(-2.5e-20), "-2.5e-20");
+        assert_eq!(show_number(0.25), "0.25");
+        assert_eq!(show_number(123456.0), "123456");
+    }
 
     #[test]
     fn control_characters_from_user_files_are_escaped_so_errors_stay_one_line() {

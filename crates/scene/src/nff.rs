@@ -80,7 +80,7 @@ use glam::{DVec3, Vec3, Vec4};
 
 use crate::anchor::{local, Anchor};
 
-use crate::error::SceneError;
+use crate::error::{quote, SceneError};
 use crate::model::{
     Camera, Cone, Encoding, ImageSettings, Light, Lighting, Material, MaterialId, Mesh, Object,
     Scene, Shape, SpecularModel, Sphere,
@@ -266,12 +266,12 @@ impl<'a> Parser<'a> {
             Ok(_) => Err(self.err(
                 t.line,
                 key,
-                format!("{what}{part}: not a finite number: '{}'", t.text),
+                format!("{what}{part}: not a finite number: '{}'", quote(t.text)),
             )),
             Err(_) => Err(self.err(
                 t.line,
                 key,
-                format!("{what}{part}: bad number '{}'", t.text),
+                format!("{what}{part}: bad number '{}'", quote(t.text)),
             )),
         }
     }
@@ -323,7 +323,10 @@ impl<'a> Parser<'a> {
             Err(_) => Err(self.err(
                 t.line,
                 key,
-                format!("{what}: expected a non-negative integer, got '{}'", t.text),
+                format!(
+                    "{what}: expected a non-negative integer, got '{}'",
+                    quote(t.text)
+                ),
             )),
         }
     }
@@ -429,7 +432,10 @@ impl<'a> Parser<'a> {
                     return Err(self.err(
                         line,
                         other,
-                        format!("unknown command '{other}' (expected v, b, l, f, c, s, p or pp)"),
+                        format!(
+                            "unknown command '{}' (expected v, b, l, f, c, s, p or pp)",
+                            quote(other)
+                        ),
                     ))
                 }
             }
@@ -500,7 +506,11 @@ impl<'a> Parser<'a> {
                 _ => break,
             };
             if slot_seen {
-                return Err(self.err(t.line, t.text, format!("'{}' given twice in v", t.text)));
+                return Err(self.err(
+                    t.line,
+                    t.text,
+                    format!("'{}' given twice in v", quote(t.text)),
+                ));
             }
             self.pos += 1;
             let key = t.text;

@@ -62,7 +62,7 @@ use glam::{DVec3, Vec3};
 
 use crate::anchor::{local, Anchor};
 use crate::camera::{frame_box, headlight};
-use crate::error::SceneError;
+use crate::error::{quote, SceneError};
 use crate::model::{Lighting, Material, MaterialId, Mesh, Object, Scene, Shape};
 use crate::normals::compute_vertex_normals;
 use crate::transform::Transform;
@@ -325,7 +325,9 @@ fn check_obj(text: &str, path: &Path) -> Result<(), SceneError> {
                 for corner in words {
                     let parts: Vec<&str> = corner.split('/').collect();
                     if parts.len() > 3 || parts[0].is_empty() {
-                        return Err(err(format!("f: malformed vertex '{corner}'")).with_key("f"));
+                        return Err(
+                            err(format!("f: malformed vertex '{}'", quote(corner))).with_key("f")
+                        );
                     }
                     for (k, part) in parts.iter().enumerate() {
                         if part.is_empty() {
@@ -333,7 +335,12 @@ fn check_obj(text: &str, path: &Path) -> Result<(), SceneError> {
                         }
                         let what = ["v", "vt", "vn"][k];
                         let idx: i64 = part.parse().map_err(|_| {
-                            err(format!("f: malformed index '{part}' in '{corner}'")).with_key("f")
+                            err(format!(
+                                "f: malformed index '{}' in '{}'",
+                                quote(part),
+                                quote(corner)
+                            ))
+                            .with_key("f")
                         })?;
                         let ok = if idx > 0 {
                             idx as usize <= total[k]

@@ -52,7 +52,7 @@ use serde::Deserialize as DeriveDeserialize;
 
 use crate::anchor::{local, Anchor};
 use crate::camera::{frame_bounds, headlight, scene_bounds};
-use crate::error::{line_of, SceneError};
+use crate::error::{line_of, show_number, SceneError};
 use crate::model::{
     Camera, Encoding, FaceMaterial, FresnelModel, ImageSettings, Light, Lighting, Material,
     MaterialId, Object, Scene, ShadingMode, Shape, SpecularModel, Sphere,
@@ -485,19 +485,28 @@ struct RawSphere {
 
 // ----- conversion and validation -----
 
+/// A list of numbers as an error shows it: the first few, then how many there were.
 fn fmt_list(v: &[f64]) -> String {
-    let items: Vec<String> = v.iter().map(|x| x.to_string()).collect();
-    format!("[{}]", items.join(", "))
+    const SHOWN: usize = 6;
+    let items: Vec<String> = v.iter().take(SHOWN).map(|&x| show_number(x)).collect();
+    if v.len() > SHOWN {
+        format!("[{}, ... ({} numbers)]", items.join(", "), v.len())
+    } else {
+        format!("[{}]", items.join(", "))
+    }
 }
 
 impl Doc<'_> {
     fn number(&self, x: f64, path: &KeyPath) -> Result<f32, SceneError> {
         if !x.is_finite() {
-            return Err(self.err(path, format!("must be a finite number, got {x}")));
+            return Err(self.err(
+                path,
+                format!("must be a finite number, got {}", show_number(x)),
+            ));
         }
         let y = x as f32;
         if !y.is_finite() {
-            return Err(self.err(path, format!("out of range, got {x}")));
+            return Err(self.err(path, format!("out of range, got {}", show_number(x))));
         }
         Ok(y)
     }
