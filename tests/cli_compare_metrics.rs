@@ -194,3 +194,59 @@ fn difference_fractions_count_pixels_above_1_and_8_levels() {
     let rmse = ((1.0 + 4.0 + 81.0) / 4.0 / 3.0f64).sqrt() / 255.0;
     assert!((num(&m, "rmse") - rmse).abs() < 1e-6, "{m}");
 }
+
+/// Float images are also compared as stored: 2.0 against 1.0, +inf against 1, -5 against 0 and
+/// NaN against NaN are not "identical" (they are once clamped to [0, 1], which the display
+/// metrics still report).
+#[test]
+fn float_images_are_compared_as_stored_and_non_finite_pixels_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let pfm = |name: &str, v: f32| {
+        let mut bytes = b"PF\n2 1\n-1\n".to_vec();
+        for _ in 0..6 {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        std::fs::write(d.join(name), bytes).unwrap();
+    };
+    pfm("two.pfm", 2.0);
+    pfm("one.pfm", 1.0);
+    pfm("inf.pfm", f32::INFINITY);
+    pfm("neg.pfm", -5.0);
+    pfm("zero.pfm", 0.0);
+    pfm("nan.pfm", f32::NAN);
+    let stored = |a: &str, b: &str| {
+        let out = whitted(d, &["compare", a, b, "--json", "-q", "-o", "c.png"]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["stored"].clone()
+    };
+    let s = stored("two.pfm", "one.pfm");
+    assert_eq!(
+        (s["rmse"].as_f64(), s["identical"].as_bool()),
+        (Some(1.0), Some(false)),
+        "{s}"
+    );
+    let s = stored("inf.pfm", "one.pfm");
+    assert_eq!(
+        (s["nonfinite_a"].as_u64(), s["nonfinite_b"].as_u64()),
+        (Some(2), Some(0)),
+        "{s}"
+    );
+    let s = stored("neg.pfm", "zero.pfm");
+    assert_eq!(s["rmse"].as_f64(), Some(5.0), "{s}");
+    let s = stored("nan.pfm", "nan.pfm");
+    assert_eq!(
+        (s["nonfinite_a"].as_u64(), s["identical"].as_bool()),
+        (Some(2), Some(false)),
+        "{s}"
+    );
+    assert_eq!(
+        stored("one.pfm", "one.pfm")["identical"].as_bool(),
+        Some(true)
+    );
+}
+
+#[path = "common/cli.rs"]
+mod cli;
+use cli::{stderr, whitted};

@@ -223,7 +223,10 @@ fn errors_quote_huge_tokens_and_lists_in_a_short_line() {
     let list: Vec<String> = (0..200_000).map(|i| i.to_string()).collect();
     std::fs::write(
         d.join("list.toml"),
-        format!("[camera]\nlook_at = [0, 0, 0]\neye = [{}]\n", list.join(", ")),
+        format!(
+            "[camera]\nlook_at = [0, 0, 0]\neye = [{}]\n",
+            list.join(", ")
+        ),
     )
     .unwrap();
     std::fs::write(

@@ -322,7 +322,20 @@ struct Report {
     fraction_above_8_255: f64,
     /// The value at the top of the heatmap's colour scale (its bottom is 0).
     heatmap_max: f64,
+    /// The values as stored, unclamped (HDR images), and the non-finite pixels.
+    stored: StoredReport,
     output: String,
+}
+
+/// [`whitted_metrics::Stored`], as printed.
+#[derive(Serialize)]
+struct StoredReport {
+    rmse: f64,
+    relative_rmse: f64,
+    max_abs: f64,
+    nonfinite_a: u64,
+    nonfinite_b: u64,
+    identical: bool,
 }
 
 impl Report {
@@ -342,14 +355,25 @@ impl Report {
             fraction_above_1_255: m.fraction_above_1,
             fraction_above_8_255: m.fraction_above_8,
             heatmap_max: whitted_metrics::heat_scale(m),
+            stored: StoredReport {
+                rmse: m.stored.rmse,
+                relative_rmse: m.stored.relative_rmse,
+                max_abs: m.stored.max_abs,
+                nonfinite_a: m.stored.nonfinite_a,
+                nonfinite_b: m.stored.nonfinite_b,
+                identical: m.stored.identical(),
+            },
             output: output.display().to_string(),
         }
     }
 
     fn text(&self) -> String {
-        let psnr = self
-            .psnr_db
-            .map_or_else(|| "inf (identical)".to_string(), |p| format!("{p:.3} dB"));
+        let psnr = match self.psnr_db {
+            Some(p) => format!("{p:.3} dB"),
+            None if self.stored.identical => "inf (identical)".to_string(),
+            None => "inf (identical once clamped to [0, 1]; see stored)".to_string(),
+        };
+        let st = &self.stored;
         format!(
             "A          {}\n\
              B          {}\n\
@@ -360,7 +384,8 @@ impl Report {
              FLIP       {:.6} (mean LDR-FLIP, A as reference)\n\
              max diff   {:.6}\n\
              > 1/255    {:.3}% of pixels\n\
-             > 8/255    {:.3}% of pixels\n",
+             > 8/255    {:.3}% of pixels\n\
+             stored     RMSE {:.6}, relative RMSE {:.6}, max |A-B| {:.6}, non-finite pixels {} in A, {} in B\n",
             self.a.label,
             self.b.label,
             self.width,
@@ -372,6 +397,11 @@ impl Report {
             self.max_difference,
             100.0 * self.fraction_above_1_255,
             100.0 * self.fraction_above_8_255,
+            st.rmse,
+            st.relative_rmse,
+            st.max_abs,
+            st.nonfinite_a,
+            st.nonfinite_b,
         )
     }
 }

@@ -7,8 +7,9 @@
 //!
 //! Every function here takes *display values*: what an 8-bit file of the image would hold
 //! before rounding (the scene's encoding applied), one [`Vec3`] per pixel, row 0 at the top.
-//! Each channel is clamped to [0, 1] before any metric is computed (NaN counts as 0), so the
-//! dynamic range `L` of PSNR and SSIM is 1.
+//! Each channel is clamped to [0, 1] before the display metrics are computed (NaN counts as
+//! 0), so the dynamic range `L` of PSNR and SSIM is 1; [`Stored`] compares the values as
+//! stored, unclamped, for HDR images, and counts non-finite pixels instead of reading them.
 //!
 //! # Metrics ([`Metrics::compute`])
 //!
@@ -161,6 +162,68 @@ pub struct Metrics {
     pub fraction_above_1: f64,
     /// Fraction of pixels whose difference exceeds 8/255.
     pub fraction_above_8: f64,
+    /// The same comparison on the values as stored, unclamped: what tells two HDR images
+    /// apart (2.0 against 1.0 is 0 above, 1 here).
+    pub stored: Stored,
+}
+
+/// Metrics of the stored values (no clamp to [0, 1]), over the pixels finite in both images;
+/// the others are counted, never read as 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stored {
+    /// Root-mean-square difference over the channels of pixels finite in both.
+    pub rmse: f64,
+    /// Root of the mean relative squared error `(a - b)^2 / (a^2 + 0.01)`, A the reference
+    /// (the relMSE of Rousselle et al. 2011, which does not let bright pixels dominate).
+    pub relative_rmse: f64,
+    /// The largest absolute difference of one channel.
+    pub max_abs: f64,
+    /// Pixels of A with a NaN or infinite channel.
+    pub nonfinite_a: u64,
+    /// Pixels of B with a NaN or infinite channel.
+    pub nonfinite_b: u64,
+}
+
+impl Stored {
+    /// True when both images hold the same finite values everywhere.
+    pub fn identical(&self) -> bool {
+        self.rmse == 0.0 && self.nonfinite_a == 0 && self.nonfinite_b == 0
+    }
+
+    fn compute(a: &ImageRef<'_>, b: &ImageRef<'_>) -> Stored {
+        let (mut sq, mut rel, mut max_abs, mut n) = (0.0f64, 0.0f64, 0.0f64, 0u64);
+        let (mut bad_a, mut bad_b) = (0u64, 0u64);
+        for (p, q) in a.pixels.iter().zip(b.pixels) {
+            let (fp, fq) = (p.is_finite(), q.is_finite());
+            bad_a += u64::from(!fp);
+            bad_b += u64::from(!fq);
+            if !(fp && fq) {
+                continue;
+            }
+            n += 1;
+            for c in 0..3 {
+                let (x, y) = (f64::from(p[c]), f64::from(q[c]));
+                let e = x - y;
+                sq += e * e;
+                rel += e * e / (x * x + 0.01);
+                max_abs = max_abs.max(e.abs());
+            }
+        }
+        let mean = |v: f64| {
+            if n == 0 {
+                0.0
+            } else {
+                (v / (3.0 * n as f64)).sqrt()
+            }
+        };
+        Stored {
+            rmse: mean(sq),
+            relative_rmse: mean(rel),
+            max_abs,
+            nonfinite_a: bad_a,
+            nonfinite_b: bad_b,
+        }
+    }
 }
 
 impl Metrics {
@@ -195,6 +258,7 @@ impl Metrics {
             max_difference: max_d,
             fraction_above_1: over1 as f64 / n,
             fraction_above_8: over8 as f64 / n,
+            stored: Stored::compute(a, b),
         })
     }
 }
@@ -287,6 +351,38 @@ pub fn flip(a: &ImageRef<'_>, b: &ImageRef<'_>) -> Result<f64, CompareError> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+
+    #[test]
+    fn stored_values_tell_hdr_images_and_non_finite_pixels_apart() {
+        let image = |v: f32| vec![Vec3::splat(v); 4];
+        fn r(pixels: &[Vec3]) -> ImageRef<'_> {
+            ImageRef {
+                width: 2,
+                height: 2,
+                pixels,
+            }
+        }
+        let (two, one) = (image(2.0), image(1.0));
+        let m = Metrics::compute(&r(&two), &r(&one)).unwrap();
+        // Clamped, 2 and 1 are both white; stored, they differ by exactly 1.
+        assert_eq!(m.rmse, 0.0);
+        assert_eq!((m.stored.rmse, m.stored.max_abs), (1.0, 1.0));
+        assert!((m.stored.relative_rmse - (1.0f64 / 4.01).sqrt()).abs() < 1e-12);
+        assert!(!m.stored.identical());
+        let (inf, nan) = (image(f32::INFINITY), image(f32::NAN));
+        let m = Metrics::compute(&r(&inf), &r(&one)).unwrap();
+        assert_eq!((m.stored.nonfinite_a, m.stored.nonfinite_b), (4, 0));
+        let m = Metrics::compute(&r(&nan), &r(&nan)).unwrap();
+        assert_eq!((m.stored.nonfinite_a, m.stored.nonfinite_b), (4, 4));
+        assert!(!m.stored.identical());
+        let (neg, zero) = (image(-5.0), image(0.0));
+        let m = Metrics::compute(&r(&neg), &r(&zero)).unwrap();
+        assert_eq!(m.stored.rmse, 5.0);
+        assert!(Metrics::compute(&r(&one), &r(&one))
+            .unwrap()
+            .stored
+            .identical());
+    }
 
     /// A `w` x `h` image of `f(x, y)`, row by row (also used by `picture.rs`'s tests).
     pub(crate) fn img(w: u32, h: u32, f: impl Fn(u32, u32) -> Vec3) -> Vec<Vec3> {
