@@ -258,3 +258,83 @@ fn errors_quote_huge_tokens_and_lists_in_a_short_line() {
         assert!(err.contains(expected), "{scene}: {err}");
     }
 }
+
+/// Messages say what is wrong, where: each of these once named no line, the wrong line or a
+/// wrong cause.
+#[test]
+fn messages_name_the_right_line_and_cause() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    let files: &[(&str, String)] = &[
+        (
+            "light.toml",
+            "[[lights]]\nposition = [0, 1, 0, 0]\ndiffuse = [-0.5, 0, 0]\n".into(),
+        ),
+        ("bg.toml", "[image]\nbackground = [-0.5, 0, 0]\n".into()),
+        ("amb.toml", "[lighting]\nambient = -0.5\n".into()),
+        ("cr.toml", "# a\rb\n".into()),
+        ("two.obj", format!("{tri}f 1 2\n")),
+        ("vn.obj", format!("{tri}vn 0 0 x\nf 1 2 3\n")),
+    ];
+    for (name, text) in files {
+        std::fs::write(d.join(name), text).unwrap();
+    }
+    for (args, expected) in [
+        (
+            vec!["render", "light.toml"],
+            "light.toml:3: lights[0].diffuse: must not be negative",
+        ),
+        (
+            vec!["render", "bg.toml"],
+            "bg.toml:2: image.background: must not be negative",
+        ),
+        (
+            vec!["render", "amb.toml"],
+            "amb.toml:2: lighting.ambient: must not be negative",
+        ),
+        (
+            vec!["render", "cr.toml"],
+            "cr.toml:1: invalid TOML: a control character",
+        ),
+        (
+            vec!["render", "two.obj"],
+            "two.obj:4: f: a face needs at least 3 vertices, got 2",
+        ),
+        (
+            vec!["render", "vn.obj"],
+            "vn.obj:4: vn: not a finite number: x",
+        ),
+        (
+            vec!["bench", "traversal"],
+            "not provided: --light <X,Y,Z> <SCENE>",
+        ),
+    ] {
+        let out = whitted(d, &args);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(expected), "{args:?}: {err}");
+    }
+}
+
+/// Valid scenes once refused: a scale of 1e-20 (its f32 product with the others underflowed
+/// to 0, "must be non-zero") and a camera 1e20 or 3e38 units from what it looks at ("up must
+/// not be parallel": the view's squared length overflowed).
+#[test]
+fn tiny_scales_and_far_cameras_render() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("tri.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let scenes = [
+        "[[objects]]\nmesh = \"tri.obj\"\nscale = 1e-20\n",
+        "[camera]\neye = [0, 0, 1e20]\nlook_at = [0, 0, 0]\n[[objects]]\nsphere = { radius = 1 }\n",
+        "[camera]\neye = [0, 0, 3e38]\nlook_at = [0, 0, 0]\n[[objects]]\nsphere = { radius = 1 }\n",
+    ];
+    for (i, text) in scenes.iter().enumerate() {
+        let name = format!("s{i}.toml");
+        std::fs::write(d.join(&name), text).unwrap();
+        let out = whitted(d, &["render", &name, "--size", "8x8", "-q", "-o", "x.png"]);
+        assert!(out.status.success(), "{text}: {}", stderr(&out));
+    }
+}

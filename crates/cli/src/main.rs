@@ -24,10 +24,20 @@ fn main() {
             | ErrorKind::DisplayVersion
             | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => error.exit(),
             _ => {
-                // One line, like every other error; clap's own text adds a usage hint on later lines.
+                // One line, like every other error: clap's lines up to its usage hint (the
+                // names of missing arguments follow the first line), joined.
                 let text = error.to_string();
-                let first = text.lines().next().unwrap_or("invalid arguments");
-                note!("whitted: {first} (see whitted --help)");
+                let message: Vec<&str> = text
+                    .lines()
+                    .map(str::trim)
+                    .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more"))
+                    .filter(|l| !l.is_empty())
+                    .collect();
+                let message = match message.join(" ") {
+                    m if m.is_empty() => "invalid arguments".to_string(),
+                    m => m,
+                };
+                note!("whitted: {message} (see whitted --help)");
                 std::process::exit(2);
             }
         },

@@ -35,7 +35,11 @@ pub enum SetupError {
 /// the file's), so they are rounded to f32 once, where the camera looks, and prepares it.
 pub fn open(path: &Path, overrides: &Overrides) -> Result<Prepared, SetupError> {
     let scene = whitted_scene::load_with(path, overrides.anchor())?;
-    prepare(scene, overrides)
+    // What the file becomes under the overrides is still about the file: name it.
+    prepare(scene, overrides).map_err(|error| match error {
+        SetupError::Scene(e) => SetupError::Scene(e),
+        other => SetupError::Scene(SceneError::new(path, other.to_string())),
+    })
 }
 
 /// A scene ready to render: overrides applied, checked, and centred on the eye.

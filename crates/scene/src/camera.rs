@@ -30,7 +30,15 @@ impl Camera {
         if self.up == Vec3::ZERO {
             return Err(String::from("up must not be zero"));
         }
-        let sin = view.normalize().cross(self.up.normalize()).length();
+        // Scaled before normalising: the squared length of a view 1e20 long overflows f32,
+        // which made every far camera look "parallel to up".
+        let unit = |v: Vec3| (v / v.abs().max_element()).normalize();
+        if !view.is_finite() {
+            return Err(String::from(
+                "eye and look_at are too far apart for f32 (over 3.4e38)",
+            ));
+        }
+        let sin = unit(view).cross(unit(self.up)).length();
         if !sin.is_finite() || sin < 1e-6 {
             return Err(String::from(
                 "up must not be parallel to the view direction (look_at - eye)",

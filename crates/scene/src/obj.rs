@@ -168,6 +168,8 @@ pub(crate) fn load_obj_scene_with(path: &Path, anchor: Anchor) -> Result<Scene, 
 struct MtlOrigin {
     file: PathBuf,
     line: usize,
+    /// Each statement's key and line, in order.
+    keys: Vec<(String, usize)>,
 }
 
 /// Parses OBJ text. The text is dropped as soon as tobj has read it, and each tobj mesh as
@@ -194,13 +196,11 @@ pub(crate) fn parse_obj(
                 Ok(loaded) => {
                     let mut origins = origins.borrow_mut();
                     for m in &loaded.0 {
-                        let line = lines
-                            .iter()
-                            .find(|(n, _)| *n == m.name)
-                            .map_or(1, |(_, l)| *l);
+                        let found = lines.iter().find(|l| l.name == m.name);
                         origins.push(MtlOrigin {
                             file: file.clone(),
-                            line,
+                            line: found.map_or(1, |l| l.line),
+                            keys: found.map(|l| l.keys.clone()).unwrap_or_default(),
                         });
                     }
                     Ok(loaded)
@@ -232,14 +232,22 @@ pub(crate) fn parse_obj(
     let origins = origins.into_inner();
     let mut converted = Vec::with_capacity(materials.len());
     for (i, m) in materials.iter().enumerate() {
-        let (file, line) = origins.get(i).map_or((path.to_path_buf(), None), |o| {
-            (o.file.clone(), Some(o.line))
-        });
-        converted.push(convert_material(m).map_err(|(key, message)| SceneError {
-            file,
-            line,
-            key: Some(format!("{}.{}", m.name, key)),
-            message,
+        converted.push(convert_material(m).map_err(|(key, message)| {
+            let origin = origins.get(i);
+            // The key's own line (its last statement, the one tobj kept), else `newmtl`'s.
+            let line = origin.map(|o| {
+                o.keys
+                    .iter()
+                    .rev()
+                    .find(|(k, _)| *k == key)
+                    .map_or(o.line, |(_, l)| *l)
+            });
+            SceneError {
+                file: origin.map_or_else(|| path.to_path_buf(), |o| o.file.clone()),
+                line,
+                key: Some(format!("{}.{}", m.name, key)),
+                message,
+            }
         })?);
     }
 
@@ -309,24 +317,50 @@ fn check_obj(text: &str, path: &Path) -> Result<(), SceneError> {
                 let nums: Vec<&str> = words.collect();
                 if nums.len() < 3 {
                     return Err(
-                        err(format!("v: expected 3 numbers, got {}", nums.len())).with_key("v")
+                        err(format!("expected 3 numbers, got {}", nums.len())).with_key("v")
                     );
                 }
                 for n in &nums {
                     match n.parse::<f32>() {
                         Ok(x) if x.is_finite() => {}
-                        _ => return Err(err(format!("v: not a finite number: {n}")).with_key("v")),
+                        _ => {
+                            return Err(
+                                err(format!("not a finite number: {}", quote(n))).with_key("v")
+                            )
+                        }
                     }
                 }
             }
-            Some("vt") => seen[1] += 1,
-            Some("vn") => seen[2] += 1,
+            Some(k @ ("vt" | "vn")) => {
+                seen[if k == "vt" { 1 } else { 2 }] += 1;
+                let nums: Vec<&str> = words.collect();
+                // tobj reads `vt u v`; a lone `u` would fail inside it with no line.
+                let need = if k == "vt" { 2 } else { 3 };
+                if nums.len() < need {
+                    return Err(
+                        err(format!("expected {need} numbers, got {}", nums.len())).with_key(k)
+                    );
+                }
+                for n in &nums {
+                    if !n.parse::<f32>().is_ok_and(f32::is_finite) {
+                        return Err(err(format!("not a finite number: {}", quote(n))).with_key(k));
+                    }
+                }
+            }
             Some("f") => {
-                for corner in words {
+                let corners: Vec<&str> = words.collect();
+                if corners.len() < 3 {
+                    return Err(err(format!(
+                        "a face needs at least 3 vertices, got {}",
+                        corners.len()
+                    ))
+                    .with_key("f"));
+                }
+                for corner in corners {
                     let parts: Vec<&str> = corner.split('/').collect();
                     if parts.len() > 3 || parts[0].is_empty() {
                         return Err(
-                            err(format!("f: malformed vertex '{}'", quote(corner))).with_key("f")
+                            err(format!("malformed vertex '{}'", quote(corner))).with_key("f")
                         );
                     }
                     for (k, part) in parts.iter().enumerate() {
@@ -336,7 +370,7 @@ fn check_obj(text: &str, path: &Path) -> Result<(), SceneError> {
                         let what = ["v", "vt", "vn"][k];
                         let idx: i64 = part.parse().map_err(|_| {
                             err(format!(
-                                "f: malformed index '{}' in '{}'",
+                                "malformed index '{}' in '{}'",
                                 quote(part),
                                 quote(corner)
                             ))
@@ -349,7 +383,7 @@ fn check_obj(text: &str, path: &Path) -> Result<(), SceneError> {
                         };
                         if !ok {
                             return Err(err(format!(
-                                "f: {what} index {idx} out of range ({} {what} defined)",
+                                "{what} index {idx} out of range ({} {what} defined)",
                                 if idx > 0 { total[k] } else { seen[k] }
                             ))
                             .with_key("f"));
@@ -365,27 +399,58 @@ fn check_obj(text: &str, path: &Path) -> Result<(), SceneError> {
 
 /// Rewrites MTL colour statements tobj cannot take: one-number colours become three numbers.
 /// Returns the new text (same line numbering) and the line of each `newmtl`.
-fn preprocess_mtl(text: &str, file: &Path) -> Result<(String, Vec<(String, usize)>), SceneError> {
+/// Where one MTL material's statements are: its `newmtl` line and each key's line.
+struct MtlLines {
+    name: String,
+    line: usize,
+    keys: Vec<(String, usize)>,
+}
+
+fn preprocess_mtl(text: &str, file: &Path) -> Result<(String, Vec<MtlLines>), SceneError> {
     let mut out = String::with_capacity(text.len() + 64);
-    let mut names = Vec::new();
-    for (i, line) in text.lines().enumerate() {
+    let mut names: Vec<MtlLines> = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        // tobj splits on spaces only; a tab-separated MTL is as legal.
+        let spaced;
+        let line = if raw.contains('\t') {
+            spaced = raw.replace('\t', " ");
+            spaced.as_str()
+        } else {
+            raw
+        };
         let mut words = line.split_whitespace();
         let first = words.next();
+        let err = |k: &str, m: String| {
+            Err(SceneError::new(file, m)
+                .at_line(i + 1)
+                .with_key(k.to_string()))
+        };
+        if let (Some(k), Some(current)) = (first, names.last_mut()) {
+            current.keys.push((k.to_string(), i + 1));
+        }
+        // tobj fails on a value it cannot read as a number with no line to show for it.
+        if let Some(k @ ("Ka" | "Kd" | "Ks" | "Ke" | "Ns" | "Ni" | "d" | "Tr")) = first {
+            let rest: Vec<&str> = line
+                .split_whitespace()
+                .skip(1)
+                .take_while(|w| !w.starts_with('#'))
+                .collect();
+            if !matches!(rest.first(), Some(&("spectral" | "xyz"))) {
+                if let Some(bad) = rest.iter().find(|w| w.parse::<f64>().is_err()) {
+                    return err(k, format!("not a number: '{}'", quote(bad)));
+                }
+            }
+        }
         match first {
             Some(k @ ("Ka" | "Kd" | "Ks" | "Ke")) => {
                 let rest: Vec<&str> = words.collect();
-                let err = |m: String| {
-                    Err(SceneError::new(file, m)
-                        .at_line(i + 1)
-                        .with_key(k.to_string()))
-                };
                 if matches!(rest.first(), Some(&("spectral" | "xyz"))) {
-                    return err(format!("{k}: only r g b colours are supported"));
+                    return err(k, "only r g b colours are supported".to_string());
                 }
                 match rest.len() {
                     1 => out.push_str(&format!("{k} {0} {0} {0}", rest[0])),
                     3.. => out.push_str(line),
-                    n => return err(format!("{k}: expected 1 or 3 numbers, got {n}")),
+                    n => return err(k, format!("expected 1 or 3 numbers, got {n}")),
                 }
             }
             Some("illum") => {
@@ -393,22 +458,24 @@ fn preprocess_mtl(text: &str, file: &Path) -> Result<(String, Vec<(String, usize
                 match value.and_then(|v| v.parse::<u8>().ok()) {
                     Some(n) if n <= 10 => {}
                     _ => {
-                        return Err(SceneError::new(
-                            file,
+                        return err(
+                            "illum",
                             format!(
-                                "illum: expected an illumination model 0..=10, got '{}'",
-                                value.unwrap_or("")
+                                "expected an illumination model 0..=10, got '{}'",
+                                quote(value.unwrap_or(""))
                             ),
                         )
-                        .at_line(i + 1)
-                        .with_key("illum"))
                     }
                 }
                 out.push_str(line);
             }
             Some("newmtl") => {
                 let name = line.trim_start()["newmtl".len()..].trim().to_string();
-                names.push((name, i + 1));
+                names.push(MtlLines {
+                    name,
+                    line: i + 1,
+                    keys: Vec::new(),
+                });
                 out.push_str(line);
             }
             _ => out.push_str(line),

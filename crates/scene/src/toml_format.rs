@@ -106,12 +106,18 @@ pub fn parse_toml_with(text: &str, file: &Path, anchor: Anchor) -> Result<Scene,
 /// toml's messages span several lines ("invalid table header\nexpected `.`, `]`"); whitted's
 /// errors are one line each.
 fn one_line(message: &str) -> String {
-    message
+    let joined = message
         .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
-        .join("; ")
+        .join("; ");
+    // toml has no words for some lexical errors (a bare CR or a NUL in a comment).
+    if joined.is_empty() {
+        String::from("invalid TOML: a control character where none is allowed")
+    } else {
+        joined
+    }
 }
 
 // ----- locating errors: toml_edit's parse of the file, every key and value with its span -----
@@ -560,6 +566,8 @@ impl Doc<'_> {
         }
     }
 
+    /// A colour that must not be negative (every colour of the model: reflectances, light
+    /// colours, the background, the ambient light).
     fn material_color(
         &self,
         n: Option<&Nums>,
@@ -753,7 +761,11 @@ impl Doc<'_> {
         Ok(ImageSettings {
             width,
             height,
-            background: self.color(i.background.as_ref(), &path.key("background"), Vec3::ZERO)?,
+            background: self.material_color(
+                i.background.as_ref(),
+                &path.key("background"),
+                Vec3::ZERO,
+            )?,
             encoding: self.choice(
                 i.encoding.as_ref(),
                 &path.key("encoding"),
@@ -767,7 +779,7 @@ impl Doc<'_> {
     fn lighting(&self, l: &RawLighting, path: &KeyPath) -> Result<Lighting, SceneError> {
         let d = Lighting::default();
         Ok(Lighting {
-            ambient: self.color(l.ambient.as_ref(), &path.key("ambient"), d.ambient)?,
+            ambient: self.material_color(l.ambient.as_ref(), &path.key("ambient"), d.ambient)?,
             local_viewer: l.local_viewer.unwrap_or(d.local_viewer),
             two_sided: l.two_sided.unwrap_or(d.two_sided),
             shading: self.choice(
@@ -878,9 +890,13 @@ impl Doc<'_> {
         }
         Ok(Light {
             position,
-            ambient: self.color(l.ambient.as_ref(), &path.key("ambient"), d.ambient)?,
-            diffuse: self.color(l.diffuse.as_ref(), &path.key("diffuse"), d.diffuse)?,
-            specular: self.color(l.specular.as_ref(), &path.key("specular"), d.specular)?,
+            ambient: self.material_color(l.ambient.as_ref(), &path.key("ambient"), d.ambient)?,
+            diffuse: self.material_color(l.diffuse.as_ref(), &path.key("diffuse"), d.diffuse)?,
+            specular: self.material_color(
+                l.specular.as_ref(),
+                &path.key("specular"),
+                d.specular,
+            )?,
             spot_direction: spot_direction.normalize(),
             spot_exponent,
             spot_cutoff,
@@ -988,7 +1004,7 @@ impl Doc<'_> {
             Some(n) if n.scalar => Vec3::splat(self.numbers(n, &path.key("scale"))?[0]),
             Some(n) => Vec3::from(self.array::<3>(n, &path.key("scale"))?),
         };
-        if scale.x * scale.y * scale.z == 0.0 {
+        if scale.x == 0.0 || scale.y == 0.0 || scale.z == 0.0 {
             return Err(self.err(
                 &path.key("scale"),
                 format!("must be non-zero on every axis, got {scale}"),

@@ -158,6 +158,14 @@ fn mtl_tr_is_transparency_when_d_is_absent() {
 }
 
 #[test]
+fn a_tab_separated_mtl_reads_like_a_space_separated_one() {
+    let tabs = mtl("newmtl\tgrey\nKd\t0.25\t0.5\t0.75\nNs\t12\n").unwrap();
+    let spaces = mtl("newmtl grey\nKd 0.25 0.5 0.75\nNs 12\n").unwrap();
+    assert_eq!(tabs, spaces);
+    assert_eq!(tabs.diffuse, Vec3::new(0.25, 0.5, 0.75));
+}
+
+#[test]
 fn mtl_ni_zero_means_one() {
     assert_eq!(mtl("newmtl grey\nNi 0.0\n").unwrap().ior, 1.0);
 }
@@ -168,9 +176,19 @@ fn malformed_mtl_is_an_error_naming_the_mtl() {
         ("newmtl grey\nKd 0.5 0.5\n", Some(2)),
         ("newmtl grey\n\nKa\n", Some(3)),
         ("newmtl grey\nKd spectral x.rfl\n", Some(2)),
-        ("newmtl grey\nKd -0.5 0.5 0.5\n", Some(1)),
-        ("newmtl grey\nKd 0.5 nan 0.5\n", Some(1)),
-        ("newmtl grey\nd 1.5\n", Some(1)),
+        // A value error names the key's own line, not its material's `newmtl`.
+        ("newmtl grey\nKd -0.5 0.5 0.5\n", Some(2)),
+        ("newmtl grey\nKd 0.5 nan 0.5\n", Some(2)),
+        ("newmtl grey\nd 1.5\n", Some(2)),
+        ("newmtl grey\nNs 10\n\nNi 1\nNs -3\n", Some(5)),
+        ("newmtl a\nKd 1 1 1\nnewmtl b\nKd 0.5 0.5\n", Some(4)),
+        // tobj's own "material parse error" had no line.
+        ("newmtl grey\nKd 0.8 x 0.1\n", Some(2)),
+        ("newmtl grey\nNs ten\n", Some(2)),
+        (
+            "newmtl grey\nKd 0.5 0.5 0.5 # a comment\nKd -1 0 0 # and another\n",
+            Some(3),
+        ),
     ] {
         let err = mtl(text).unwrap_err();
         assert!(err.file.ends_with("m.mtl"), "{text}: {err}");
