@@ -6,7 +6,7 @@
 #[path = "common/cli.rs"]
 mod cli;
 
-use cli::{stderr, whitted};
+use cli::{assert_bad_input, stderr, whitted};
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -171,11 +171,7 @@ fn outputs_are_checked_before_the_render_and_touch_nothing_else() {
     ] {
         let mut full = vec!["render", "s.toml", "-q"];
         full.extend(&args);
-        let out = whitted(d, &full);
-        let err = stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(expected), "{args:?}: {err}");
-        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert_bad_input(d, &full, expected);
     }
     assert_eq!(std::fs::read(d.join("s.toml")).unwrap(), scene.as_bytes());
     assert_eq!(std::fs::read(d.join("out.png")).unwrap(), b"keep me");
@@ -310,11 +306,7 @@ fn messages_name_the_right_line_and_cause() {
             "not provided: --light <X,Y,Z> <SCENE>",
         ),
     ] {
-        let out = whitted(d, &args);
-        let err = stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
-        assert!(err.contains(expected), "{args:?}: {err}");
+        assert_bad_input(d, &args, expected);
     }
 }
 

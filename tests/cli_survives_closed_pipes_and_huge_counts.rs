@@ -5,7 +5,7 @@
 #[path = "common/cli.rs"]
 mod cli;
 
-use cli::{stderr, whitted};
+use cli::{assert_bad_input, stderr, whitted};
 use std::path::Path;
 use std::process::{Command, Stdio};
 
@@ -161,11 +161,7 @@ fn counts_past_their_bounds_are_bad_input() {
         ),
     ];
     for (args, expected) in cases {
-        let out = whitted(d, &args);
-        let err = stderr(&out);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
-        assert!(err.contains(expected), "{args:?}: {err}");
+        assert_bad_input(d, &args, expected);
     }
     assert!(!d.join("whitted.png").exists(), "nothing was rendered");
 }

@@ -14,6 +14,16 @@ pub fn whitted(dir: &Path, args: &[&str]) -> Output {
         .expect("the whitted binary runs")
 }
 
+/// Runs `whitted ARGS` in `dir` and checks that it is bad input: exit code 2 and one line on
+/// stderr that contains `expected`.
+pub fn assert_bad_input(dir: &Path, args: &[&str], expected: &str) {
+    let out = whitted(dir, args);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+    assert!(err.contains(expected), "{args:?}: {err}");
+}
+
 /// stderr as text.
 pub fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
