@@ -121,7 +121,8 @@ pub(crate) struct Bvh {
     /// Depth of the binary tree (root = 1); the wide tree is never deeper.
     pub depth: usize,
     pub sah_cost: f32,
-    /// Whether the median-split fallback replaced a too-deep obvhs tree.
+    /// Whether the median-split fallback replaced a too-deep obvhs tree, or PLOC on a
+    /// coincident cluster.
     #[cfg_attr(not(test), allow(dead_code))]
     pub used_fallback: bool,
 }
@@ -153,7 +154,7 @@ pub(crate) fn build(
             order: Default::default(),
         };
     }
-    if !force_fallback {
+    if !force_fallback && !has_coincident_cluster(&aabbs) {
         let bvh2 = build_bvh2(&aabbs, params, &mut Duration::default());
         let binary = convert(&bvh2, &aabbs, counts);
         drop(bvh2);
@@ -345,8 +346,42 @@ fn sah_cost(nodes: &[Node]) -> f32 {
     cost as f32
 }
 
+/// Primitives sharing one box beyond this many make PLOC quadratic: every candidate
+/// neighbour ties, few pairs are mutual, and each pass merges only a handful (20,000 copies
+/// of one triangle took 15 s). Far above any cluster real geometry has.
+const MAX_COINCIDENT: u32 = 4096;
+
+/// Buckets of [`has_coincident_cluster`]'s counting table: 4 MiB of counters, so that a
+/// bucket holds about n / 2^20 distinct boxes by chance (16 at 16M primitives), far below
+/// [`MAX_COINCIDENT`].
+const CLUSTER_BUCKETS: usize = 1 << 20;
+
+/// True when more than [`MAX_COINCIDENT`] primitives may share one box (they hash to one
+/// bucket; a false alarm costs only the median-split build, never a wrong tree). One pass,
+/// no allocation that grows with the scene.
+fn has_coincident_cluster(aabbs: &[Aabb]) -> bool {
+    if aabbs.len() <= MAX_COINCIDENT as usize {
+        return false;
+    }
+    let mut counts = vec![0u32; CLUSTER_BUCKETS];
+    for b in aabbs {
+        // FNV-1a over the six coordinates' bits; the top 20 bits pick the bucket.
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for v in b.min.to_array().into_iter().chain(b.max.to_array()) {
+            h = (h ^ u64::from(v.to_bits())).wrapping_mul(0x0100_0000_01b3);
+        }
+        let slot = &mut counts[(h >> 44) as usize];
+        *slot += 1;
+        if *slot > MAX_COINCIDENT {
+            return true;
+        }
+    }
+    false
+}
+
 /// Object-median split on the largest centroid axis: depth <= ceil(log2(n)) + 1, whatever
-/// the input. Used only when obvhs produced a tree deeper than [`MAX_DEPTH`].
+/// the input. Used when obvhs produced a tree deeper than [`MAX_DEPTH`], or would take
+/// quadratic time on coincident primitives ([`has_coincident_cluster`]).
 fn median_split_bvh2(aabbs: &[Aabb]) -> Bvh2 {
     let mut indices: Vec<u32> = (0..aabbs.len() as u32).collect();
     let mut nodes = vec![Bvh2Node::default()];
@@ -431,6 +466,55 @@ impl Bvh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn boxed(p: Vec3A, size: f32) -> Aabb {
+        Aabb {
+            min: p,
+            max: p + Vec3A::splat(size),
+        }
+    }
+
+    #[test]
+    fn coincident_clusters_are_found_and_ordinary_scenes_are_not() {
+        // 5,000 copies of one box among 100,000 distinct ones: a cluster.
+        let mut rng = crate::test_rng::Rng::new(7);
+        let mut aabbs: Vec<Aabb> = (0..100_000)
+            .map(|_| boxed(Vec3A::from(rng.vec3(-10.0, 10.0)), 0.01))
+            .collect();
+        assert!(!has_coincident_cluster(&aabbs));
+        aabbs.extend(std::iter::repeat_n(boxed(Vec3A::ONE, 0.5), 5_000));
+        assert!(has_coincident_cluster(&aabbs));
+        // A million distinct boxes on a regular grid (many share coordinates, none a box).
+        let grid: Vec<Aabb> = (0..1_000_000)
+            .map(|i| {
+                boxed(
+                    Vec3A::new(
+                        (i % 100) as f32,
+                        (i / 100 % 100) as f32,
+                        (i / 10_000) as f32,
+                    ),
+                    0.5,
+                )
+            })
+            .collect();
+        assert!(!has_coincident_cluster(&grid));
+    }
+
+    #[test]
+    fn a_coincident_cluster_builds_a_balanced_tree() {
+        let aabbs = vec![boxed(Vec3A::ZERO, 1.0); 50_000];
+        let built = build(
+            aabbs,
+            [50_000, 0],
+            BvhBuildParams::medium_build(),
+            false,
+            None,
+        );
+        assert!(built.bvh.used_fallback);
+        // The median split's bound, ceil(log2(n / leaf)) + 1.
+        assert!(built.bvh.depth <= 15, "depth {}", built.bvh.depth);
+        assert_eq!(built.order[TRIANGLE as usize].len(), 50_000);
+    }
 
     #[test]
     fn nan_lanes_keep_the_accumulator() {
