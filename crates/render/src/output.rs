@@ -321,6 +321,11 @@ fn check_framebuffer(path: &Path, fb: &Framebuffer) -> Result<(), OutputError> {
 }
 
 /// Runs `body` on a temporary file next to `path`, then renames it over `path`.
+///
+/// On Linux the file is made unnamed (`O_TMPFILE`) and given a name only once complete, just
+/// before the rename: a process killed mid-write (SIGKILL, power loss) leaves nothing behind.
+/// Elsewhere, or where the file system has no `O_TMPFILE`, it is a named temporary file that
+/// every handled path removes.
 fn write_atomic<F>(path: &Path, body: F) -> Result<(), OutputError>
 where
     F: FnOnce(&mut Out<'_>) -> Result<(), Fail>,
@@ -333,14 +338,8 @@ where
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    // Dropping `tmp` on any early return deletes the temporary file.
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".whitted-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(io_err)?;
-    {
-        let mut out = BufWriter::new(tmp.as_file_mut());
+    let fill = |file: &mut File| -> Result<(), OutputError> {
+        let mut out = BufWriter::new(file);
         body(&mut out).map_err(|fail| match fail {
             Fail::Io(source) => io_err(source),
             Fail::Image(source) => OutputError::Image {
@@ -349,17 +348,90 @@ where
             },
         })?;
         out.flush().map_err(io_err)?;
+        let file = out.into_inner().map_err(|e| io_err(e.into_error()))?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            file.set_permissions(std::fs::Permissions::from_mode(0o644))
+                .map_err(io_err)?;
+        }
+        file.sync_all().map_err(io_err)
+    };
+    #[cfg(target_os = "linux")]
+    if let Ok(mut file) = unnamed::create_in(dir) {
+        fill(&mut file)?;
+        return unnamed::persist(&file, dir, path).map_err(io_err);
     }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .map_err(io_err)?;
-    }
-    tmp.as_file().sync_all().map_err(io_err)?;
+    // Dropping `tmp` on any early return deletes the temporary file.
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".whitted-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .map_err(io_err)?;
+    fill(tmp.as_file_mut())?;
     tmp.persist(path).map_err(|e| io_err(e.error))?;
     Ok(())
+}
+
+/// Unnamed temporary files (Linux `O_TMPFILE`), linked into the directory only when complete.
+#[cfg(target_os = "linux")]
+mod unnamed {
+    use std::ffi::CString;
+    use std::fs::{File, OpenOptions};
+    use std::io;
+    use std::os::unix::ffi::OsStrExt;
+    use std::os::unix::fs::OpenOptionsExt;
+    use std::os::unix::io::AsRawFd;
+    use std::path::Path;
+
+    /// A file in `dir` with no name.
+    pub(super) fn create_in(dir: &Path) -> io::Result<File> {
+        OpenOptions::new()
+            .write(true)
+            .custom_flags(libc::O_TMPFILE)
+            .mode(0o644)
+            .open(dir)
+    }
+
+    /// Gives `file` a fresh name in `dir`, then renames it over `target`. Between the two only
+    /// a complete file has a name; a failed rename removes the name again.
+    pub(super) fn persist(file: &File, dir: &Path, target: &Path) -> io::Result<()> {
+        let from = CString::new(format!("/proc/self/fd/{}", file.as_raw_fd()))?;
+        for attempt in 0..64u32 {
+            let name = dir.join(format!(
+                ".whitted-{}-{}-{attempt}.tmp",
+                std::process::id(),
+                std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0, |d| d.subsec_nanos())
+            ));
+            let to = CString::new(name.as_os_str().as_bytes())?;
+            // SAFETY: both paths are NUL-terminated C strings that outlive the call.
+            let linked = unsafe {
+                libc::linkat(
+                    libc::AT_FDCWD,
+                    from.as_ptr(),
+                    libc::AT_FDCWD,
+                    to.as_ptr(),
+                    libc::AT_SYMLINK_FOLLOW,
+                )
+            };
+            if linked != 0 {
+                let error = io::Error::last_os_error();
+                if error.kind() == io::ErrorKind::AlreadyExists {
+                    continue;
+                }
+                return Err(error);
+            }
+            return std::fs::rename(&name, target).inspect_err(|_| {
+                let _ = std::fs::remove_file(&name);
+            });
+        }
+        Err(io::Error::new(
+            io::ErrorKind::AlreadyExists,
+            "no free temporary name",
+        ))
+    }
 }
 
 /// 8-bit RGB bytes of `color`, top row first.
@@ -496,6 +568,43 @@ fn parse_pfm(bytes: &[u8]) -> Result<(u32, u32, Vec<Vec3>), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+
+    /// While an output is being written nothing new has a name in its directory, so a kill
+    /// at any moment of the write leaves no file behind; the finished file replaces the old.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_file_being_written_has_no_name_until_it_is_complete() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("out.bin");
+        std::fs::write(&target, b"old").unwrap();
+        let before = names(dir.path());
+        write_atomic(&target, |out| {
+            out.write_all(b"new contents")?;
+            out.flush()?;
+            assert_eq!(names(dir.path()), before, "a name appeared mid-write");
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(names(dir.path()), before);
+        assert_eq!(std::fs::read(&target).unwrap(), b"new contents");
+        // A failing body leaves the old file and nothing else.
+        let failed = write_atomic(&target, |out| {
+            out.write_all(b"partial")?;
+            Err(Fail::Io(io::Error::other("disk full")))
+        });
+        assert!(failed.is_err());
+        assert_eq!(names(dir.path()), before);
+        assert_eq!(std::fs::read(&target).unwrap(), b"new contents");
+    }
 
     #[test]
     fn quantize_known_values() {
