@@ -14,10 +14,46 @@ pub fn whitted(dir: &Path, args: &[&str]) -> Output {
         .expect("the whitted binary runs")
 }
 
-/// Runs `whitted ARGS` in `dir` and checks that it is bad input: exit code 2 and one line on
-/// stderr that contains `expected`.
+/// The address space a hostile-input case may take (a regression that allocates for a huge
+/// count fails instead of taking the machine down).
+pub const LIMIT_BYTES: u64 = 4 << 30;
+
+/// The CPU seconds a hostile-input case may take (a regression that loops is killed).
+pub const LIMIT_CPU_SECONDS: u64 = 20;
+
+/// [`whitted`] under `setrlimit`: at most [`LIMIT_BYTES`] of address space and
+/// [`LIMIT_CPU_SECONDS`] of CPU time.
+pub fn whitted_limited(dir: &Path, args: &[&str]) -> Output {
+    use std::os::unix::process::CommandExt;
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_whitted"));
+    cmd.args(args)
+        .current_dir(dir)
+        .stdin(std::process::Stdio::null());
+    // SAFETY: only async-signal-safe setrlimit calls between fork and exec.
+    unsafe {
+        cmd.pre_exec(|| {
+            let set = |what, value: u64| {
+                let limit = libc::rlimit {
+                    rlim_cur: value as libc::rlim_t,
+                    rlim_max: value as libc::rlim_t,
+                };
+                if libc::setrlimit(what, &limit) == 0 {
+                    Ok(())
+                } else {
+                    Err(std::io::Error::last_os_error())
+                }
+            };
+            set(libc::RLIMIT_AS, LIMIT_BYTES)?;
+            set(libc::RLIMIT_CPU, LIMIT_CPU_SECONDS)
+        });
+    }
+    cmd.output().expect("the whitted binary runs")
+}
+
+/// Runs `whitted ARGS` in `dir` under [`whitted_limited`]'s limits and checks that it is bad
+/// input: exit code 2 and one line on stderr that contains `expected`.
 pub fn assert_bad_input(dir: &Path, args: &[&str], expected: &str) {
-    let out = whitted(dir, args);
+    let out = whitted_limited(dir, args);
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
     assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
