@@ -351,9 +351,9 @@ fn sah_cost(nodes: &[Node]) -> f32 {
 /// of one triangle took 15 s). Far above any cluster real geometry has.
 const MAX_COINCIDENT: u32 = 4096;
 
-/// Buckets of [`has_coincident_cluster`]'s counting table: 4 MiB of counters, so that a
-/// bucket holds about n / 2^20 distinct boxes by chance (16 at 16M primitives), far below
-/// [`MAX_COINCIDENT`].
+/// The most buckets of [`has_coincident_cluster`]'s counting table (4 MiB of counters): a
+/// bucket then holds about n / 2^20 distinct boxes by chance (16 at 16M primitives), far
+/// below [`MAX_COINCIDENT`].
 const CLUSTER_BUCKETS: usize = 1 << 20;
 
 /// True when more than [`MAX_COINCIDENT`] primitives may share one box (they hash to one
@@ -363,14 +363,17 @@ fn has_coincident_cluster(aabbs: &[Aabb]) -> bool {
     if aabbs.len() <= MAX_COINCIDENT as usize {
         return false;
     }
-    let mut counts = vec![0u32; CLUSTER_BUCKETS];
+    // As many buckets as boxes (up to the cap): about one box per bucket by chance.
+    let buckets = aabbs.len().next_power_of_two().min(CLUSTER_BUCKETS);
+    let shift = 64 - buckets.trailing_zeros();
+    let mut counts = vec![0u32; buckets];
     for b in aabbs {
-        // FNV-1a over the six coordinates' bits; the top 20 bits pick the bucket.
+        // FNV-1a over the six coordinates' bits; its top bits pick the bucket.
         let mut h: u64 = 0xcbf2_9ce4_8422_2325;
         for v in b.min.to_array().into_iter().chain(b.max.to_array()) {
             h = (h ^ u64::from(v.to_bits())).wrapping_mul(0x0100_0000_01b3);
         }
-        let slot = &mut counts[(h >> 44) as usize];
+        let slot = &mut counts[(h >> shift) as usize];
         *slot += 1;
         if *slot > MAX_COINCIDENT {
             return true;

@@ -61,8 +61,12 @@ fn color(path: &str, c: Vec3) -> Result<(), Invalid> {
 /// How far from 1 a stored unit vector's squared length may be: a few f32 roundings.
 const UNIT_TOLERANCE: f32 = 1e-4;
 
+fn is_unit(v: Vec3) -> bool {
+    v.is_finite() && (v.length_squared() - 1.0).abs() <= UNIT_TOLERANCE
+}
+
 fn unit(path: &str, v: Vec3) -> Result<(), Invalid> {
-    if !v.is_finite() || (v.length_squared() - 1.0).abs() > UNIT_TOLERANCE {
+    if !is_unit(v) {
         return Err(invalid(path, format!("must be a unit vector, got {v}")));
     }
     Ok(())
@@ -154,8 +158,9 @@ impl Scene {
                 if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
                     return Err(invalid(format!("{path}.mesh.positions[{i}]"), "not finite"));
                 }
-                for (i, &normal) in mesh.normals.iter().enumerate() {
-                    unit(&format!("{path}.mesh.normals[{i}]"), normal)?;
+                // The path is spelt out only for the one that fails: this runs per vertex.
+                if let Some(i) = mesh.normals.iter().position(|&n| !is_unit(n)) {
+                    unit(&format!("{path}.mesh.normals[{i}]"), mesh.normals[i])?;
                 }
                 if let Some(i) = mesh
                     .indices
