@@ -14,13 +14,10 @@ use glam::Vec3;
 pub fn compute_vertex_normals(positions: &[Vec3], indices: &[[u32; 3]]) -> Vec<Vec3> {
     let mut sums = vec![Vec3::ZERO; positions.len()];
     for tri in indices {
-        let Some(p) = tri
-            .iter()
-            .map(|&i| positions.get(i as usize).copied())
-            .collect::<Option<Vec<Vec3>>>()
-        else {
+        let [Some(&a), Some(&b), Some(&c)] = tri.map(|i| positions.get(i as usize)) else {
             continue;
         };
+        let p = [a, b, c];
         let face = (p[1] - p[0]).cross(p[2] - p[0]);
         let len = face.length();
         if !(len.is_finite() && len > 0.0) {

@@ -101,6 +101,18 @@ pub(crate) fn load_obj_placed(
     parse_obj(text, path, transform, origin)
 }
 
+/// The bounds of `points`, or the box from -1 to 1 when there are none.
+fn bounds(points: impl Iterator<Item = DVec3>) -> (DVec3, DVec3) {
+    let (lo, hi) = points.fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| {
+        (lo.min(p), hi.max(p))
+    });
+    if lo.x <= hi.x {
+        (lo, hi)
+    } else {
+        (DVec3::NEG_ONE, DVec3::ONE)
+    }
+}
+
 /// The vertical field of view of a bare OBJ's automatic camera, in degrees.
 const OBJ_FOV_Y: f32 = 45.0;
 
@@ -121,7 +133,7 @@ pub(crate) fn load_obj_scene_with(path: &Path, anchor: Anchor) -> Result<Scene, 
     let mut materials = Vec::new();
     let mut objects = Vec::new();
     let mut default_id = None;
-    let mut bounds: Option<(DVec3, DVec3)> = None;
+    let mut box_: (DVec3, DVec3) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
     for (mesh, material) in parts {
         let id = match material {
             Some(m) => {
@@ -133,17 +145,19 @@ pub(crate) fn load_obj_scene_with(path: &Path, anchor: Anchor) -> Result<Scene, 
                 MaterialId((materials.len() - 1) as u32)
             }),
         };
-        for p in &mesh.positions {
-            let p = p.as_dvec3() + origin;
-            bounds = Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
-        }
+        let (lo, hi) = bounds(mesh.positions.iter().map(|p| p.as_dvec3() + origin));
+        box_ = (box_.0.min(lo), box_.1.max(hi));
         objects.push(Object {
             shape: Shape::Mesh(mesh),
             material: id,
         });
     }
     // The camera frames the file's own (f64) bounds, as `Origin::FramingEye` did.
-    let (lo, hi) = bounds.unwrap_or((DVec3::NEG_ONE, DVec3::ONE));
+    let (lo, hi) = if box_.0.x <= box_.1.x {
+        box_
+    } else {
+        (DVec3::NEG_ONE, DVec3::ONE)
+    };
     let (eye, look_at) = frame_box(lo, hi, OBJ_FOV_Y);
     let camera = crate::model::Camera {
         eye: local(eye, origin),
@@ -254,14 +268,9 @@ pub(crate) fn parse_obj(
     let origin = match origin {
         Origin::At(point) => point,
         Origin::FramingEye => {
-            let mut bounds: Option<(DVec3, DVec3)> = None;
-            for c in models.iter().flat_map(|m| m.mesh.positions.chunks_exact(3)) {
-                let p = transform
-                    .matrix()
-                    .transform_point3(DVec3::new(c[0], c[1], c[2]));
-                bounds = Some(bounds.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))));
-            }
-            let (lo, hi) = bounds.unwrap_or((DVec3::NEG_ONE, DVec3::ONE));
+            let matrix = transform.matrix();
+            let points = models.iter().flat_map(|m| m.mesh.positions.chunks_exact(3));
+            let (lo, hi) = bounds(points.map(|c| matrix.transform_point3(DVec3::from_slice(c))));
             frame_box(lo, hi, OBJ_FOV_Y).0
         }
     };
@@ -583,15 +592,7 @@ fn convert_mesh(m: &tobj::Mesh, transform: &Transform, origin: DVec3) -> Result<
         return Err("malformed mesh data from the OBJ reader".into());
     }
     let read = |c: &[f64]| DVec3::new(c[0], c[1], c[2]);
-    // The face normals come from the file's own coordinates, taken relative to the mesh's
-    // first vertex so that they are as precise as the mesh is small, wherever it lies.
-    let first = m.positions.chunks_exact(3).next().map_or(DVec3::ZERO, read);
-    let object: Vec<Vec3> = m
-        .positions
-        .chunks_exact(3)
-        .map(|c| (read(c) - first).as_vec3())
-        .collect();
-    let n = object.len();
+    let n = m.positions.len() / 3;
     let mut indices = Vec::with_capacity(m.indices.len() / 3);
     for c in m.indices.chunks_exact(3) {
         if c.iter().any(|&i| i as usize >= n) {
@@ -599,20 +600,45 @@ fn convert_mesh(m: &tobj::Mesh, transform: &Transform, origin: DVec3) -> Result<
         }
         indices.push([c[0], c[1], c[2]]);
     }
-    let mut normals = compute_vertex_normals(&object, &indices);
-    if m.normals.len() == m.positions.len() {
-        for (out, c) in normals.iter_mut().zip(m.normals.chunks_exact(3)) {
-            let given = read(c).as_vec3();
-            let len = given.length();
-            if len.is_finite() && len > 0.0 {
-                *out = given / len;
+    // The file's normals where every vertex has a usable one; else the computed ones, with
+    // the file's where given.
+    let given: Option<Vec<Option<Vec3>>> = (m.normals.len() == m.positions.len()).then(|| {
+        m.normals
+            .chunks_exact(3)
+            .map(|c| {
+                let v = read(c).as_vec3();
+                let len = v.length();
+                (len.is_finite() && len > 0.0).then(|| v / len)
+            })
+            .collect()
+    });
+    let normals = match given {
+        Some(given) if given.iter().all(Option::is_some) => given.into_iter().flatten().collect(),
+        given => {
+            // From the file's own coordinates, relative to the mesh's first vertex, so they
+            // are as precise as the mesh is small, wherever it lies.
+            let first = m.positions.chunks_exact(3).next().map_or(DVec3::ZERO, read);
+            let object: Vec<Vec3> = m
+                .positions
+                .chunks_exact(3)
+                .map(|c| (read(c) - first).as_vec3())
+                .collect();
+            let mut normals = compute_vertex_normals(&object, &indices);
+            if let Some(given) = given {
+                for (out, g) in normals.iter_mut().zip(given) {
+                    if let Some(g) = g {
+                        *out = g;
+                    }
+                }
             }
+            normals
         }
-    }
+    };
+    let place = transform.placer(origin);
     let positions = m
         .positions
         .chunks_exact(3)
-        .map(|c| transform.place(read(c), origin))
+        .map(|c| place(read(c)))
         .collect();
     let mut mesh = Mesh {
         positions,

@@ -67,7 +67,13 @@ impl Transform {
 
     /// `M p` relative to `origin`, computed in f64 and rounded to f32 once.
     pub fn place(&self, p: DVec3, origin: DVec3) -> Vec3 {
-        ((self.translate - origin) + self.linear() * p).as_vec3()
+        self.placer(origin)(p)
+    }
+
+    /// [`Transform::place`] for many points: the matrix is made once.
+    pub fn placer(&self, origin: DVec3) -> impl Fn(DVec3) -> Vec3 {
+        let (linear, offset) = (self.linear(), self.translate - origin);
+        move |p| (offset + linear * p).as_vec3()
     }
 
     /// Transforms a mesh's normals by the inverse transpose of `M`'s linear part and reverses
