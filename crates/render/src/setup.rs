@@ -4,8 +4,8 @@
 //! overrides applied and checked ([`Scene::apply_overrides`]: the headlight follows the final
 //! camera), then the scene recentred on the eye, so f32 keeps its precision where the camera
 //! looks. [`open`] also loads the file, anchored at the final eye (see
-//! [`whitted_scene::Anchor`]). The [`Prepared`] scene then makes the [`Tracer`], the camera rays and the render
-//! options.
+//! [`whitted_scene::Anchor`]). The [`Prepared`] scene then makes the [`Tracer`], the camera
+//! rays and the render options.
 
 use std::path::Path;
 
@@ -47,8 +47,6 @@ pub fn open(path: &Path, overrides: &Overrides) -> Result<Prepared, SetupError> 
 pub struct Prepared {
     scene: ValidScene,
     corners: bool,
-    /// Where the prepared scene's origin (the eye) lies in the file's coordinates.
-    origin: DVec3,
 }
 
 /// Applies `overrides` to `scene` and recentres it on the final eye.
@@ -56,7 +54,6 @@ pub fn prepare(mut scene: Scene, overrides: &Overrides) -> Result<Prepared, Setu
     scene.apply_overrides(overrides)?;
     scene.recenter_on_eye();
     Ok(Prepared {
-        origin: scene.origin,
         scene: scene.validate()?,
         corners: overrides.spd.is_some(),
     })
@@ -68,9 +65,10 @@ impl Prepared {
         &self.scene
     }
 
-    /// A point given in the file's (world) coordinates, in the prepared scene's.
+    /// A point given in the file's (world) coordinates, in the prepared scene's (whose origin,
+    /// [`Scene::origin`], is the eye).
     pub fn from_world(&self, point: DVec3) -> glam::Vec3 {
-        (point - self.origin).as_vec3()
+        (point - self.scene.origin).as_vec3()
     }
 
     /// Builds the BVH and the tracer.
