@@ -54,17 +54,17 @@ pub fn read_input(path: &Path) -> Result<Vec<u8>, InputError> {
     Ok(bytes)
 }
 
-/// [`read_input`] as UTF-8 text, a leading byte-order mark dropped.
+/// [`read_input`] as UTF-8 text, a leading byte-order mark dropped (in place: a large mesh
+/// file is not copied).
 pub fn read_input_text(path: &Path) -> Result<String, InputError> {
-    let bytes = read_input(path)?;
-    let text = String::from_utf8(bytes).map_err(|_| {
+    let mut bytes = read_input(path)?;
+    if bytes.starts_with("\u{feff}".as_bytes()) {
+        bytes.drain(..3);
+    }
+    String::from_utf8(bytes).map_err(|_| {
         InputError::Io(std::io::Error::new(
             std::io::ErrorKind::InvalidData,
             "stream did not contain valid UTF-8",
         ))
-    })?;
-    Ok(match text.strip_prefix('\u{feff}') {
-        Some(rest) => rest.to_owned(),
-        None => text,
     })
 }
