@@ -24,8 +24,8 @@ use std::sync::atomic::AtomicBool;
 use whitted_accel::BuildOptions;
 use whitted_metrics::{ImageRef, Metrics};
 use whitted_render::output::{self, ImageFormat};
-use whitted_render::{prepare, render, Framebuffer, Prepared, RenderError};
-use whitted_scene::{Encoding, Overrides};
+use whitted_render::{open, prepare, render, Framebuffer, Prepared, RenderError};
+use whitted_scene::{Encoding, Overrides, Scene};
 
 /// `whitted compare SCENE | IMG1 IMG2`.
 #[derive(Debug, Args)]
@@ -210,15 +210,17 @@ fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
         size: args.size,
         ..args.camera.overrides()
     };
-    let scene = whitted_scene::load_with(path, overrides.anchor()).bad_input()?;
+    // Loaded and prepared once through the front door; each mode then changes only the
+    // lighting of the prepared (eye-centred) scene.
+    let base = open(path, &overrides).bad_input()?;
     let cancel = crate::failure::cancel_on_ctrl_c();
     let mut images = Vec::with_capacity(2);
     let mut sides = Vec::with_capacity(2);
     let mut size = (0, 0);
     for mode in [&mode_a, &mode_b] {
-        let mut variant = scene.clone();
+        let mut variant = Scene::clone(base.scene());
         mode.apply(&mut variant.lighting);
-        let prepared = prepare(variant, &overrides).bad_input()?;
+        let prepared = prepare(variant, &Overrides::default()).bad_input()?;
         let lighting = &prepared.scene().lighting;
         sides.push(Side {
             label: format!("{} ({})", mode.name, compare_modes::describe(lighting)),
