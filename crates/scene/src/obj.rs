@@ -74,7 +74,7 @@ use crate::transform::Transform;
 /// unreadable or malformed MTL, non-finite or negative material values, and a file with no
 /// triangles at all.
 pub fn load_obj(path: &Path) -> Result<Vec<(Mesh, Option<Material>)>, SceneError> {
-    load_obj_placed(path, &Transform::default(), Origin::At(DVec3::ZERO)).map(|(parts, _)| parts)
+    load_obj_placed(path, &Transform::default(), Origin::At(DVec3::ZERO)).map(|(parts, ..)| parts)
 }
 
 /// One part of an OBJ file: a mesh and its MTL material, if it has one.
@@ -89,13 +89,17 @@ pub(crate) enum Origin {
     FramingEye,
 }
 
+/// What [`load_obj_placed`] returns: the parts, the origin used, and for
+/// [`Origin::FramingEye`] the file's f64 bounds it framed (so a caller need not scan again).
+pub(crate) type Placed = (Vec<Part>, DVec3, Option<(DVec3, DVec3)>);
+
 /// [`load_obj`], each position placed by `transform` relative to `origin` in f64 and rounded
-/// to f32 once; also returns the origin used.
+/// to f32 once.
 pub(crate) fn load_obj_placed(
     path: &Path,
     transform: &Transform,
     origin: Origin,
-) -> Result<(Vec<Part>, DVec3), SceneError> {
+) -> Result<Placed, SceneError> {
     let text = crate::input::read_input_text(path)
         .map_err(|e| SceneError::new(path, format!("cannot read OBJ file: {e}")))?;
     parse_obj(text, path, transform, origin)
@@ -129,11 +133,11 @@ pub(crate) fn load_obj_scene_with(path: &Path, anchor: Anchor) -> Result<Scene, 
         Anchor::Eye => Origin::FramingEye,
         other => Origin::At(other.resolve(None)),
     };
-    let (parts, origin) = load_obj_placed(path, &Transform::default(), origin)?;
+    let (parts, origin, framed) = load_obj_placed(path, &Transform::default(), origin)?;
     let mut materials = Vec::new();
     let mut objects = Vec::new();
     let mut default_id = None;
-    let mut box_: (DVec3, DVec3) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    let mut box_ = framed.unwrap_or((DVec3::INFINITY, DVec3::NEG_INFINITY));
     for (mesh, material) in parts {
         let id = match material {
             Some(m) => {
@@ -145,14 +149,16 @@ pub(crate) fn load_obj_scene_with(path: &Path, anchor: Anchor) -> Result<Scene, 
                 MaterialId((materials.len() - 1) as u32)
             }),
         };
-        let (lo, hi) = bounds(mesh.positions.iter().map(|p| p.as_dvec3() + origin));
-        box_ = (box_.0.min(lo), box_.1.max(hi));
+        if framed.is_none() {
+            let (lo, hi) = bounds(mesh.positions.iter().map(|p| p.as_dvec3() + origin));
+            box_ = (box_.0.min(lo), box_.1.max(hi));
+        }
         objects.push(Object {
             shape: Shape::Mesh(mesh),
             material: id,
         });
     }
-    // The camera frames the file's own (f64) bounds, as `Origin::FramingEye` did.
+    // The camera frames the file's own bounds (in f64 when `Origin::FramingEye` read them).
     let (lo, hi) = if box_.0.x <= box_.1.x {
         box_
     } else {
@@ -194,7 +200,7 @@ pub(crate) fn parse_obj(
     path: &Path,
     transform: &Transform,
     origin: Origin,
-) -> Result<(Vec<Part>, DVec3), SceneError> {
+) -> Result<Placed, SceneError> {
     check_obj(&text, path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mtl_error: RefCell<Option<SceneError>> = RefCell::new(None);
@@ -265,13 +271,13 @@ pub(crate) fn parse_obj(
         })?);
     }
 
-    let origin = match origin {
-        Origin::At(point) => point,
+    let (origin, framed) = match origin {
+        Origin::At(point) => (point, None),
         Origin::FramingEye => {
             let matrix = transform.matrix();
             let points = models.iter().flat_map(|m| m.mesh.positions.chunks_exact(3));
             let (lo, hi) = bounds(points.map(|c| matrix.transform_point3(DVec3::from_slice(c))));
-            frame_box(lo, hi, OBJ_FOV_Y).0
+            (frame_box(lo, hi, OBJ_FOV_Y).0, Some((lo, hi)))
         }
     };
     let mut parts = Vec::new();
@@ -290,7 +296,7 @@ pub(crate) fn parse_obj(
     if parts.is_empty() {
         return Err(SceneError::new(path, "the OBJ file has no faces"));
     }
-    Ok((parts, origin))
+    Ok((parts, origin, framed))
 }
 
 /// single_index and triangulate, points and lines ignored. Set field by field: tobj's optional

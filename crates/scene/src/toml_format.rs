@@ -1108,7 +1108,7 @@ impl Doc<'_> {
                 if !file.is_file() {
                     return Err(self.err(&mp, format!("mesh file not found: {}", file.display())));
                 }
-                let (parts, _) =
+                let (parts, ..) =
                     crate::obj::load_obj_placed(&file, &transform, crate::obj::Origin::At(origin))?;
                 for (part, mtl) in parts {
                     let id = match (material, mtl) {
