@@ -20,6 +20,7 @@
 //! assert_eq!(stats.eye_hits, 1);
 //! ```
 
+mod lanes;
 pub mod light;
 pub mod offset;
 pub mod optics;

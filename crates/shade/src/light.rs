@@ -2,7 +2,8 @@
 //! hot loop does no arithmetic a light does not need (no spot cosine for a non-spot, no
 //! attenuation division for a light with attenuation [1, 0, 0]).
 
-use glam::{Vec3, Vec3A};
+use crate::lanes::{lane_of, Simd, Vector};
+use glam::Vec3;
 use whitted_scene::Light;
 
 /// Where a light is, decided once per light.
@@ -100,18 +101,22 @@ impl PreparedLight {
     /// (OpenGL: then the light contributes nothing, not even its ambient term).
     #[inline]
     pub fn sample(&self, point: Vec3) -> Option<LightSample> {
-        self.sample_a(point.into())
+        let lanes = self.sample_in::<f32>(point.into());
+        lanes.inside.unwrap_or(true).then(|| lanes.lane(0))
     }
 
-    /// [`PreparedLight::sample`] on a SIMD vector: the same operations in the same order.
-    #[inline]
-    pub(crate) fn sample_a(&self, point: Vec3A) -> Option<LightSample> {
+    /// [`PreparedLight::sample`] of every lane of `point`: the one body the per-hit path (one
+    /// lane) and the groups share.
+    #[inline(always)]
+    pub(crate) fn sample_in<S: Simd>(&self, point: S::V3) -> LightLanes<S> {
+        let one = S::splat(1.0);
         match self.kind {
-            LightKind::Directional { to_light } => Some(LightSample {
-                to_light,
-                distance: f32::INFINITY,
-                factor: 1.0,
-            }),
+            LightKind::Directional { to_light } => LightLanes {
+                to_light: S::V3::splat(to_light),
+                distance: S::splat(f32::INFINITY),
+                factor: one,
+                inside: None,
+            },
             // The common light (no attenuation, no cone) needs no factor arithmetic at all, so
             // it has an arm of its own rather than an early return from the general arm.
             LightKind::Positional {
@@ -119,59 +124,86 @@ impl PreparedLight {
                 attenuation: None,
                 spot: None,
             } => {
-                let (to_light, distance) = toward(position, point);
-                Some(LightSample {
+                let (to_light, distance) = toward::<S>(position, point);
+                LightLanes {
                     to_light,
                     distance,
-                    factor: 1.0,
-                })
+                    factor: one,
+                    inside: None,
+                }
             }
             LightKind::Positional {
                 position,
                 attenuation,
                 spot,
             } => {
-                let (to_light, distance) = toward(position, point);
-                let mut factor = 1.0;
+                let (to_light, distance) = toward::<S>(position, point);
+                let zero = S::splat(0.0);
+                let mut factor = one;
                 if let Some([k0, k1, k2]) = attenuation {
-                    let denom = k0 + distance * (k1 + distance * k2);
-                    factor = if denom > 0.0 { 1.0 / denom } else { 0.0 };
+                    let denom = S::splat(k0) + distance * (S::splat(k1) + distance * S::splat(k2));
+                    factor = S::select(denom.gt(zero), one / denom, zero);
                 }
+                let mut inside = None;
                 if let Some(spot) = spot {
-                    let cos_angle = (-to_light).dot(spot.direction);
-                    if cos_angle < spot.cos_cutoff {
-                        return None;
-                    }
+                    let cos_angle = (-to_light).dot(S::V3::splat(spot.direction));
+                    inside = Some(!cos_angle.lt(S::splat(spot.cos_cutoff)));
                     if spot.exponent != 0.0 {
-                        factor *= cos_angle.max(0.0).powf(spot.exponent);
+                        let e = spot.exponent;
+                        factor = factor * cos_angle.map(|c| c.max(0.0).powf(e));
                     }
                 }
                 // A huge attenuation or a vanishing spot can make the factor underflow to 0 or,
                 // with denormal denominators, overflow: keep it finite.
-                let factor = if factor.is_finite() { factor } else { 0.0 };
-                Some(LightSample {
+                let factor = S::select(factor.finite(), factor, zero);
+                LightLanes {
                     to_light,
                     distance,
                     factor,
-                })
+                    inside,
+                }
             }
         }
     }
 }
 
-/// The unit vector from `point` toward a light at `position`, and the distance.
+/// [`LightSample`] in every lane of a group.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LightLanes<S: Simd> {
+    /// Unit vectors from the points toward the light.
+    pub(crate) to_light: S::V3,
+    /// Distances to the light; infinite for a directional light.
+    pub(crate) distance: S,
+    /// `f(d) * spot`.
+    pub(crate) factor: S,
+    /// The lanes within a spotlight's cone; `None` for a light without one (all lanes).
+    pub(crate) inside: Option<S::Mask>,
+}
+
+impl<S: Simd> LightLanes<S> {
+    /// Lane `lane`, as the per-hit [`LightSample`].
+    #[inline(always)]
+    pub(crate) fn lane(&self, lane: usize) -> LightSample {
+        LightSample {
+            to_light: self.to_light.lane(lane),
+            distance: lane_of(self.distance, lane),
+            factor: lane_of(self.factor, lane),
+        }
+    }
+}
+
+/// The unit vectors from `point` toward a light at `position`, and the distances.
 ///
 /// A point exactly on the light has no direction to it; any unit vector gives the same
 /// N.L-free ambient, and diffuse is then ill-defined, so +z by convention (the caller clamps
 /// N.L).
 #[inline(always)]
-fn toward(position: Vec3, point: Vec3A) -> (Vec3, f32) {
-    let offset = Vec3A::from(position) - point;
-    let distance = offset.length();
-    let to_light = if distance > 0.0 {
-        Vec3::from(offset / distance)
-    } else {
-        Vec3::Z
-    };
-    (to_light, distance)
+fn toward<S: Simd>(position: Vec3, point: S::V3) -> (S::V3, S) {
+    let offset = S::V3::splat(position) - point;
+    let distance = offset.dot(offset).sqrt();
+    let on = distance.gt(S::splat(0.0));
+    (
+        S::V3::select(on, offset.over(distance), S::V3::splat(Vec3::Z)),
+        distance,
+    )
 }

@@ -272,12 +272,32 @@ mod tests {
         rays
     }
 
-    /// The samples and counts of `rays` through `tracer`, with its local-only path on or off.
-    fn samples(tracer: &mut Tracer, local: bool, rays: &[Ray]) -> (Vec<Sample>, RayStats) {
-        tracer.local_only = local;
+    /// How the samples of a test run are taken: the per-hit or the local-only path, and the
+    /// lanes off, four wide or eight wide.
+    #[derive(Clone, Copy, Debug)]
+    struct Route {
+        local: bool,
+        lanes: Option<bool>,
+    }
+
+    /// The samples and counts of `rays` through `tracer` along `path`.
+    fn samples(tracer: &mut Tracer, route: Route, rays: &[Ray]) -> (Vec<Sample>, RayStats) {
+        let setup = tracer.lane_setup.clone();
+        let local_only = tracer.local_only;
+        tracer.local_only = route.local;
+        match route.lanes {
+            None => tracer.lane_setup = None,
+            Some(wide) => {
+                if let Some(setup) = &mut tracer.lane_setup {
+                    setup.wide = wide;
+                }
+            }
+        }
         let mut stats = RayStats::default();
         let mut out = vec![Sample::default(); rays.len()];
         tracer.trace_primaries(rays, &mut stats, |i, s| out[i] = s);
+        tracer.lane_setup = setup;
+        tracer.local_only = local_only;
         (out, stats)
     }
 
@@ -292,11 +312,29 @@ mod tests {
             .collect()
     }
 
-    /// The reference is the general path (error bounds, shadow origins, the recursion test),
-    /// which the Mesa parity suite and the reflection-rule tests pin; the local-only path
-    /// must agree with it to the bit on every scene it serves, in every lighting variant.
+    /// The scene's lights made attenuated spots aimed at the scene's centre, wide enough
+    /// that the cone's edge crosses the image.
+    fn spots(scene: &mut Scene) {
+        let centre = scene.camera.look_at;
+        for (i, light) in scene.lights.iter_mut().enumerate() {
+            if light.is_directional() {
+                let toward = light.position.truncate().normalize_or(Vec3::Z);
+                light.position = (centre + 10.0 * toward).extend(1.0);
+            }
+            light.spot_direction = (centre - light.position.truncate()).normalize();
+            light.spot_cutoff = 8.0 + 4.0 * i as f32;
+            light.spot_exponent = if i % 2 == 0 { 2.0 } else { 0.0 };
+            light.attenuation = [1.0, 0.02, 0.001];
+        }
+    }
+
+    /// The reference is the per-hit path without lanes (error bounds, shadow origins, the
+    /// recursion test), which the Mesa parity suite and the reflection-rule tests pin; the
+    /// local-only path and the lanes at either width must agree with it to the bit on every
+    /// scene they serve, in every lighting variant: specular or not, shadows or not, plain
+    /// lights or attenuated spots, one-sided or two, infinite or local viewer.
     #[test]
-    fn local_only_samples_equal_the_general_path_bit_for_bit() {
+    fn every_shading_path_and_lane_width_gives_the_same_bits() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
         let mut files: Vec<_> = std::fs::read_dir(&dir)
             .expect("scenes/")
@@ -304,23 +342,21 @@ mod tests {
             .filter(|p| p.extension().is_some_and(|e| e == "toml" || e == "nff"))
             .collect();
         files.sort();
-        let mut compared = 0;
-        let mut hits = 0;
-        let mut in_lanes = 0;
+        let wide = cfg!(target_arch = "x86_64") && std::arch::is_x86_feature_detected!("avx2");
+        let (mut compared, mut hits, mut in_lanes, mut shadow_rays) = (0, 0, 0, 0);
+        let mut local_compared = 0;
         for file in &files {
             let mut base = whitted_scene::load(file).expect("scene loads");
-            base.lighting.shadows = false;
             for m in &mut base.materials {
                 m.reflectivity = Vec3::ZERO;
                 m.transparency = Vec3::ZERO;
             }
-            for variant in 0..8 {
+            for variant in 0..32 {
                 let mut scene = base.clone();
                 scene.lighting.two_sided = variant & 1 != 0;
                 scene.lighting.local_viewer = variant & 2 != 0;
+                scene.lighting.shading = ShadingMode::Phong;
                 if variant & 4 != 0 {
-                    // Diffuse only, in Phong mode: the case `lanes` shades a group at a time.
-                    scene.lighting.shading = ShadingMode::Phong;
                     for m in &mut scene.materials {
                         m.specular = Vec3::ZERO;
                         if let Some(back) = &mut m.back {
@@ -328,47 +364,80 @@ mod tests {
                         }
                     }
                 }
-                if variant == 3 {
+                if variant & 3 == 3 {
                     scene.lighting.specular = match scene.lighting.specular {
                         SpecularModel::Blinn => SpecularModel::Phong,
                         SpecularModel::Phong => SpecularModel::Blinn,
                     };
                 }
+                scene.lighting.shadows = variant & 8 != 0;
+                if variant & 16 != 0 {
+                    spots(&mut scene);
+                }
                 let valid = scene.clone().validate().expect("a valid scene");
                 let mut tracer = Tracer::new(&valid, &BuildOptions::default()).expect("builds");
-                if !tracer.is_local_only() {
-                    continue;
-                }
                 let rays = eye_rays(&scene, 48);
-                let (general, general_stats) = samples(&mut tracer, false, &rays);
-                let general = bits(&general);
-                // Both lane widths where the CPU has eight: the lanes' SSE and AVX2 paths.
-                let widths = match &tracer.lane_setup {
-                    Some(setup) if setup.wide => vec![true, false],
-                    _ => vec![false],
+                let local_only = tracer.is_local_only();
+                let general = Route {
+                    local: false,
+                    lanes: None,
                 };
-                for wide in widths {
-                    if let Some(setup) = &mut tracer.lane_setup {
-                        setup.wide = wide;
-                    }
-                    let (fast, fast_stats) = samples(&mut tracer, true, &rays);
-                    let what = format!("{} variant {variant} (wide {wide})", file.display());
-                    assert_eq!(fast_stats, general_stats, "{what}");
-                    for (i, (f, g)) in bits(&fast).iter().zip(&general).enumerate() {
-                        assert_eq!(f, g, "{what}, ray {i}");
+                let (reference, reference_stats) = samples(&mut tracer, general, &rays);
+                let reference = bits(&reference);
+                let mut paths = vec![Route {
+                    local: false,
+                    lanes: Some(false),
+                }];
+                if local_only {
+                    paths.push(Route {
+                        local: true,
+                        lanes: None,
+                    });
+                    paths.push(Route {
+                        local: true,
+                        lanes: Some(false),
+                    });
+                    local_compared += 1;
+                }
+                if wide {
+                    let more: Vec<_> = paths
+                        .iter()
+                        .filter(|p| p.lanes.is_some())
+                        .map(|p| Route {
+                            lanes: Some(true),
+                            ..*p
+                        })
+                        .collect();
+                    paths.extend(more);
+                }
+                for path in paths {
+                    let (got, got_stats) = samples(&mut tracer, path, &rays);
+                    let what = format!("{} variant {variant} ({path:?})", file.display());
+                    assert_eq!(got_stats, reference_stats, "{what}");
+                    for (i, (g, r)) in bits(&got).iter().zip(&reference).enumerate() {
+                        assert_eq!(g, r, "{what}, ray {i}");
                     }
                 }
                 compared += 1;
-                hits += general_stats.eye_hits;
+                hits += reference_stats.eye_hits;
+                shadow_rays += reference_stats.shadow;
                 in_lanes += tracer.lane_setup.as_ref().map_or(0, |s| s.meshes());
             }
         }
         // Every scene in scenes/ qualifies once its mirrors and glass are cleared.
         assert!(
-            compared >= 8 * 10,
+            compared >= 32 * 10,
             "only {compared} scene variants compared"
         );
-        assert!(in_lanes >= 10, "only {in_lanes} meshes shaded in lanes");
-        assert!(hits > 10_000, "only {hits} hits compared");
+        assert!(
+            local_compared >= 16 * 10,
+            "only {local_compared} local-only"
+        );
+        assert!(in_lanes >= 30, "only {in_lanes} meshes shaded in lanes");
+        assert!(hits > 100_000, "only {hits} hits compared");
+        assert!(
+            shadow_rays > 100_000,
+            "only {shadow_rays} shadow rays compared"
+        );
     }
 }

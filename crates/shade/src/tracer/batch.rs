@@ -84,9 +84,14 @@ impl<'s> Tracer<'s> {
                     self.prefetch_vertices(hit);
                 }
             }
-            if let (true, Some(setup)) = (LOCAL, &self.lane_setup) {
+            if let Some(setup) = &self.lane_setup {
                 let base = b * BATCH;
-                self.shade_lanes(setup, batch, hits, stats, |k, s| out(base + k, s));
+                let out = |k, s| out(base + k, s);
+                if LOCAL {
+                    self.shade_lanes::<false>(setup, batch, hits, stats, out);
+                } else {
+                    self.shade_lanes::<true>(setup, batch, hits, stats, out);
+                }
                 continue;
             }
             for (k, (ray, hit)) in batch.iter().zip(hits).enumerate() {

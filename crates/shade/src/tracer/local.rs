@@ -1,9 +1,10 @@
 //! The reflection model at a hit, from the colour caches or evaluated with shadow rays.
 
 use super::{ColorCache, SurfacePoint, Tracer};
+use crate::lanes::{Simd, Vector};
 use crate::light::LightSample;
 use crate::offset::offset_origin;
-use crate::reflection::evaluate;
+use crate::reflection::{evaluate_in, Reflectances};
 use crate::stats::RayStats;
 use glam::Vec3;
 use whitted_accel::{Hit, Ray};
@@ -82,8 +83,8 @@ impl<'s> Tracer<'s> {
         }
     }
 
-    /// The reflection model with shadow rays. `leave_side` picks the normal the shadow ray's
-    /// origin is pushed along.
+    /// The reflection model with shadow rays, at one point. `leave_side` picks the normal the
+    /// shadow ray's origin is pushed along.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn local(
         &self,
@@ -96,22 +97,66 @@ impl<'s> Tracer<'s> {
         stats: &mut RayStats,
         leave_side: impl Fn(&LightSample) -> Vec3,
     ) -> Vec3 {
-        let shadows = self.scene.lighting.shadows;
-        evaluate(
-            point,
+        let at = Shadowed::<f32> {
+            point: point.into(),
+            shadow_point: shadow_point.into(),
+            error: error.into(),
+        };
+        let color = self.local_in(
+            &at,
+            normal.into(),
+            to_viewer.into(),
+            &Reflectances::splat(material),
+            1,
+            stats,
+            |_, sample| leave_side(sample),
+        );
+        color.into()
+    }
+
+    /// [`Tracer::local`] in every lane of `S`: the model, and a shadow ray per lane and light
+    /// where the model asks, in the lanes whose bit is set in `active` (a partial group's
+    /// other lanes hold stale inputs). `leave_side(lane, sample)` picks the lane's push
+    /// direction.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(super) fn local_in<S: Simd>(
+        &self,
+        at: &Shadowed<S>,
+        normal: S::V3,
+        to_viewer: S::V3,
+        material: &Reflectances<S>,
+        active: u32,
+        stats: &mut RayStats,
+        leave_side: impl Fn(usize, &LightSample) -> Vec3,
+    ) -> S::V3 {
+        let visible = |_: usize, lane: usize, sample: &LightSample| {
+            stats.shadow += 1;
+            let from = at.shadow_point.lane(lane);
+            let error = at.error.lane(lane);
+            let origin = offset_origin(from, error, leave_side(lane, sample));
+            self.transmittance(origin, sample)
+        };
+        evaluate_in(
+            at.point,
             normal,
             to_viewer,
             material,
             &self.lights,
             &self.params,
-            |_, sample| {
-                if !shadows {
-                    return Vec3::ONE;
-                }
-                stats.shadow += 1;
-                let origin = offset_origin(shadow_point, error, leave_side(sample));
-                self.transmittance(origin, sample)
-            },
+            self.scene.lighting.shadows.then_some(visible),
+            active,
         )
     }
+}
+
+/// Where shadow rays leave a group's points from.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Shadowed<S: Simd> {
+    /// The points shaded.
+    pub(super) point: S::V3,
+    /// The points shadow rays leave from (see [`super::SurfacePoint::shadow_point`]).
+    pub(super) shadow_point: S::V3,
+    /// The error bounds of `shadow_point`'s surface points.
+    pub(super) error: S::V3,
 }
