@@ -69,6 +69,7 @@ fn shading(c: &mut Criterion) {
             positions,
             normals,
             indices,
+            colors: Vec::new(),
         }),
         material,
     }];

@@ -128,6 +128,7 @@ fn edge_scene() -> Scene {
         normals: vec![Vec3::Z; positions.len()],
         positions,
         indices,
+        colors: Vec::new(),
     };
     let mut scene = camera_scene();
     add(&mut scene, Shape::Mesh(mesh), emitter(Vec3::ONE));

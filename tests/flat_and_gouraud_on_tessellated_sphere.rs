@@ -25,6 +25,7 @@ fn setup(shading: ShadingMode, local_viewer: bool) -> Setup {
         positions: positions.iter().map(|p| p.as_vec3()).collect(),
         normals: normals.iter().map(|n| n.normalize().as_vec3()).collect(),
         indices: faces.iter().map(|f| f.map(|i| i as u32)).collect(),
+        colors: Vec::new(),
     };
     let light = Light {
         position: Vec4::new(2.0, 3.0, 2.0, 1.0),

@@ -13,17 +13,20 @@
 //! a gluLookAt + gluPerspective camera whose matrices are computed here in f64. whitted renders
 //! with shadows off, depth 1, one sample, linear encoding; its colours are quantised with
 //! `whitted_render::output::quantize` and compared with GL's bytes over the pixels both cover.
-//! 62 cases from one seed: a UV sphere (exact and computed normals, seen from outside and from
+//! 68 cases from two seeds: a UV sphere (exact and computed normals, seen from outside and from
 //! inside with every visible face a back face), a torus, an open bumpy grid seen from above and
 //! below, faceted meshes (vertex normals = facet normals: GL_FLAT against both `flat` and
 //! `flat_provoking`), a ball over a grid (two materials), suzanne.obj and spot.obj from
 //! ../shared/external/models when present, a random mix; 1..=8 directional, point and spot
 //! lights with constant / linear / quadratic attenuation and w other than 1, emission, local
 //! and infinite viewers, one- and two-sided lighting with distinct back materials, random up
-//! vectors, square and 160x112 images, plus bright lights whose attenuation is 2e-4..3e-3.
+//! vectors, square and 160x112 images, plus bright lights whose attenuation is 2e-4..3e-3;
+//! and, from a seed of their own, six spheres with random vertex colours drawn through
+//! glColorMaterial(GL_FRONT_AND_BACK, mode), each mode at least once, Gouraud and flat.
 //!
 //! MEASURED (llvmpipe; fractions of the pixels covered by both within one 8-bit level):
-//! - All 62 cases: min 99.906 %, median 100 % (2026-12-14). Before the grids were made
+//! - All 68 cases: min 99.906 %, median 100 % (2026-12-21); the six vertex-colour cases
+//!   99.979 % to 100 %, every larger difference an edge tie. Before the grids were made
 //!   coarser (24 and 20 cells a side, now 16 and 14): gouraud (32 cases) min 99.960 %;
 //!   flat_provoking (24) min 99.869 %; flat vs GL_FLAT on faceted meshes (6) min 99.972 %.
 //!   Coverage differs on at most 2 pixels per case.
@@ -711,6 +714,50 @@ fn cases() -> Vec<Case> {
             size,
         ));
     }
+    // Vertex colours through glColorMaterial, every mode, from a stream of their own so the
+    // cases above keep theirs.
+    let mut colors = Rng(0xC010_4ED0_7E55);
+    for (k, mode) in [
+        ColorMaterial::AmbientAndDiffuse,
+        ColorMaterial::Diffuse,
+        ColorMaterial::Ambient,
+        ColorMaterial::Specular,
+        ColorMaterial::Emission,
+        ColorMaterial::AmbientAndDiffuse,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let mut mesh = meshes::uv_sphere(Vec3::ZERO, 1.0, 24, 12, k % 2 == 0);
+        mesh.colors = (0..mesh.positions.len())
+            .map(|_| colors.color(0.0, 1.0))
+            .collect();
+        let two = k >= 3;
+        let mut case = random_case(
+            &mut colors,
+            &format!("vertex colours {}", mode.name()),
+            vec![mesh],
+            smooth[k % 2],
+            two,
+            two,
+            View::Outside,
+            sq,
+        );
+        for m in &mut case.scene.materials {
+            m.color_material = mode;
+            // A vertex colour can make a specular term where the material had none: keep
+            // shininess off 0, away from Mesa's quirk (module docs).
+            for shininess in [&mut m.shininess]
+                .into_iter()
+                .chain(m.back.as_mut().map(|b| &mut b.shininess))
+            {
+                if *shininess == 0.0 {
+                    *shininess = 16.0;
+                }
+            }
+        }
+        cases.push(case);
+    }
     // The external models, when the shared folder is there.
     for (file, count) in [("suzanne.obj", 4), ("spot.obj", 3)] {
         let Some(path) = common::external(
@@ -818,6 +865,7 @@ fn mesa_shininess_zero_quirk() {
             ],
             normals: vec![Vec3::Z; 4],
             indices: vec![[0, 1, 2], [0, 2, 3]],
+            colors: Vec::new(),
         };
         let light_at = Vec3::new(3.0 * s, 0.0, 3.0 * c);
         let light = Light {

@@ -17,6 +17,7 @@ fn scene() -> Scene {
         ],
         normals: vec![Vec3::Y; 4],
         indices: vec![[0, 1, 2], [0, 2, 3]],
+        colors: Vec::new(),
     };
     Scene {
         camera: Camera {

@@ -100,6 +100,7 @@ fn degenerate_sliver_and_overlapping_triangles_render_finite() {
             positions,
             normals,
             indices,
+            colors: Vec::new(),
         }),
         lit(),
     );
@@ -164,6 +165,7 @@ fn a_million_triangle_mesh_builds_and_renders() {
             positions,
             normals,
             indices,
+            colors: Vec::new(),
         }),
         lit(),
     );
@@ -309,6 +311,7 @@ fn a_hall_of_mirrors_and_a_camera_inside_glass_stay_bounded_at_depth_50() {
             normals: compute_vertex_normals(&block, &faces),
             positions: block,
             indices: faces,
+            colors: Vec::new(),
         }),
         glass,
     );

@@ -56,6 +56,7 @@ fn uv_sphere(center: Vec3, radius: f32, segments: u32, rings: u32) -> Mesh {
         positions,
         normals,
         indices,
+        colors: Vec::new(),
     }
 }
 
@@ -305,6 +306,7 @@ fn grazing_light_on_a_huge_plane_causes_no_acne() {
             normals: vec![Vec3::Y; positions.len()],
             positions,
             indices,
+            colors: Vec::new(),
         }
     };
     let mut total = 0;

@@ -43,6 +43,7 @@ fn mesh(p: Vec<Vec3>, f: Vec<[u32; 3]>) -> Mesh {
         normals: compute_vertex_normals(&p, &f),
         positions: p,
         indices: f,
+        colors: Vec::new(),
     }
 }
 

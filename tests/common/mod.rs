@@ -246,6 +246,7 @@ pub fn quad(c: glam::Vec3, a: glam::Vec3, b: glam::Vec3) -> whitted_scene::Mesh 
         positions: vec![c, c + a, c + a + b, c + b],
         normals: vec![n; 4],
         indices: vec![[0, 1, 2], [0, 2, 3]],
+        colors: Vec::new(),
     }
 }
 
@@ -376,5 +377,6 @@ pub fn box_mesh(min: glam::Vec3, max: glam::Vec3) -> whitted_scene::Mesh {
         positions,
         normals,
         indices,
+        colors: Vec::new(),
     }
 }

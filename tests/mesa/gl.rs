@@ -4,7 +4,7 @@
 //! pages; libGLU is not linked).
 
 use std::os::raw::{c_double, c_float, c_int, c_uchar, c_uint, c_void};
-use whitted_scene::{FaceMaterial, Scene, ShadingMode, Shape};
+use whitted_scene::{ColorMaterial, FaceMaterial, Scene, ShadingMode, Shape};
 
 type GLenum = c_uint;
 type GLint = c_int;
@@ -41,6 +41,7 @@ const GL_LINEAR_ATTENUATION: GLenum = 0x1208;
 const GL_QUADRATIC_ATTENUATION: GLenum = 0x1209;
 const GL_EMISSION: GLenum = 0x1600;
 const GL_SHININESS: GLenum = 0x1601;
+const GL_AMBIENT_AND_DIFFUSE: GLenum = 0x1602;
 const GL_BACK: GLenum = 0x0405;
 const GL_FRONT_AND_BACK: GLenum = 0x0408;
 const GL_LIGHT_MODEL_LOCAL_VIEWER: GLenum = 0x0B51;
@@ -90,6 +91,8 @@ extern "C" {
     fn glBegin(mode: GLenum);
     fn glEnd();
     fn glNormal3f(x: GLfloat, y: GLfloat, z: GLfloat);
+    fn glColor3f(r: GLfloat, g: GLfloat, b: GLfloat);
+    fn glColorMaterial(face: GLenum, mode: GLenum);
     fn glVertex3f(x: GLfloat, y: GLfloat, z: GLfloat);
     fn glFinish();
     fn glReadPixels(
@@ -257,16 +260,36 @@ pub fn render(scene: &Scene, near: f64, far: f64) -> GlImage {
             if let Some(back) = &m.back {
                 material(GL_BACK, back);
             }
+            // Vertex colours through glColorMaterial, set after the materials: once enabled,
+            // each glColor overwrites the chosen term of both faces.
+            let color_mode = match m.color_material {
+                _ if mesh.colors.is_empty() => None,
+                ColorMaterial::None => None,
+                ColorMaterial::Ambient => Some(GL_AMBIENT),
+                ColorMaterial::Diffuse => Some(GL_DIFFUSE),
+                ColorMaterial::Specular => Some(GL_SPECULAR),
+                ColorMaterial::Emission => Some(GL_EMISSION),
+                ColorMaterial::AmbientAndDiffuse => Some(GL_AMBIENT_AND_DIFFUSE),
+            };
+            if let Some(mode) = color_mode {
+                glColorMaterial(GL_FRONT_AND_BACK, mode);
+                glEnable(GL_COLOR_MATERIAL);
+            }
             glBegin(GL_TRIANGLES);
             for tri in &mesh.indices {
                 for &i in tri {
                     let n = mesh.normals[i as usize];
                     let p = mesh.positions[i as usize];
+                    if color_mode.is_some() {
+                        let c = mesh.colors[i as usize];
+                        glColor3f(c.x, c.y, c.z);
+                    }
                     glNormal3f(n.x, n.y, n.z);
                     glVertex3f(p.x, p.y, p.z);
                 }
             }
             glEnd();
+            glDisable(GL_COLOR_MATERIAL);
         }
         glFinish();
 

@@ -48,6 +48,7 @@ pub fn uv_sphere(center: Vec3, radius: f32, segments: u32, rings: u32, analytic:
         positions,
         normals,
         indices,
+        colors: Vec::new(),
     }
 }
 
@@ -79,6 +80,7 @@ pub fn torus(major: f32, minor: f32, nu: u32, nv: u32) -> Mesh {
         positions,
         normals,
         indices,
+        colors: Vec::new(),
     }
 }
 
@@ -112,6 +114,7 @@ pub fn bumpy_grid(n: u32, amplitude: f32) -> Mesh {
         positions,
         normals,
         indices,
+        colors: Vec::new(),
     }
 }
 

@@ -392,6 +392,7 @@ fn one_sample_pixels_equal_trace_primary_ray_by_ray() {
             positions,
             normals,
             indices,
+            colors: Vec::new(),
         }),
         material: MaterialId(0),
     });

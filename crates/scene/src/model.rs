@@ -132,6 +132,82 @@ impl std::str::FromStr for ShadingMode {
     }
 }
 
+/// Which material term a mesh's vertex colours replace: OpenGL's glColorMaterial with
+/// GL_COLOR_MATERIAL enabled, for GL_FRONT_AND_BACK. Meshes without vertex colours ignore it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ColorMaterial {
+    /// The vertex colours are not used.
+    None,
+    /// GL_AMBIENT.
+    Ambient,
+    /// GL_DIFFUSE.
+    Diffuse,
+    /// GL_SPECULAR.
+    Specular,
+    /// GL_EMISSION.
+    Emission,
+    /// GL_AMBIENT_AND_DIFFUSE, GL's default once enabled.
+    #[default]
+    AmbientAndDiffuse,
+}
+
+impl ColorMaterial {
+    /// Every mode, in the order of [`ColorMaterial::NAMES`].
+    pub const ALL: [ColorMaterial; 6] = [
+        ColorMaterial::None,
+        ColorMaterial::Ambient,
+        ColorMaterial::Diffuse,
+        ColorMaterial::Specular,
+        ColorMaterial::Emission,
+        ColorMaterial::AmbientAndDiffuse,
+    ];
+    /// The names scene files use, in the order of [`ColorMaterial::ALL`].
+    pub const NAMES: [&'static str; 6] = [
+        "none",
+        "ambient",
+        "diffuse",
+        "specular",
+        "emission",
+        "ambient_and_diffuse",
+    ];
+
+    /// The mode's name, as scene files spell it.
+    pub fn name(self) -> &'static str {
+        let i = ColorMaterial::ALL.iter().position(|&m| m == self);
+        ColorMaterial::NAMES[i.unwrap_or(0)]
+    }
+
+    /// Whether the vertex colour replaces the ambient, diffuse, specular and emission terms,
+    /// in that order.
+    pub fn terms(self) -> [bool; 4] {
+        match self {
+            ColorMaterial::None => [false; 4],
+            ColorMaterial::Ambient => [true, false, false, false],
+            ColorMaterial::Diffuse => [false, true, false, false],
+            ColorMaterial::Specular => [false, false, true, false],
+            ColorMaterial::Emission => [false, false, false, true],
+            ColorMaterial::AmbientAndDiffuse => [true, true, false, false],
+        }
+    }
+}
+
+impl std::str::FromStr for ColorMaterial {
+    type Err = String;
+
+    /// Parses one of [`ColorMaterial::NAMES`]; anything else is an error listing them.
+    fn from_str(text: &str) -> Result<Self, String> {
+        ColorMaterial::ALL
+            .into_iter()
+            .find(|m| m.name() == text)
+            .ok_or_else(|| {
+                format!(
+                    "unknown color_material {text:?}: expected one of {}",
+                    ColorMaterial::NAMES.join(", ")
+                )
+            })
+    }
+}
+
 /// The specular term's form.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum SpecularModel {
@@ -295,6 +371,8 @@ pub struct Material {
     /// gives one; `None` otherwise (TOML materials, the default). The OBJ loader has already
     /// applied it to the other fields (the table is in the `obj` module's documentation).
     pub illum: Option<u8>,
+    /// Which term a mesh's vertex colours replace, on both faces.
+    pub color_material: ColorMaterial,
 }
 
 impl Default for Material {
@@ -312,6 +390,7 @@ impl Default for Material {
             fresnel: false,
             back: None,
             illum: None,
+            color_material: ColorMaterial::default(),
         }
     }
 }
@@ -364,6 +443,9 @@ pub struct Mesh {
     pub normals: Vec<Vec3>,
     /// Triangles, counter-clockwise seen from the front; every index < `positions.len()`.
     pub indices: Vec<[u32; 3]>,
+    /// One colour per vertex, each component in [0, 1] (OBJ's `v x y z r g b`), or empty.
+    /// Interpolated like the normals; the material's `color_material` says what it replaces.
+    pub colors: Vec<Vec3>,
 }
 
 /// An analytic sphere in world space.

@@ -82,8 +82,8 @@ use crate::anchor::{local, Anchor};
 
 use crate::error::{quote, SceneError};
 use crate::model::{
-    Camera, Cone, Encoding, ImageSettings, Light, Lighting, Material, MaterialId, Mesh, Object,
-    Scene, Shape, SpecularModel, Sphere,
+    Camera, ColorMaterial, Cone, Encoding, ImageSettings, Light, Lighting, Material, MaterialId,
+    Mesh, Object, Scene, Shape, SpecularModel, Sphere,
 };
 use crate::polygon::{newell_normal, triangulate_polygon};
 use crate::toml_format::{MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE};
@@ -621,6 +621,7 @@ impl<'a> Parser<'a> {
             fresnel: false,
             illum: None,
             back: None,
+            color_material: ColorMaterial::default(),
         })
     }
 
@@ -747,6 +748,7 @@ fn default_material() -> Material {
         fresnel: false,
         illum: None,
         back: None,
+        color_material: ColorMaterial::default(),
     }
 }
 

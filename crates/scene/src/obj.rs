@@ -62,7 +62,7 @@ use glam::{DVec3, Vec3};
 
 use crate::anchor::{local, Anchor};
 use crate::camera::{frame_box, headlight};
-use crate::error::{quote, SceneError};
+use crate::error::{quote, show_number, SceneError};
 use crate::model::{Lighting, Material, MaterialId, Mesh, Object, Scene, Shape};
 use crate::normals::compute_vertex_normals;
 use crate::transform::Transform;
@@ -323,6 +323,9 @@ fn check_obj(text: &str, path: &Path) -> Result<(), SceneError> {
         }
     }
     let mut seen = [0usize; 3];
+    // Whether the first `v` line carried a colour: tobj lines colours up with vertices by
+    // count, so a file where only some do would colour the wrong vertices.
+    let mut colored: Option<bool> = None;
     for (i, line) in text.lines().enumerate() {
         let err = |msg: String| SceneError::new(path, msg).at_line(i + 1);
         let mut words = line.split_whitespace();
@@ -330,19 +333,44 @@ fn check_obj(text: &str, path: &Path) -> Result<(), SceneError> {
             Some("v") => {
                 seen[0] += 1;
                 let nums: Vec<&str> = words.collect();
-                if nums.len() < 3 {
-                    return Err(
-                        err(format!("expected 3 numbers, got {}", nums.len())).with_key("v")
-                    );
+                if !matches!(nums.len(), 3 | 4 | 6) {
+                    return Err(err(format!(
+                        "expected x y z [w] or x y z r g b, got {} numbers",
+                        nums.len()
+                    ))
+                    .with_key("v"));
                 }
-                for n in &nums {
+                let mut values = [0.0f32; 6];
+                for (n, value) in nums.iter().zip(&mut values) {
                     match n.parse::<f32>() {
-                        Ok(x) if x.is_finite() => {}
+                        Ok(x) if x.is_finite() => *value = x,
                         _ => {
                             return Err(
                                 err(format!("not a finite number: {}", quote(n))).with_key("v")
                             )
                         }
+                    }
+                }
+                let has_color = nums.len() == 6;
+                if *colored.get_or_insert(has_color) != has_color {
+                    let (this, first) = if has_color {
+                        ("has a colour", "none")
+                    } else {
+                        ("has no colour", "one")
+                    };
+                    return Err(err(format!(
+                        "vertex {} {this} and the first has {first}: give every vertex one or none",
+                        seen[0]
+                    ))
+                    .with_key("v"));
+                }
+                if let Some(c) = values[3..].iter().find(|c| !(0.0..=1.0).contains(*c)) {
+                    if has_color {
+                        return Err(err(format!(
+                            "vertex colour {} outside [0, 1] (0-255 colours need dividing by 255)",
+                            show_number(f64::from(*c))
+                        ))
+                        .with_key("v"));
                     }
                 }
             }
@@ -590,6 +618,13 @@ fn apply_illum(m: &mut Material) {
     }
 }
 
+/// tobj's flattened vertex colours (f64 with `use_f64`), checked in [0, 1] by `check_obj`.
+fn read_colors(flat: &[f64]) -> Vec<Vec3> {
+    flat.chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]).as_vec3())
+        .collect()
+}
+
 /// Converts one tobj mesh, checking every index.
 fn convert_mesh(m: &tobj::Mesh, transform: &Transform, origin: DVec3) -> Result<Mesh, String> {
     if !m.positions.chunks_exact(3).remainder().is_empty()
@@ -646,10 +681,16 @@ fn convert_mesh(m: &tobj::Mesh, transform: &Transform, origin: DVec3) -> Result<
         .chunks_exact(3)
         .map(|c| place(read(c)))
         .collect();
+    let colors = if m.vertex_color.len() == m.positions.len() {
+        read_colors(&m.vertex_color)
+    } else {
+        Vec::new()
+    };
     let mut mesh = Mesh {
         positions,
         normals,
         indices,
+        colors,
     };
     transform.orient_mesh(&mut mesh);
     Ok(mesh)

@@ -54,8 +54,8 @@ use crate::anchor::{local, Anchor};
 use crate::camera::{frame_bounds, headlight, scene_bounds};
 use crate::error::{line_of, show_number, SceneError};
 use crate::model::{
-    Camera, Encoding, FaceMaterial, FresnelModel, ImageSettings, Light, Lighting, Material,
-    MaterialId, Object, Scene, ShadingMode, Shape, SpecularModel, Sphere,
+    Camera, ColorMaterial, Encoding, FaceMaterial, FresnelModel, ImageSettings, Light, Lighting,
+    Material, MaterialId, Object, Scene, ShadingMode, Shape, SpecularModel, Sphere,
 };
 use crate::model::{MAX_DEPTH, MAX_SAMPLES};
 use crate::transform::Transform;
@@ -458,6 +458,7 @@ struct RawMaterial {
     ior: Option<f64>,
     fresnel: Option<bool>,
     back: Option<RawFace>,
+    color_material: Option<String>,
 }
 
 /// `[materials.NAME.back]`: OpenGL's GL_BACK material.
@@ -951,6 +952,12 @@ impl Doc<'_> {
             ior,
             illum: None,
             back: None,
+            color_material: self.choice(
+                m.color_material.as_ref(),
+                &path.key("color_material"),
+                d.color_material,
+                &ColorMaterial::ALL.map(|c| (c.name(), c)),
+            )?,
         };
         if let Some(b) = &m.back {
             material.back = Some(self.back_face(b, &path.key("back"), &material.front_face())?);

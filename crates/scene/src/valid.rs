@@ -158,6 +158,20 @@ impl Scene {
                 if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
                     return Err(invalid(format!("{path}.mesh.positions[{i}]"), "not finite"));
                 }
+                if !mesh.colors.is_empty() && mesh.colors.len() != n {
+                    return Err(invalid(
+                        format!("{path}.mesh.colors"),
+                        format!("{} colours for {n} vertices", mesh.colors.len()),
+                    ));
+                }
+                let in_range =
+                    |c: &Vec3| c.is_finite() && c.min_element() >= 0.0 && c.max_element() <= 1.0;
+                if let Some(i) = mesh.colors.iter().position(|c| !in_range(c)) {
+                    return Err(invalid(
+                        format!("{path}.mesh.colors[{i}]"),
+                        format!("must be in [0, 1], got {}", mesh.colors[i]),
+                    ));
+                }
                 // The path is spelt out only for the one that fails: this runs per vertex.
                 if let Some(i) = mesh.normals.iter().position(|&n| !is_unit(n)) {
                     unit(&format!("{path}.mesh.normals[{i}]"), mesh.normals[i])?;

@@ -86,7 +86,12 @@ fn malformed_obj_is_an_error_with_a_line_not_a_panic() {
         ),
         ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n", 4, "malformed"),
         ("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", 2, "finite"),
-        ("v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", 1, "3 numbers"),
+        ("v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", 1, "got 2 numbers"),
+        (
+            "v 0 0 0 1 1\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            1,
+            "got 5 numbers",
+        ),
     ];
     for &(text, line, fragment) in cases {
         let (_d, p) = write(&[("a.obj", text)]);
@@ -302,6 +307,7 @@ fn as_read(illum: Option<u8>) -> Material {
         fresnel: false,
         illum,
         back: None,
+        color_material: Default::default(),
     }
 }
 
@@ -433,5 +439,65 @@ fn illum_above_10_is_an_error_naming_the_mtl_line() {
         assert_eq!(err.line, Some(9), "{bad}: {err}");
         assert_eq!(err.key.as_deref(), Some("illum"));
         assert!(err.message.contains("0..=10"), "{err}");
+    }
+}
+
+#[test]
+fn vertex_colours_are_read_per_vertex() {
+    let text =
+        "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nv 1 1 0 0.25 0.5 0.75\nf 1 2 3\nf 2 4 3\n";
+    let (_d, p) = write(&[("c.obj", text)]);
+    let parts = load_obj(&p).unwrap();
+    let mesh = &parts[0].0;
+    assert_eq!(mesh.colors.len(), mesh.positions.len());
+    // Each vertex keeps its own colour, whatever order the reader emits vertices in.
+    let expected = [
+        (Vec3::new(0.0, 0.0, 0.0), Vec3::X),
+        (Vec3::new(1.0, 0.0, 0.0), Vec3::Y),
+        (Vec3::new(0.0, 1.0, 0.0), Vec3::Z),
+        (Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.25, 0.5, 0.75)),
+    ];
+    let origin = mesh.positions[0] - expected[0].0;
+    for (p, c) in mesh.positions.iter().zip(&mesh.colors) {
+        let (_, want) = expected
+            .iter()
+            .find(|(q, _)| close(*q, *p - origin))
+            .expect("a vertex of the file");
+        assert_eq!(c, want, "vertex at {p}");
+    }
+    // Without colours, a mesh has none.
+    let (_d, p) = write(&[("p.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")]);
+    assert!(load_obj(&p).unwrap()[0].0.colors.is_empty());
+}
+
+#[test]
+fn vertex_colours_on_some_vertices_or_out_of_range_are_errors_with_a_line() {
+    let cases: &[(&str, usize, &str)] = &[
+        (
+            "v 0 0 0 1 0 0\nv 1 0 0\nv 0 1 0 0 0 1\nf 1 2 3\n",
+            2,
+            "has no colour",
+        ),
+        (
+            "v 0 0 0\nv 1 0 0 1 1 1\nv 0 1 0\nf 1 2 3\n",
+            2,
+            "has a colour",
+        ),
+        (
+            "v 0 0 0 255 0 0\nv 1 0 0 0 0 0\nv 0 1 0 0 0 0\nf 1 2 3\n",
+            1,
+            "outside [0, 1]",
+        ),
+        (
+            "v 0 0 0 0 0 0\nv 1 0 0 0 -0.5 0\nv 0 1 0 0 0 0\nf 1 2 3\n",
+            2,
+            "outside [0, 1]",
+        ),
+    ];
+    for &(text, line, fragment) in cases {
+        let (_d, p) = write(&[("a.obj", text)]);
+        let err = load_obj(&p).unwrap_err();
+        assert_eq!(err.line, Some(line), "{text}: {err}");
+        assert!(err.to_string().contains(fragment), "{text}: {err}");
     }
 }

@@ -57,6 +57,7 @@ const CASES: &[(&str, &str, usize, &str, &str)] = &[
     ("missing required camera key", "\n[camera]\neye = [0, 0, 5]\n", 2, "camera", "look_at"),
     ("bad encoding", "[image]\nencoding = \"gamma\"\n", 2, "image.encoding", "\"srgb\""),
     ("bad shading", "[lighting]\nshading = \"smooth\"\n", 2, "lighting.shading", "\"gouraud\""),
+    ("bad color_material", "[materials.m]\ncolor_material = \"albedo\"\n", 2, "materials.m.color_material", "\"ambient_and_diffuse\""),
     ("rotate with 2 numbers", "[[objects]]\nsphere = { radius = 1 }\nrotate = [90, 0]\n", 3, "objects[0].rotate", "3 numbers"),
     // The same keys written every way TOML allows: inline tables, arrays of tables, dotted
     // keys, implicit tables, values running over several lines.

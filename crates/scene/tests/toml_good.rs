@@ -57,6 +57,7 @@ reflectivity = 0.3
 transparency = [0.1, 0.2, 0.3]
 ior = 1.5
 fresnel = true
+color_material = "emission"
 
 [materials.gold.back]
 ambient = [0.01, 0.02, 0.03]
@@ -151,6 +152,7 @@ fn every_documented_key_parses_to_the_value_written() {
     assert_eq!(g.transparency, Vec3::new(0.1, 0.2, 0.3));
     assert_eq!(g.ior, 1.5);
     assert!(g.fresnel);
+    assert_eq!(g.color_material, ColorMaterial::Emission);
     assert_eq!(
         g.back,
         Some(FaceMaterial {

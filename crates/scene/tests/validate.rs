@@ -63,6 +63,7 @@ fn each_broken_rule_is_named_by_its_key_path() {
                 positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
                 normals: vec![Vec3::Z; 3],
                 indices: vec![[0, 1, 2]],
+                colors: Vec::new(),
             }),
             material: MaterialId(0),
         });
@@ -127,6 +128,16 @@ fn each_broken_rule_is_named_by_its_key_path() {
         ("objects[1].mesh.positions[1]", |s| {
             if let Shape::Mesh(m) = &mut s.objects[1].shape {
                 m.positions[1].x = f32::INFINITY;
+            }
+        }),
+        ("objects[1].mesh.colors", |s| {
+            if let Shape::Mesh(m) = &mut s.objects[1].shape {
+                m.colors = vec![Vec3::ONE; 2];
+            }
+        }),
+        ("objects[1].mesh.colors[1]", |s| {
+            if let Shape::Mesh(m) = &mut s.objects[1].shape {
+                m.colors = vec![Vec3::ONE, Vec3::new(0.5, 1.5, 0.0), Vec3::ZERO];
             }
         }),
         ("objects[1].mesh.indices[0]", |s| {

@@ -52,6 +52,21 @@ impl<S: Simd> Reflectances<S> {
     }
 }
 
+impl<S: Simd> Reflectances<S> {
+    /// The reflectances with `color` in place of the ambient, diffuse, specular and emission
+    /// terms where `terms` (in that order) is set: glColorMaterial with a vertex colour.
+    #[inline(always)]
+    pub(crate) fn with_color(self, color: S::V3, terms: [S::Mask; 4]) -> Reflectances<S> {
+        Reflectances {
+            ambient: S::V3::select(terms[0], color, self.ambient),
+            diffuse: S::V3::select(terms[1], color, self.diffuse),
+            specular: S::V3::select(terms[2], color, self.specular),
+            emission: S::V3::select(terms[3], color, self.emission),
+            shininess: self.shininess,
+        }
+    }
+}
+
 /// Evaluates the reflection model at one point, unclamped.
 ///
 /// `normal` and `to_viewer` must be unit vectors, the reflectances finite (as

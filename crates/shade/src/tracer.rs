@@ -236,6 +236,15 @@ impl<'s> Tracer<'s> {
         &self.scene.materials[object.material.0 as usize]
     }
 
+    /// The object's vertex colours and the terms they replace, where it has both.
+    fn vertex_colors(&self, object: &'s Object) -> Option<(&'s [Vec3], [bool; 4])> {
+        let Shape::Mesh(mesh) = &object.shape else {
+            return None;
+        };
+        let terms = self.material(object).color_material.terms();
+        (!mesh.colors.is_empty() && terms.contains(&true)).then_some((&mesh.colors[..], terms))
+    }
+
     /// Transmitters are always two-sided: their inside is seen through them.
     fn two_sided(&self, object: &Object) -> bool {
         self.scene.lighting.two_sided || self.material(object).transparency != Vec3::ZERO

@@ -3,10 +3,10 @@
 use super::surface::facet_normal;
 use super::Tracer;
 use crate::offset::gamma;
-use crate::reflection::clamp_color;
+use crate::reflection::{clamp_color, Reflectances};
 use crate::stats::RayStats;
 use glam::Vec3;
-use whitted_scene::{FaceMaterial, Object, ShadingMode, Shape};
+use whitted_scene::{Object, ShadingMode, Shape};
 
 /// Colours cached per vertex (Gouraud) or per face (flat), so those modes evaluate the model once
 /// per vertex or face, not per pixel.
@@ -39,22 +39,30 @@ impl<'s> Tracer<'s> {
         let error = gamma(7) * extent;
         // One colour per vertex (Gouraud) or per face (flat), for the front and, with two-sided
         // lighting, for the back (the back material, the negated normal).
+        let vertex_colors = self.vertex_colors(object);
         let colors = |back: bool, stats: &mut RayStats| -> Vec<Vec3> {
-            let face = material.face(back);
+            let face = Reflectances::splat(&material.face(back));
+            // The material at vertex `i`: with its colour where the mesh has colours.
+            let at = |i: u32| match vertex_colors {
+                Some((colors, terms)) => face.with_color(colors[i as usize].into(), terms),
+                None => face,
+            };
             let sign = if back { -1.0 } else { 1.0 };
             match self.scene.lighting.shading {
-                ShadingMode::Gouraud | ShadingMode::Phong => mesh
-                    .positions
-                    .iter()
-                    .zip(&mesh.normals)
-                    .map(|(&p, &n)| self.lit_vertex(p, error, sign * n, &face, stats))
+                ShadingMode::Gouraud | ShadingMode::Phong => (0..mesh.positions.len() as u32)
+                    .map(|i| {
+                        let (p, n) = (mesh.positions[i as usize], mesh.normals[i as usize]);
+                        self.lit_vertex(p, error, sign * n, &at(i), stats)
+                    })
                     .collect(),
+                // GL's provoking vertex (the third) gives a flat face its colour.
                 ShadingMode::Flat => mesh
                     .indices
                     .iter()
                     .map(|&tri| {
                         let third = mesh.positions[tri[2] as usize];
-                        self.lit_vertex(third, error, sign * facet_normal(mesh, tri), &face, stats)
+                        let n = sign * facet_normal(mesh, tri);
+                        self.lit_vertex(third, error, n, &at(tri[2]), stats)
                     })
                     .collect(),
                 ShadingMode::FlatProvoking => mesh
@@ -62,7 +70,7 @@ impl<'s> Tracer<'s> {
                     .iter()
                     .map(|&[_, _, third]| {
                         let (p, n) = (mesh.positions[third as usize], mesh.normals[third as usize]);
-                        self.lit_vertex(p, error, sign * n, &face, stats)
+                        self.lit_vertex(p, error, sign * n, &at(third), stats)
                     })
                     .collect(),
             }
@@ -82,7 +90,7 @@ impl<'s> Tracer<'s> {
         point: Vec3,
         error: Vec3,
         normal: Vec3,
-        material: &FaceMaterial,
+        material: &Reflectances<f32>,
         stats: &mut RayStats,
     ) -> Vec3 {
         let to_eye = (self.scene.camera.eye - point).normalize_or(self.backward);

@@ -14,7 +14,7 @@
 
 use super::batch::BATCH;
 use super::local::Shadowed;
-use super::surface::{mesh_surface, Corners};
+use super::surface::{blend, mesh_surface, Corners};
 use super::{ColorCache, Sample, Tracer};
 use crate::lanes::{self, Simd, Vector};
 use crate::reflection::{clamp_in, Reflectances};
@@ -50,6 +50,8 @@ struct LaneMesh<'s> {
     front: usize,
     /// Back faces are lit with the back face's reflectances and the normal negated.
     two_sided: bool,
+    /// Its vertex colours and the terms they replace, if it has both.
+    colors: Option<(&'s [Vec3], [bool; 4])>,
 }
 
 /// Which of `tracer`'s eye-ray hits can be shaded in lanes, if any.
@@ -72,6 +74,7 @@ pub(super) fn lane_setup<'s>(tracer: &Tracer<'s>) -> Option<LaneSetup<'s>> {
                     mesh,
                     front: 2 * object.material.0 as usize,
                     two_sided: tracer.two_sided(object),
+                    colors: tracer.vertex_colors(object),
                 }),
                 _ => None,
             }
@@ -103,6 +106,12 @@ struct Group<S: Simd> {
     two_sided: S::Array,
     /// The lit face, as an index into the flattened [`Tracer::faces`].
     face: S::Indices,
+    /// The three vertices' colours, `[vertex][axis]`, where `colored`.
+    c: [[S::Array; 3]; 3],
+    /// -1 where the vertex colour replaces the ambient, diffuse, specular, emission term.
+    terms: [S::Array; 4],
+    /// Some lane since the group was last started holds a mesh with vertex colours.
+    colored: bool,
 }
 
 impl<S: Simd> Group<S> {
@@ -120,6 +129,9 @@ impl<S: Simd> Group<S> {
             dir: [zero; 3],
             two_sided: zero,
             face: S::Indices::default(),
+            c: [[zero; 3]; 3],
+            terms: [zero; 4],
+            colored: false,
         }
     }
 }
@@ -261,6 +273,35 @@ impl Tracer<'_> {
         group.t.as_mut()[lane] = hit.t;
         group.face.as_mut()[lane] = object.front + usize::from(back_lit);
         group.two_sided.as_mut()[lane] = if object.two_sided { -1.0 } else { 1.0 };
+        if lane == 0 {
+            group.colored = false;
+        }
+        // Colours and terms are written only once a lane of the group has colours (the
+        // lanes before it then get "no term"): a scene without them pays one test per hit.
+        let terms = match object.colors {
+            Some((colors, terms)) => {
+                for (slot, &i) in [i0, i1, i2].iter().enumerate() {
+                    let Some(c) = colors.get(i as usize) else {
+                        return false;
+                    };
+                    for axis in 0..3 {
+                        group.c[slot][axis].as_mut()[lane] = c[axis];
+                    }
+                }
+                if !group.colored {
+                    for lanes in &mut group.terms {
+                        lanes.as_mut()[..lane].fill(1.0);
+                    }
+                    group.colored = true;
+                }
+                terms
+            }
+            None if group.colored => [false; 4],
+            None => return true,
+        };
+        for (lanes, replaced) in group.terms.iter_mut().zip(terms) {
+            lanes.as_mut()[lane] = if replaced { -1.0 } else { 1.0 };
+        }
         true
     }
 
@@ -331,7 +372,19 @@ impl Tracer<'_> {
         } else {
             S::V3::splat(self.backward)
         };
-        let material = reflectances::<S>(self.faces.as_flattened(), g.face.as_ref());
+        let mut material = reflectances::<S>(self.faces.as_flattened(), g.face.as_ref());
+        if g.colored {
+            let w = [S::splat(1.0) - corners.u - corners.v, corners.u, corners.v];
+            let c = [load(&g.c[0]), load(&g.c[1]), load(&g.c[2])];
+            let [a, d, s, e] = &g.terms;
+            let terms = [
+                S::load(a).lt(zero),
+                S::load(d).lt(zero),
+                S::load(s).lt(zero),
+                S::load(e).lt(zero),
+            ];
+            material = material.with_color(blend::<S>(&w, &c), terms);
+        }
         let at = Shadowed {
             point: surface.point,
             shadow_point: surface.shadow_point,

@@ -1,5 +1,6 @@
 //! The reflection model at a hit, from the colour caches or evaluated with shadow rays.
 
+use super::surface::blend;
 use super::{ColorCache, SurfacePoint, Tracer};
 use crate::lanes::{Simd, Vector};
 use crate::light::LightSample;
@@ -8,7 +9,7 @@ use crate::reflection::{evaluate_in, Reflectances};
 use crate::stats::RayStats;
 use glam::Vec3;
 use whitted_accel::{Hit, Ray};
-use whitted_scene::{FaceMaterial, ShadingMode, Shape};
+use whitted_scene::{ShadingMode, Shape};
 
 impl<'s> Tracer<'s> {
     /// The local colour at a hit, unclamped, from the cache or the model.
@@ -50,13 +51,24 @@ impl<'s> Tracer<'s> {
                     -ray.dir.normalize()
                 };
                 let geometric = surface.geometric;
+                let face = &self.faces[object.material.0 as usize][usize::from(surface.back_lit)];
+                let mut material = Reflectances::splat(face);
+                if let Some((colors, terms)) = self.vertex_colors(object) {
+                    let Shape::Mesh(mesh) = &object.shape else {
+                        unreachable!("vertex colours exist only on meshes")
+                    };
+                    let corners =
+                        mesh.indices[hit.prim as usize].map(|i| colors[i as usize].into());
+                    let w = [1.0 - hit.u - hit.v, hit.u, hit.v];
+                    material = material.with_color(blend::<f32>(&w, &corners), terms);
+                }
                 self.local(
                     surface.point,
                     surface.shadow_point,
                     surface.error,
                     surface.shading,
                     to_viewer,
-                    &self.faces[object.material.0 as usize][usize::from(surface.back_lit)],
+                    &material,
                     stats,
                     |sample| {
                         // Leave from the side of the surface the light is on.
@@ -93,7 +105,7 @@ impl<'s> Tracer<'s> {
         error: Vec3,
         normal: Vec3,
         to_viewer: Vec3,
-        material: &FaceMaterial,
+        material: &Reflectances<f32>,
         stats: &mut RayStats,
         leave_side: impl Fn(&LightSample) -> Vec3,
     ) -> Vec3 {
@@ -106,7 +118,7 @@ impl<'s> Tracer<'s> {
             &at,
             normal.into(),
             to_viewer.into(),
-            &Reflectances::splat(material),
+            material,
             1,
             stats,
             |_, sample| leave_side(sample),

@@ -127,7 +127,7 @@ pub(super) fn mesh_surface<S: Simd, const SPAWNS: bool>(
 /// not a closure: a closure with vector operations can stay out of line, compiled without the
 /// AVX2 of the function it was written in.
 #[inline(always)]
-fn blend<S: Simd>(w: &[S; 3], q: &[S::V3; 3]) -> S::V3 {
+pub(super) fn blend<S: Simd>(w: &[S; 3], q: &[S::V3; 3]) -> S::V3 {
     q[0].times(w[0]) + q[1].times(w[1]) + q[2].times(w[2])
 }
 
