@@ -136,6 +136,7 @@ pub(crate) fn evaluate_in<S: Simd>(
         return unlit_color;
     }
     let has_specular = specular.nonzero();
+    let any_specular = S::any(has_specular);
     let mut color = unlit_color;
     for (index, light) in lights.iter().enumerate() {
         let sample = light.sample_in::<S>(point);
@@ -146,9 +147,10 @@ pub(crate) fn evaluate_in<S: Simd>(
         let n_dot_l = normal.dot(to_light);
         // A shadow ray only where the light could add diffuse or specular light to this
         // material: never for an ambient-only light or a purely ambient/emissive material.
-        // (A light without specular adds no specular product: reflectances are finite.)
+        // (A light without specular, or lanes without, add no specular product: reflectances
+        // are finite.)
         let diffuse_product = diffuse * light_diffuse;
-        let light_has_specular = light.specular != Vec3::ZERO;
+        let light_has_specular = light.specular != Vec3::ZERO && any_specular;
         let mut possible = diffuse_product.nonzero();
         if light_has_specular {
             possible = possible | (specular * light_specular).nonzero();
@@ -192,6 +194,9 @@ pub(crate) fn evaluate_in<S: Simd>(
             Some(inside) => S::V3::select(inside, with, color),
             None => with,
         };
+    }
+    if S::bits(lit) == (1 << S::W) - 1 {
+        return color;
     }
     S::V3::select(lit, color, unlit_color)
 }

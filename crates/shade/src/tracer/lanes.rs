@@ -32,6 +32,8 @@ pub(super) struct LaneSetup<'s> {
     /// Eight lanes with AVX2 (the CPU has it), else four. Tests clear it to check the
     /// four-lane path on CPUs with AVX2 too.
     pub(super) wide: bool,
+    /// Some object the lanes take has vertex colours.
+    any_colors: bool,
 }
 
 impl LaneSetup<'_> {
@@ -87,7 +89,12 @@ pub(super) fn lane_setup<'s>(tracer: &Tracer<'s>) -> Option<LaneSetup<'s>> {
     let wide = std::arch::is_x86_feature_detected!("avx2");
     #[cfg(not(target_arch = "x86_64"))]
     let wide = false;
-    Some(LaneSetup { objects, wide })
+    let any_colors = objects.iter().flatten().any(|o| o.colors.is_some());
+    Some(LaneSetup {
+        objects,
+        wide,
+        any_colors,
+    })
 }
 
 /// The inputs of one group, gathered hit by hit, one array entry per lane of `S`.
@@ -273,6 +280,9 @@ impl Tracer<'_> {
         group.t.as_mut()[lane] = hit.t;
         group.face.as_mut()[lane] = object.front + usize::from(back_lit);
         group.two_sided.as_mut()[lane] = if object.two_sided { -1.0 } else { 1.0 };
+        if !setup.any_colors {
+            return true;
+        }
         if lane == 0 {
             group.colored = false;
         }
