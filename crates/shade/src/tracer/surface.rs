@@ -142,6 +142,19 @@ struct Located<S: Simd> {
     shading: S::V3,
 }
 
+impl Located<f32> {
+    /// A point on an analytic shape: exact normals, shadow rays from the point itself.
+    fn analytic(point: Vec3, error: Vec3, outward: Vec3) -> Located<f32> {
+        Located {
+            point: point.into(),
+            error: error.into(),
+            shadow_point: point.into(),
+            outward: outward.into(),
+            shading: outward.into(),
+        }
+    }
+}
+
 /// The surface points of `at` seen along `dir`: sides decided, normals flipped and tilted.
 #[inline(always)]
 fn sided<S: Simd, const SPAWNS: bool>(
@@ -232,25 +245,13 @@ impl<'s> Tracer<'s> {
                 let point = sphere.center + along * (sphere.radius / along.length());
                 let outward = if sphere.inside { -hit.ng } else { hit.ng };
                 let error = gamma(5) * (point.abs() + sphere.center.abs());
-                let at = Located::<f32> {
-                    point: point.into(),
-                    error: error.into(),
-                    shadow_point: point.into(),
-                    outward: outward.into(),
-                    shading: outward.into(),
-                };
+                let at = Located::analytic(point, error, outward);
                 sided::<f32, SPAWNS>(&at, dir, two_sided, switches.smooth)
             }
             Shape::Cone(cone) => {
                 let outward = if cone.inside { -hit.ng } else { hit.ng };
                 let (point, error) = reproject_onto_cone(cone, ray.origin + hit.t * ray.dir);
-                let at = Located::<f32> {
-                    point: point.into(),
-                    error: error.into(),
-                    shadow_point: point.into(),
-                    outward: outward.into(),
-                    shading: outward.into(),
-                };
+                let at = Located::analytic(point, error, outward);
                 sided::<f32, SPAWNS>(&at, dir, two_sided, switches.smooth)
             }
         };
