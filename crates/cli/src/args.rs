@@ -3,7 +3,7 @@
 use clap::{Args, Parser, Subcommand};
 use glam::DVec3;
 use std::path::PathBuf;
-use whitted_scene::{Overrides, ShadingMode, Spd};
+use whitted_scene::{Encoding, Overrides, ShadingMode, Spd};
 
 /// whitted: a Whitted-style CPU ray tracer with OpenGL-exact fixed-function shading.
 #[derive(Debug, Parser)]
@@ -64,6 +64,10 @@ pub struct RenderArgs {
     /// depth cutoff.
     #[arg(long, conflicts_with_all = ["size", "spp", "max_depth"])]
     pub spd: bool,
+    /// How 8-bit outputs (PNG, PPM) encode colours: linear (as computed, OpenGL's way) or
+    /// srgb (the sRGB transfer curve first); overrides the scene's own.
+    #[arg(long, value_name = "ENC", value_parser = parse_encoding)]
+    pub encoding: Option<Encoding>,
     /// Worker threads (default: all cores).
     #[arg(long, value_name = "N", value_parser = crate::args::parse_threads)]
     pub threads: Option<usize>,
@@ -123,6 +127,7 @@ impl RenderArgs {
             max_depth: self.max_depth,
             shadows: self.no_shadows.then_some(false),
             two_sided: self.two_sided.then_some(true),
+            encoding: self.encoding,
             spd: self.spd.then_some(Spd { from_nff }),
             ..self.camera.overrides()
         }
@@ -143,6 +148,11 @@ pub(crate) fn parse_threads(text: &str) -> Result<usize, String> {
 
 /// A shading mode by name (the model's own [`ShadingMode::NAMES`]).
 pub(crate) fn parse_shading(text: &str) -> Result<ShadingMode, String> {
+    text.parse()
+}
+
+/// `--encoding`: one of [`Encoding::NAMES`].
+pub(crate) fn parse_encoding(text: &str) -> Result<Encoding, String> {
     text.parse()
 }
 

@@ -56,6 +56,36 @@ pub enum Encoding {
     Srgb,
 }
 
+impl Encoding {
+    /// The names scene files and the command line use: `linear`, `srgb`.
+    pub const NAMES: [&'static str; 2] = ["linear", "srgb"];
+
+    /// The encoding's name, as scene files and the command line spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Encoding::Linear => "linear",
+            Encoding::Srgb => "srgb",
+        }
+    }
+}
+
+impl std::str::FromStr for Encoding {
+    type Err = String;
+
+    /// Parses one of [`Encoding::NAMES`]; anything else is an error listing them.
+    fn from_str(text: &str) -> Result<Self, String> {
+        [Encoding::Linear, Encoding::Srgb]
+            .into_iter()
+            .find(|e| e.name() == text)
+            .ok_or_else(|| {
+                format!(
+                    "unknown encoding {text:?}: expected one of {}",
+                    Encoding::NAMES.join(", ")
+                )
+            })
+    }
+}
+
 /// Output image settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImageSettings {

@@ -10,7 +10,7 @@ use glam::{DVec3, Vec3};
 use crate::anchor::{local, Anchor};
 
 use crate::camera::headlight;
-use crate::model::{Scene, ShadingMode, MAX_DEPTH, MAX_SAMPLES};
+use crate::model::{Encoding, Scene, ShadingMode, MAX_DEPTH, MAX_SAMPLES};
 
 /// Changes to a loaded scene; `None` (or `false`) keeps the scene's own value.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -35,6 +35,8 @@ pub struct Overrides {
     pub shadows: Option<bool>,
     /// Two-sided lighting on or off.
     pub two_sided: Option<bool>,
+    /// How colours are encoded in 8-bit outputs.
+    pub encoding: Option<Encoding>,
     /// The SPD testing procedure ([`Spd`]); applied after every other override.
     pub spd: Option<Spd>,
 }
@@ -115,6 +117,9 @@ impl Scene {
         }
         if let Some(two_sided) = overrides.two_sided {
             self.lighting.two_sided = two_sided;
+        }
+        if let Some(encoding) = overrides.encoding {
+            self.image.encoding = encoding;
         }
         if let Some(spd) = overrides.spd {
             self.apply_spd(spd);
