@@ -3,7 +3,7 @@
 use clap::{Args, Parser, Subcommand};
 use glam::DVec3;
 use std::path::PathBuf;
-use whitted_scene::{Encoding, Overrides, ShadingMode, Spd};
+use whitted_scene::{Encoding, Overrides, ShadingMode, Spd, View};
 
 /// whitted: a Whitted-style CPU ray tracer with OpenGL-exact fixed-function shading.
 #[derive(Debug, Parser)]
@@ -97,6 +97,10 @@ pub struct CameraArgs {
     /// Vertical field of view in degrees.
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
     pub fov: Option<f32>,
+    /// Frame the scene's bounds from one side: front, back, left, right, top, bottom or iso
+    /// (replaces the scene's camera but its field of view).
+    #[arg(long, value_name = "SIDE", value_parser = parse_view, conflicts_with_all = ["eye", "look_at", "up"])]
+    pub view: Option<View>,
 }
 
 impl CameraArgs {
@@ -107,6 +111,7 @@ impl CameraArgs {
             look_at: self.look_at.map(DVec3::from),
             up: self.up.map(|v| DVec3::from(v).as_vec3()),
             fov_y: self.fov,
+            view: self.view,
             ..Overrides::default()
         }
     }
@@ -148,6 +153,11 @@ pub(crate) fn parse_threads(text: &str) -> Result<usize, String> {
 
 /// A shading mode by name (the model's own [`ShadingMode::NAMES`]).
 pub(crate) fn parse_shading(text: &str) -> Result<ShadingMode, String> {
+    text.parse()
+}
+
+/// `--view`: one of [`View::NAMES`].
+pub(crate) fn parse_view(text: &str) -> Result<View, String> {
     text.parse()
 }
 

@@ -65,8 +65,82 @@ pub fn frame_bounds(min: Vec3, max: Vec3, fov_y: f32) -> Camera {
     }
 }
 
+/// A view of a scene's bounds for the automatic camera: from a side, from above or below, or
+/// the default three-quarter view a little above the front.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum View {
+    /// Looking down -z from +z.
+    Front,
+    /// Looking down +z from -z.
+    Back,
+    /// From -x.
+    Left,
+    /// From +x.
+    Right,
+    /// From +y, with -z up in the image.
+    Top,
+    /// From -y, with +z up in the image.
+    Bottom,
+    /// From (1, 1, 1), the isometric corner.
+    Iso,
+    /// From (0, 0.3, 1): the default for a file without a camera.
+    #[default]
+    Default,
+}
+
+impl View {
+    /// The names the command line uses, in the order of the variants.
+    pub const NAMES: [&'static str; 7] = ["front", "back", "left", "right", "top", "bottom", "iso"];
+
+    /// The unit direction from the bounds' centre to the eye, and the camera's up vector.
+    pub fn direction_and_up(self) -> (DVec3, Vec3) {
+        match self {
+            View::Front => (DVec3::Z, Vec3::Y),
+            View::Back => (DVec3::NEG_Z, Vec3::Y),
+            View::Left => (DVec3::NEG_X, Vec3::Y),
+            View::Right => (DVec3::X, Vec3::Y),
+            View::Top => (DVec3::Y, Vec3::NEG_Z),
+            View::Bottom => (DVec3::NEG_Y, Vec3::Z),
+            View::Iso => (DVec3::ONE.normalize(), Vec3::Y),
+            View::Default => (DVec3::new(0.0, 0.3, 1.0).normalize(), Vec3::Y),
+        }
+    }
+}
+
+impl std::str::FromStr for View {
+    type Err = String;
+
+    /// Parses one of [`View::NAMES`]; anything else is an error listing them.
+    fn from_str(text: &str) -> Result<Self, String> {
+        let views = [
+            View::Front,
+            View::Back,
+            View::Left,
+            View::Right,
+            View::Top,
+            View::Bottom,
+            View::Iso,
+        ];
+        View::NAMES
+            .iter()
+            .position(|&n| n == text)
+            .map(|i| views[i])
+            .ok_or_else(|| {
+                format!(
+                    "unknown view {text:?}: expected one of {}",
+                    View::NAMES.join(", ")
+                )
+            })
+    }
+}
+
 /// [`frame_bounds`] in f64: the eye and the point it looks at.
 pub(crate) fn frame_box(min: DVec3, max: DVec3, fov_y: f32) -> (DVec3, DVec3) {
+    frame_box_from(min, max, fov_y, View::Default.direction_and_up().0)
+}
+
+/// [`frame_box`] with the eye in direction `dir` (a unit vector) from the bounds' centre.
+pub(crate) fn frame_box_from(min: DVec3, max: DVec3, fov_y: f32, dir: DVec3) -> (DVec3, DVec3) {
     let mut center = (min + max) * 0.5;
     if !center.is_finite() {
         center = DVec3::ZERO;
@@ -81,7 +155,6 @@ pub(crate) fn frame_box(min: DVec3, max: DVec3, fov_y: f32) -> (DVec3, DVec3) {
     } else {
         radius * 3.0
     };
-    let dir = DVec3::new(0.0, 0.3, 1.0).normalize();
     (center + dir * distance, center)
 }
 

@@ -57,7 +57,7 @@ pub mod transform;
 mod valid;
 
 pub use anchor::Anchor;
-pub use camera::{frame_bounds, headlight, scene_bounds};
+pub use camera::{frame_bounds, headlight, scene_bounds, View};
 pub use default_scene::default_scene;
 pub use error::SceneError;
 pub use model::*;

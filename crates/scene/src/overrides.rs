@@ -9,7 +9,7 @@ use glam::{DVec3, Vec3};
 
 use crate::anchor::{local, Anchor};
 
-use crate::camera::headlight;
+use crate::camera::{frame_box_from, headlight, scene_bounds, View};
 use crate::model::{Encoding, Scene, ShadingMode, MAX_DEPTH, MAX_SAMPLES};
 
 /// Changes to a loaded scene; `None` (or `false`) keeps the scene's own value.
@@ -37,6 +37,9 @@ pub struct Overrides {
     pub two_sided: Option<bool>,
     /// How colours are encoded in 8-bit outputs.
     pub encoding: Option<Encoding>,
+    /// The automatic camera from this side of the scene's bounds, replacing the scene's
+    /// camera (its field of view kept); applied before `eye`, `look_at` and `up`.
+    pub view: Option<View>,
     /// The SPD testing procedure ([`Spd`]); applied after every other override.
     pub spd: Option<Spd>,
 }
@@ -87,6 +90,16 @@ impl Scene {
             }
             self.image.width = w;
             self.image.height = h;
+        }
+        if let Some(view) = overrides.view {
+            if let Some((min, max)) = scene_bounds(self) {
+                let (dir, up) = view.direction_and_up();
+                let fov_y = self.camera.fov_y;
+                let (eye, look_at) = frame_box_from(min.as_dvec3(), max.as_dvec3(), fov_y, dir);
+                self.camera.eye = eye.as_vec3();
+                self.camera.look_at = look_at.as_vec3();
+                self.camera.up = up;
+            }
         }
         let origin = self.origin;
         let camera = &mut self.camera;
