@@ -238,11 +238,15 @@ impl<'s> Tracer<'s> {
 
     /// The object's vertex colours and the terms they replace, where it has both.
     fn vertex_colors(&self, object: &'s Object) -> Option<(&'s [Vec3], [bool; 4])> {
+        // Asked per hit by the per-hit path: the common answer (no colours) reads one length.
         let Shape::Mesh(mesh) = &object.shape else {
             return None;
         };
+        if mesh.colors.is_empty() {
+            return None;
+        }
         let terms = self.material(object).color_material.terms();
-        (!mesh.colors.is_empty() && terms.contains(&true)).then_some((&mesh.colors[..], terms))
+        terms.contains(&true).then_some((&mesh.colors[..], terms))
     }
 
     /// Transmitters are always two-sided: their inside is seen through them.
