@@ -70,6 +70,7 @@ fn shading(c: &mut Criterion) {
             normals,
             indices,
             colors: Vec::new(),
+            uvs: Vec::new(),
         }),
         material,
     }];

@@ -129,6 +129,7 @@ fn edge_scene() -> Scene {
         positions,
         indices,
         colors: Vec::new(),
+        uvs: Vec::new(),
     };
     let mut scene = camera_scene();
     add(&mut scene, Shape::Mesh(mesh), emitter(Vec3::ONE));

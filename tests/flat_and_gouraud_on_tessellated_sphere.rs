@@ -26,6 +26,7 @@ fn setup(shading: ShadingMode, local_viewer: bool) -> Setup {
         normals: normals.iter().map(|n| n.normalize().as_vec3()).collect(),
         indices: faces.iter().map(|f| f.map(|i| i as u32)).collect(),
         colors: Vec::new(),
+        uvs: Vec::new(),
     };
     let light = Light {
         position: Vec4::new(2.0, 3.0, 2.0, 1.0),
@@ -71,6 +72,7 @@ fn setup(shading: ShadingMode, local_viewer: bool) -> Setup {
             shape: Shape::Mesh(mesh),
             material: MaterialId(0),
         }],
+        textures: Vec::new(),
     };
     let mut ref_light = RefLight::gl0([2.0, 3.0, 2.0, 1.0]);
     ref_light.diffuse = DVec3::new(1.0, 0.9, 0.8);

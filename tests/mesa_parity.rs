@@ -320,6 +320,7 @@ fn random_case(
                 material: MaterialId(i as u32),
             })
             .collect(),
+        textures: Vec::new(),
     };
     let name = format!(
         "{name} {} {}{} {}L {}",
@@ -866,6 +867,7 @@ fn mesa_shininess_zero_quirk() {
             normals: vec![Vec3::Z; 4],
             indices: vec![[0, 1, 2], [0, 2, 3]],
             colors: Vec::new(),
+            uvs: Vec::new(),
         };
         let light_at = Vec3::new(3.0 * s, 0.0, 3.0 * c);
         let light = Light {
@@ -915,6 +917,7 @@ fn mesa_shininess_zero_quirk() {
                 shape: Shape::Mesh(mesh),
                 material: MaterialId(0),
             }],
+            textures: Vec::new(),
         };
         let fb = common::render(&scene);
         let g = gl::render(&scene, 0.1, 10.0);

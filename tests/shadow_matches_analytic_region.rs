@@ -18,6 +18,7 @@ fn scene() -> Scene {
         normals: vec![Vec3::Y; 4],
         indices: vec![[0, 1, 2], [0, 2, 3]],
         colors: Vec::new(),
+        uvs: Vec::new(),
     };
     Scene {
         camera: Camera {
@@ -62,6 +63,7 @@ fn scene() -> Scene {
                 material: MaterialId(0),
             },
         ],
+        textures: Vec::new(),
     }
 }
 

@@ -101,6 +101,7 @@ fn degenerate_sliver_and_overlapping_triangles_render_finite() {
             normals,
             indices,
             colors: Vec::new(),
+            uvs: Vec::new(),
         }),
         lit(),
     );
@@ -166,6 +167,7 @@ fn a_million_triangle_mesh_builds_and_renders() {
             normals,
             indices,
             colors: Vec::new(),
+            uvs: Vec::new(),
         }),
         lit(),
     );
@@ -312,6 +314,7 @@ fn a_hall_of_mirrors_and_a_camera_inside_glass_stay_bounded_at_depth_50() {
             positions: block,
             indices: faces,
             colors: Vec::new(),
+            uvs: Vec::new(),
         }),
         glass,
     );

@@ -57,6 +57,7 @@ fn uv_sphere(center: Vec3, radius: f32, segments: u32, rings: u32) -> Mesh {
         normals,
         indices,
         colors: Vec::new(),
+        uvs: Vec::new(),
     }
 }
 
@@ -307,6 +308,7 @@ fn grazing_light_on_a_huge_plane_causes_no_acne() {
             positions,
             indices,
             colors: Vec::new(),
+            uvs: Vec::new(),
         }
     };
     let mut total = 0;

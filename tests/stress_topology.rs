@@ -44,6 +44,7 @@ fn mesh(p: Vec<Vec3>, f: Vec<[u32; 3]>) -> Mesh {
         positions: p,
         indices: f,
         colors: Vec::new(),
+        uvs: Vec::new(),
     }
 }
 

@@ -247,6 +247,7 @@ pub fn quad(c: glam::Vec3, a: glam::Vec3, b: glam::Vec3) -> whitted_scene::Mesh 
         normals: vec![n; 4],
         indices: vec![[0, 1, 2], [0, 2, 3]],
         colors: Vec::new(),
+        uvs: Vec::new(),
     }
 }
 
@@ -282,6 +283,7 @@ pub fn empty_scene(
         headlight: false,
         materials: Vec::new(),
         objects: Vec::new(),
+        textures: Vec::new(),
     }
 }
 
@@ -378,5 +380,6 @@ pub fn box_mesh(min: glam::Vec3, max: glam::Vec3) -> whitted_scene::Mesh {
         normals,
         indices,
         colors: Vec::new(),
+        uvs: Vec::new(),
     }
 }

@@ -49,6 +49,7 @@ pub fn uv_sphere(center: Vec3, radius: f32, segments: u32, rings: u32, analytic:
         normals,
         indices,
         colors: Vec::new(),
+        uvs: Vec::new(),
     }
 }
 
@@ -81,6 +82,7 @@ pub fn torus(major: f32, minor: f32, nu: u32, nv: u32) -> Mesh {
         normals,
         indices,
         colors: Vec::new(),
+        uvs: Vec::new(),
     }
 }
 
@@ -115,6 +117,7 @@ pub fn bumpy_grid(n: u32, amplitude: f32) -> Mesh {
         normals,
         indices,
         colors: Vec::new(),
+        uvs: Vec::new(),
     }
 }
 

@@ -66,6 +66,7 @@ fn scene(width: u32, height: u32) -> Scene {
                 material: MaterialId(1),
             },
         ],
+        textures: Vec::new(),
     }
 }
 
@@ -393,6 +394,7 @@ fn one_sample_pixels_equal_trace_primary_ray_by_ray() {
             normals,
             indices,
             colors: Vec::new(),
+            uvs: Vec::new(),
         }),
         material: MaterialId(0),
     });

@@ -59,5 +59,6 @@ pub fn default_scene() -> Scene {
             }),
             material: MaterialId(0),
         }],
+        textures: Vec::new(),
     }
 }

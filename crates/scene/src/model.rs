@@ -5,7 +5,11 @@
 //! and rounded once ([`crate::Anchor`]). Every value here has been validated by the loader that made
 //! it (finite numbers, positive sizes, indices in range), so consumers need not re-check.
 
-use glam::{DVec3, Vec3, Vec4};
+use std::sync::Arc;
+
+use glam::{DVec3, Vec2, Vec3, Vec4};
+
+use crate::texture::{Maps, Texture};
 
 /// A complete, validated scene.
 #[derive(Clone, Debug, PartialEq)]
@@ -31,6 +35,9 @@ pub struct Scene {
     pub materials: Vec<Material>,
     /// The objects, each one shape with one material.
     pub objects: Vec<Object>,
+    /// Every texture, each file decoded once; [`crate::TextureId`] indexes this list, and
+    /// materials share them (a clone of the scene shares them too).
+    pub textures: Vec<Arc<Texture>>,
 }
 
 /// A pinhole camera in the form of `gluLookAt` + `gluPerspective`.
@@ -278,6 +285,31 @@ pub struct Lighting {
     /// (Hanika 2021), which removes the blocky shadow terminator of coarse meshes. Default
     /// true; it never affects the OpenGL-equivalent modes (flat and Gouraud).
     pub shadow_terminator: bool,
+    /// How a texture treats the specular term (GL_LIGHT_MODEL_COLOR_CONTROL).
+    pub color_control: ColorControl,
+    /// Reflected and refracted rays carry ray differentials (Igehy 1999), so a texture seen in
+    /// a mirror or through glass is mipmapped by its footprint there (true, the default);
+    /// false: only eye rays have a footprint, and the others read level 0.
+    pub ray_differentials: bool,
+}
+
+/// Where the specular term goes relative to the texture (GL_LIGHT_MODEL_COLOR_CONTROL).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ColorControl {
+    /// GL_SINGLE_COLOR, GL's default: the texture modulates the whole lit colour, specular
+    /// highlight included.
+    #[default]
+    Single,
+    /// GL_SEPARATE_SPECULAR_COLOR: the specular term is kept apart (clamped on its own) and
+    /// added after texturing, so highlights stay the light's colour.
+    Separate,
+}
+
+impl ColorControl {
+    /// The names scene files use: `single`, `separate`.
+    pub const NAMES: [&'static str; 2] = ["single", "separate"];
+    /// Every mode, in the order of [`ColorControl::NAMES`].
+    pub const ALL: [ColorControl; 2] = [ColorControl::Single, ColorControl::Separate];
 }
 
 /// The Fresnel reflectance formula for `fresnel = true` materials.
@@ -316,6 +348,8 @@ impl Default for Lighting {
             adaptive_threshold: DEFAULT_ADAPTIVE_THRESHOLD,
             fresnel: FresnelModel::Exact,
             shadow_terminator: true,
+            color_control: ColorControl::Single,
+            ray_differentials: true,
         }
     }
 }
@@ -403,6 +437,8 @@ pub struct Material {
     pub illum: Option<u8>,
     /// Which term a mesh's vertex colours replace, on both faces.
     pub color_material: ColorMaterial,
+    /// Its textures, read with the hit's texture coordinates.
+    pub maps: Maps,
 }
 
 impl Default for Material {
@@ -421,6 +457,7 @@ impl Default for Material {
             back: None,
             illum: None,
             color_material: ColorMaterial::default(),
+            maps: Maps::default(),
         }
     }
 }
@@ -476,6 +513,9 @@ pub struct Mesh {
     /// One colour per vertex, each component in [0, 1] (OBJ's `v x y z r g b`), or empty.
     /// Interpolated like the normals; the material's `color_material` says what it replaces.
     pub colors: Vec<Vec3>,
+    /// One texture coordinate per vertex (OBJ's `vt`), or empty: then every point of the mesh
+    /// reads its textures at (0, 0), as OpenGL draws with the current texture coordinate.
+    pub uvs: Vec<Vec2>,
 }
 
 /// An analytic sphere in world space.

@@ -484,6 +484,7 @@ impl<'a> Parser<'a> {
             headlight: false,
             materials,
             objects,
+            textures: Vec::new(),
         };
         Ok((scene, counts))
     }
@@ -622,6 +623,7 @@ impl<'a> Parser<'a> {
             illum: None,
             back: None,
             color_material: ColorMaterial::default(),
+            maps: crate::texture::Maps::default(),
         })
     }
 
@@ -749,6 +751,7 @@ fn default_material() -> Material {
         illum: None,
         back: None,
         color_material: ColorMaterial::default(),
+        maps: crate::texture::Maps::default(),
     }
 }
 

@@ -58,13 +58,14 @@ use std::io::Cursor;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 
-use glam::{DVec3, Vec3};
+use glam::{DVec2, DVec3, Vec2, Vec3};
 
 use crate::anchor::{local, Anchor};
 use crate::camera::{frame_box, headlight};
 use crate::error::{quote, show_number, SceneError};
 use crate::model::{Lighting, Material, MaterialId, Mesh, Object, Scene, Shape};
 use crate::normals::compute_vertex_normals;
+use crate::texture::{Maps, TextureId, TextureMap, TextureSet, Wrap};
 use crate::transform::Transform;
 
 /// Loads an OBJ file: one entry per tobj model (object, group or material run) that has
@@ -73,8 +74,21 @@ use crate::transform::Transform;
 /// Errors (never panics): unreadable file, malformed `v` / `f` lines, face indices out of range,
 /// unreadable or malformed MTL, non-finite or negative material values, and a file with no
 /// triangles at all.
+///
+/// The materials come without their texture maps (the textures belong to a scene:
+/// [`load_obj_scene`] keeps them), though each map's file is read and checked.
 pub fn load_obj(path: &Path) -> Result<Vec<(Mesh, Option<Material>)>, SceneError> {
-    load_obj_placed(path, &Transform::default(), Origin::At(DVec3::ZERO)).map(|(parts, ..)| parts)
+    let mut textures = TextureSet::default();
+    let (mut parts, ..) = load_obj_placed(
+        path,
+        &Transform::default(),
+        Origin::At(DVec3::ZERO),
+        &mut textures,
+    )?;
+    for m in parts.iter_mut().filter_map(|(_, m)| m.as_mut()) {
+        m.maps = Maps::default();
+    }
+    Ok(parts)
 }
 
 /// One part of an OBJ file: a mesh and its MTL material, if it has one.
@@ -99,10 +113,11 @@ pub(crate) fn load_obj_placed(
     path: &Path,
     transform: &Transform,
     origin: Origin,
+    textures: &mut TextureSet,
 ) -> Result<Placed, SceneError> {
     let text = crate::input::read_input_text(path)
         .map_err(|e| SceneError::new(path, format!("cannot read OBJ file: {e}")))?;
-    parse_obj(text, path, transform, origin)
+    parse_obj(text, path, transform, origin, textures)
 }
 
 /// The bounds of `points`, or the box from -1 to 1 when there are none.
@@ -133,7 +148,9 @@ pub(crate) fn load_obj_scene_with(path: &Path, anchor: Anchor) -> Result<Scene, 
         Anchor::Eye => Origin::FramingEye,
         other => Origin::At(other.resolve(None)),
     };
-    let (parts, origin, framed) = load_obj_placed(path, &Transform::default(), origin)?;
+    let mut textures = TextureSet::default();
+    let (parts, origin, framed) =
+        load_obj_placed(path, &Transform::default(), origin, &mut textures)?;
     let mut materials = Vec::new();
     let mut objects = Vec::new();
     let mut default_id = None;
@@ -181,6 +198,7 @@ pub(crate) fn load_obj_scene_with(path: &Path, anchor: Anchor) -> Result<Scene, 
         headlight: true,
         materials,
         objects,
+        textures: textures.into_textures(),
     })
 }
 
@@ -190,6 +208,8 @@ struct MtlOrigin {
     line: usize,
     /// Each statement's key and line, in order.
     keys: Vec<(String, usize)>,
+    /// Its texture map statements.
+    maps: Vec<MapLine>,
 }
 
 /// Parses OBJ text. The text is dropped as soon as tobj has read it, and each tobj mesh as
@@ -200,6 +220,7 @@ pub(crate) fn parse_obj(
     path: &Path,
     transform: &Transform,
     origin: Origin,
+    textures: &mut TextureSet,
 ) -> Result<Placed, SceneError> {
     check_obj(&text, path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -221,6 +242,7 @@ pub(crate) fn parse_obj(
                             file: file.clone(),
                             line: found.map_or(1, |l| l.line),
                             keys: found.map(|l| l.keys.clone()).unwrap_or_default(),
+                            maps: found.map(|l| l.maps.clone()).unwrap_or_default(),
                         });
                     }
                     Ok(loaded)
@@ -252,7 +274,7 @@ pub(crate) fn parse_obj(
     let origins = origins.into_inner();
     let mut converted = Vec::with_capacity(materials.len());
     for (i, m) in materials.iter().enumerate() {
-        converted.push(convert_material(m).map_err(|(key, message)| {
+        let mut material = convert_material(m).map_err(|(key, message)| {
             let origin = origins.get(i);
             // The key's own line (its last statement, the one tobj kept), else `newmtl`'s.
             let line = origin.map(|o| {
@@ -268,7 +290,11 @@ pub(crate) fn parse_obj(
                 key: Some(format!("{}.{}", m.name, key)),
                 message,
             }
-        })?);
+        })?;
+        if let Some(origin) = origins.get(i) {
+            material.maps = read_maps(origin, &m.name, textures)?;
+        }
+        converted.push(material);
     }
 
     let (origin, framed) = match origin {
@@ -447,7 +473,19 @@ struct MtlLines {
     name: String,
     line: usize,
     keys: Vec<(String, usize)>,
+    maps: Vec<MapLine>,
 }
+
+/// A texture map statement of an MTL material: its keyword, the rest of its line, its line.
+#[derive(Clone, Debug)]
+struct MapLine {
+    key: String,
+    value: String,
+    line: usize,
+}
+
+/// The MTL keywords whose statements name a texture this loader reads, and the map each fills.
+const MAP_KEYS: [&str; 5] = ["map_Kd", "map_Ka", "map_Ks", "map_Ns", "map_d"];
 
 fn preprocess_mtl(text: &str, file: &Path) -> Result<(String, Vec<MtlLines>), SceneError> {
     let mut out = String::with_capacity(text.len() + 64);
@@ -470,6 +508,15 @@ fn preprocess_mtl(text: &str, file: &Path) -> Result<(String, Vec<MtlLines>), Sc
         };
         if let (Some(k), Some(current)) = (first, names.last_mut()) {
             current.keys.push((k.to_string(), i + 1));
+            if MAP_KEYS.contains(&k) {
+                let value = line.trim_start()[k.len()..].trim();
+                let value = value.split(" #").next().unwrap_or("").trim();
+                current.maps.push(MapLine {
+                    key: k.to_string(),
+                    value: value.to_string(),
+                    line: i + 1,
+                });
+            }
         }
         // tobj fails on a value it cannot read as a number with no line to show for it.
         if let Some(k @ ("Ka" | "Kd" | "Ks" | "Ke" | "Ns" | "Ni" | "d" | "Tr")) = first {
@@ -518,6 +565,7 @@ fn preprocess_mtl(text: &str, file: &Path) -> Result<(String, Vec<MtlLines>), Sc
                     name,
                     line: i + 1,
                     keys: Vec::new(),
+                    maps: Vec::new(),
                 });
                 out.push_str(line);
             }
@@ -625,6 +673,118 @@ fn read_colors(flat: &[f64]) -> Vec<Vec3> {
         .collect()
 }
 
+/// tobj's flattened texture coordinates (f64 with `use_f64`), each finite in f32.
+fn read_uvs(flat: &[f64]) -> Result<Vec<Vec2>, String> {
+    flat.chunks_exact(2)
+        .map(|c| {
+            let uv = DVec2::new(c[0], c[1]).as_vec2();
+            if uv.is_finite() {
+                Ok(uv)
+            } else {
+                Err(format!(
+                    "texture coordinate out of range: {} {}",
+                    c[0], c[1]
+                ))
+            }
+        })
+        .collect()
+}
+
+/// The texture maps of one MTL material, each file read (relative to the MTL file's folder)
+/// through `textures`, with MTL's options: `-o u [v [w]]` and `-s u [v [w]]` (w ignored),
+/// `-clamp on|off`; the other options of the MTL specification are read and ignored.
+fn read_maps(
+    origin: &MtlOrigin,
+    material: &str,
+    textures: &mut TextureSet,
+) -> Result<Maps, SceneError> {
+    let mut maps = Maps::default();
+    for map in &origin.maps {
+        let err = |m: String| {
+            SceneError::new(&origin.file, m)
+                .at_line(map.line)
+                .with_key(format!("{material}.{}", map.key))
+        };
+        let (options, file) = parse_map_options(&map.value).map_err(err)?;
+        let dir = origin.file.parent().unwrap_or(Path::new(""));
+        // Exporters on Windows write backslashes.
+        let file = dir.join(file.replace('\\', "/"));
+        let texture = textures
+            .get_or_load(&file, false)
+            .map_err(|e| err(e.message))?;
+        let read = TextureMap { texture, ..options };
+        let slot = match map.key.as_str() {
+            "map_Kd" => &mut maps.diffuse,
+            "map_Ka" => &mut maps.ambient,
+            "map_Ks" => &mut maps.specular,
+            "map_Ns" => &mut maps.shininess,
+            _ => &mut maps.alpha,
+        };
+        *slot = Some(read);
+    }
+    Ok(maps)
+}
+
+/// Splits a map statement into its options and its file name (the rest of the line, which
+/// may hold spaces).
+fn parse_map_options(value: &str) -> Result<(TextureMap, &str), String> {
+    let mut map = TextureMap::new(TextureId(0));
+    let words: Vec<&str> = value.split_whitespace().collect();
+    let number = |w: Option<&&str>| {
+        w.and_then(|w| w.parse::<f32>().ok())
+            .filter(|x| x.is_finite())
+    };
+    let mut i = 0;
+    while let Some(name) = words.get(i).and_then(|w| w.strip_prefix('-')) {
+        i += 1;
+        match name {
+            "o" | "s" | "t" => {
+                let mut numbers = Vec::new();
+                while let (true, Some(x)) = (numbers.len() < 3, number(words.get(i))) {
+                    numbers.push(x);
+                    i += 1;
+                }
+                let Some(&u) = numbers.first() else {
+                    return Err(format!("-{name} needs 1 to 3 numbers"));
+                };
+                let uv = Vec2::new(u, numbers.get(1).copied().unwrap_or(u));
+                match name {
+                    "o" => map.offset = uv,
+                    "s" => map.scale = uv,
+                    _ => {} // -t: turbulence, not applied
+                }
+            }
+            "clamp" => {
+                map.wrap = match words.get(i) {
+                    Some(&"on") => Wrap::ClampToEdge,
+                    Some(&"off") => Wrap::Repeat,
+                    other => {
+                        return Err(format!(
+                            "-clamp takes on or off, got '{}'",
+                            quote(other.copied().unwrap_or(""))
+                        ))
+                    }
+                };
+                i += 1;
+            }
+            "blendu" | "blendv" | "cc" | "imfchan" | "texres" | "type" | "bm" | "boost" | "mm" => {
+                let takes = if name == "mm" { 2 } else { 1 };
+                if words.len() < i + takes {
+                    return Err(format!("-{name} needs a value"));
+                }
+                i += takes;
+            }
+            other => return Err(format!("unknown texture option '-{}'", quote(other))),
+        }
+    }
+    let Some(first) = words.get(i) else {
+        return Err("no texture file named".into());
+    };
+    // The file name is the rest of the line, spaces and all.
+    let start = first.as_ptr() as usize - value.as_ptr() as usize;
+    Ok((map, value[start..].trim_end()))
+}
+
 /// Converts one tobj mesh, checking every index.
 fn convert_mesh(m: &tobj::Mesh, transform: &Transform, origin: DVec3) -> Result<Mesh, String> {
     if !m.positions.chunks_exact(3).remainder().is_empty()
@@ -686,11 +846,17 @@ fn convert_mesh(m: &tobj::Mesh, transform: &Transform, origin: DVec3) -> Result<
     } else {
         Vec::new()
     };
+    let uvs = if m.texcoords.len() / 2 == m.positions.len() / 3 && !m.texcoords.is_empty() {
+        read_uvs(&m.texcoords)?
+    } else {
+        Vec::new()
+    };
     let mut mesh = Mesh {
         positions,
         normals,
         indices,
         colors,
+        uvs,
     };
     transform.orient_mesh(&mut mesh);
     Ok(mesh)

@@ -18,12 +18,18 @@
 //!               # shading = "phong" | "gouraud" | "flat" | "flat_provoking",
 //!               # specular = "blinn" | "phong", shadows = true, max_depth = 5,
 //!               # transparent_shadows = true, adaptive_threshold = 1/512,
-//!               # fresnel = "exact" | "schlick", shadow_terminator = true
+//!               # fresnel = "exact" | "schlick", shadow_terminator = true,
+//!               # color_control = "single" | "separate", ray_differentials = true
 //! [[lights]]    # position = [0, 0, 1, 0], ambient = [0, 0, 0], diffuse = [1, 1, 1],
 //!               # specular = [1, 1, 1], spot_direction = [0, 0, -1], spot_exponent = 0,
 //!               # spot_cutoff = 180, attenuation = [1, 0, 0]
 //! [materials.NAME]  # ambient = 0.2, diffuse = 0.8, specular = 0, emission = 0, shininess = 0,
-//!                   # reflectivity = 0, transparency = 0, ior = 1
+//!                   # reflectivity = 0, transparency = 0, ior = 1,
+//!                   # color_material = "ambient_and_diffuse", diffuse_map, ambient_map,
+//!                   # specular_map, shininess_map, alpha_map = "file.png" or
+//!                   # { file, filter = "mipmap" | "linear" | "nearest",
+//!                   #   wrap = "repeat" | "clamp_to_edge", offset = [0, 0], scale = [1, 1],
+//!                   #   encoding = "linear" | "srgb" }
 //! [[objects]]   # mesh = "file.obj" or sphere = { center = [0, 0, 0], radius = 1 },
 //!               # material = "NAME", translate = [x, y, z], scale = s or [sx, sy, sz],
 //!               # rotate = [rx, ry, rz] (degrees; see the `transform` module)
@@ -46,7 +52,7 @@ use std::fmt;
 use std::ops::Range;
 use std::path::Path;
 
-use glam::{DVec3, Vec3, Vec4};
+use glam::{DVec3, Vec2, Vec3, Vec4};
 use serde::de::{self, Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize as DeriveDeserialize;
 
@@ -54,10 +60,12 @@ use crate::anchor::{local, Anchor};
 use crate::camera::{frame_bounds, headlight, scene_bounds};
 use crate::error::{line_of, show_number, SceneError};
 use crate::model::{
-    Camera, ColorMaterial, Encoding, FaceMaterial, FresnelModel, ImageSettings, Light, Lighting,
-    Material, MaterialId, Object, Scene, ShadingMode, Shape, SpecularModel, Sphere,
+    Camera, ColorControl, ColorMaterial, Encoding, FaceMaterial, FresnelModel, ImageSettings,
+    Light, Lighting, Material, MaterialId, Object, Scene, ShadingMode, Shape, SpecularModel,
+    Sphere,
 };
 use crate::model::{MAX_DEPTH, MAX_SAMPLES};
+use crate::texture::{Filter, TextureId, TextureMap, TextureSet, Wrap};
 use crate::transform::Transform;
 
 /// The largest width or height accepted.
@@ -430,6 +438,8 @@ struct RawLighting {
     adaptive_threshold: Option<f64>,
     fresnel: Option<String>,
     shadow_terminator: Option<bool>,
+    color_control: Option<String>,
+    ray_differentials: Option<bool>,
 }
 
 #[derive(DeriveDeserialize)]
@@ -459,6 +469,30 @@ struct RawMaterial {
     fresnel: Option<bool>,
     back: Option<RawFace>,
     color_material: Option<String>,
+    diffuse_map: Option<RawMap>,
+    ambient_map: Option<RawMap>,
+    specular_map: Option<RawMap>,
+    shininess_map: Option<RawMap>,
+    alpha_map: Option<RawMap>,
+}
+
+/// A texture map: a file name, or a table with the file and its settings.
+#[derive(DeriveDeserialize)]
+#[serde(untagged)]
+enum RawMap {
+    File(String),
+    Table(RawMapTable),
+}
+
+#[derive(DeriveDeserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMapTable {
+    file: String,
+    filter: Option<String>,
+    wrap: Option<String>,
+    offset: Option<Nums>,
+    scale: Option<Nums>,
+    encoding: Option<String>,
 }
 
 /// `[materials.NAME.back]`: OpenGL's GL_BACK material.
@@ -663,11 +697,14 @@ impl Doc<'_> {
             .enumerate()
             .map(|(i, l)| self.light(l, &root.key("lights").index(i), origin))
             .collect::<Result<Vec<_>, _>>()?;
+        let mut textures = TextureSet::default();
         let materials = raw
             .materials
             .0
             .iter()
-            .map(|(name, m)| self.material(name, m, &root.key("materials").key(name)))
+            .map(|(name, m)| {
+                self.material(name, m, &root.key("materials").key(name), &mut textures)
+            })
             .collect::<Result<Vec<_>, _>>()?;
         let mut scene = Scene {
             camera: camera.unwrap_or_else(|| frame_bounds(Vec3::splat(-1.0), Vec3::ONE, 45.0)),
@@ -678,6 +715,7 @@ impl Doc<'_> {
             headlight: false,
             materials,
             objects: Vec::new(),
+            textures: Vec::new(),
         };
         let toml_materials = scene.materials.len();
         let mut default_id = None;
@@ -689,8 +727,10 @@ impl Doc<'_> {
                 &mut default_id,
                 &mut scene,
                 origin,
+                &mut textures,
             )?;
         }
+        scene.textures = textures.into_textures();
         if camera.is_none() {
             if let Some((min, max)) = scene_bounds(&scene) {
                 scene.camera = frame_bounds(min, max, 45.0);
@@ -829,6 +869,16 @@ impl Doc<'_> {
                     ("schlick", FresnelModel::Schlick),
                 ],
             )?,
+            color_control: self.choice(
+                l.color_control.as_ref(),
+                &path.key("color_control"),
+                d.color_control,
+                &[
+                    ("single", ColorControl::Single),
+                    ("separate", ColorControl::Separate),
+                ],
+            )?,
+            ray_differentials: l.ray_differentials.unwrap_or(d.ray_differentials),
         })
     }
 
@@ -910,6 +960,7 @@ impl Doc<'_> {
         name: &str,
         m: &RawMaterial,
         path: &KeyPath,
+        textures: &mut TextureSet,
     ) -> Result<Material, SceneError> {
         let d = Material::default();
         let shininess = self.scalar(m.shininess, &path.key("shininess"), d.shininess)?;
@@ -958,11 +1009,77 @@ impl Doc<'_> {
                 d.color_material,
                 &ColorMaterial::ALL.map(|c| (c.name(), c)),
             )?,
+            maps: crate::texture::Maps::default(),
         };
         if let Some(b) = &m.back {
             material.back = Some(self.back_face(b, &path.key("back"), &material.front_face())?);
         }
+        let maps = &mut material.maps;
+        for (key, raw, slot) in [
+            ("diffuse_map", &m.diffuse_map, &mut maps.diffuse),
+            ("ambient_map", &m.ambient_map, &mut maps.ambient),
+            ("specular_map", &m.specular_map, &mut maps.specular),
+            ("shininess_map", &m.shininess_map, &mut maps.shininess),
+            ("alpha_map", &m.alpha_map, &mut maps.alpha),
+        ] {
+            if let Some(raw) = raw {
+                *slot = Some(self.map(raw, &path.key(key), textures)?);
+            }
+        }
         Ok(material)
+    }
+
+    /// One texture map, its file read (relative to the scene file) through `textures`.
+    fn map(
+        &self,
+        raw: &RawMap,
+        path: &KeyPath,
+        textures: &mut TextureSet,
+    ) -> Result<TextureMap, SceneError> {
+        let (file, table) = match raw {
+            RawMap::File(file) => (file, None),
+            RawMap::Table(t) => (&t.file, Some(t)),
+        };
+        let dir = self.file.parent().unwrap_or(Path::new(""));
+        let mut map = TextureMap::new(TextureId(0));
+        let mut srgb = false;
+        if let Some(t) = table {
+            map.filter = self.choice(
+                t.filter.as_ref(),
+                &path.key("filter"),
+                map.filter,
+                &Filter::ALL.map(|f| (f.name(), f)),
+            )?;
+            map.wrap = self.choice(
+                t.wrap.as_ref(),
+                &path.key("wrap"),
+                map.wrap,
+                &[
+                    ("repeat", Wrap::Repeat),
+                    ("clamp_to_edge", Wrap::ClampToEdge),
+                ],
+            )?;
+            if let Some(o) = &t.offset {
+                map.offset = Vec2::from(self.array::<2>(o, &path.key("offset"))?);
+            }
+            if let Some(sc) = &t.scale {
+                map.scale = Vec2::from(self.array::<2>(sc, &path.key("scale"))?);
+            }
+            srgb = self.choice(
+                t.encoding.as_ref(),
+                &path.key("encoding"),
+                Encoding::Linear,
+                &[("linear", Encoding::Linear), ("srgb", Encoding::Srgb)],
+            )? == Encoding::Srgb;
+        }
+        let file_key = match table {
+            Some(_) => path.key("file"),
+            None => path.clone(),
+        };
+        map.texture = textures
+            .get_or_load(&dir.join(file), srgb)
+            .map_err(|e| self.err(&file_key, e.message))?;
+        Ok(map)
     }
 
     /// The back material: each key defaults to the front material's value.
@@ -1032,6 +1149,7 @@ impl Doc<'_> {
         default_id: &mut Option<MaterialId>,
         scene: &mut Scene,
         origin: DVec3,
+        textures: &mut TextureSet,
     ) -> Result<(), SceneError> {
         match (&o.mesh, &o.sphere) {
             (Some(_), Some(_)) => {
@@ -1115,8 +1233,12 @@ impl Doc<'_> {
                 if !file.is_file() {
                     return Err(self.err(&mp, format!("mesh file not found: {}", file.display())));
                 }
-                let (parts, ..) =
-                    crate::obj::load_obj_placed(&file, &transform, crate::obj::Origin::At(origin))?;
+                let (parts, ..) = crate::obj::load_obj_placed(
+                    &file,
+                    &transform,
+                    crate::obj::Origin::At(origin),
+                    textures,
+                )?;
                 for (part, mtl) in parts {
                     let id = match (material, mtl) {
                         (Some(id), _) => id,

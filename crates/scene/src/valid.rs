@@ -10,6 +10,7 @@ use std::ops::Deref;
 use glam::{Vec3, Vec4};
 
 use crate::model::{FaceMaterial, Light, Material, Object, Scene, Shape, MAX_DEPTH, MAX_SAMPLES};
+use crate::texture::{Texture, TextureMap, MAX_TEXTURE_SIDE};
 use crate::toml_format::{MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE};
 
 /// A scene that keeps every rule of the model ([`Scene::validate`] made it).
@@ -80,7 +81,9 @@ impl Scene {
     /// not negative and not all 0, a directional light's direction non-zero); colours and
     /// reflectances not negative, shininess not negative, a positive ior; material ids in
     /// range; meshes with one unit normal per vertex and indices in range; spheres of positive
-    /// radius; cones with radii not negative, not both 0, and distinct ends.
+    /// radius; cones with radii not negative, not both 0, and distinct ends; texture maps naming
+    /// a texture of the scene, with finite offsets and scales; textures with their whole
+    /// mipmap chain; texture coordinates finite, none or one per vertex.
     pub fn validate(self) -> Result<ValidScene, Invalid> {
         self.check()?;
         Ok(ValidScene(self))
@@ -126,11 +129,41 @@ impl Scene {
         for (i, light) in self.lights.iter().enumerate() {
             check_light(&format!("lights[{i}]"), light)?;
         }
+        for (i, texture) in self.textures.iter().enumerate() {
+            check_texture(&format!("textures[{i}]"), texture)?;
+        }
         for (name, m) in self.materials.iter().map(|m| (&m.name, m)) {
-            check_material(&format!("materials.{name}"), m)?;
+            let path = format!("materials.{name}");
+            check_material(&path, m)?;
+            for (key, map) in m.maps.iter() {
+                self.check_map(&format!("{path}.{key}"), map)?;
+            }
         }
         for (i, object) in self.objects.iter().enumerate() {
             self.check_object(&format!("objects[{i}]"), object)?;
+        }
+        Ok(())
+    }
+
+    fn check_map(&self, path: &str, map: &TextureMap) -> Result<(), Invalid> {
+        if map.texture.0 as usize >= self.textures.len() {
+            return Err(invalid(
+                path,
+                format!(
+                    "texture {} out of range ({} textures)",
+                    map.texture.0,
+                    self.textures.len()
+                ),
+            ));
+        }
+        if !(map.offset.is_finite() && map.scale.is_finite()) {
+            return Err(invalid(
+                path,
+                format!(
+                    "offset and scale must be finite, got {} and {}",
+                    map.offset, map.scale
+                ),
+            ));
         }
         Ok(())
     }
@@ -171,6 +204,15 @@ impl Scene {
                         format!("{path}.mesh.colors[{i}]"),
                         format!("must be in [0, 1], got {}", mesh.colors[i]),
                     ));
+                }
+                if !mesh.uvs.is_empty() && mesh.uvs.len() != n {
+                    return Err(invalid(
+                        format!("{path}.mesh.uvs"),
+                        format!("{} texture coordinates for {n} vertices", mesh.uvs.len()),
+                    ));
+                }
+                if let Some(i) = mesh.uvs.iter().position(|uv| !uv.is_finite()) {
+                    return Err(invalid(format!("{path}.mesh.uvs[{i}]"), "not finite"));
                 }
                 // The path is spelt out only for the one that fails: this runs per vertex.
                 if let Some(i) = mesh.normals.iter().position(|&n| !is_unit(n)) {
@@ -249,6 +291,34 @@ fn check_light(path: &str, light: &Light) -> Result<(), Invalid> {
             format!("{path}.attenuation"),
             format!("must be finite, >= 0 and not all 0, got {k:?}"),
         ));
+    }
+    Ok(())
+}
+
+/// A texture's levels: the chain [`Texture::from_texels`] makes, each with its texels.
+fn check_texture(path: &str, t: &Texture) -> Result<(), Invalid> {
+    let Some(first) = t.levels.first() else {
+        return Err(invalid(path, "no levels"));
+    };
+    let (mut w, mut h) = (first.width, first.height);
+    if !(1..=MAX_TEXTURE_SIDE).contains(&w) || !(1..=MAX_TEXTURE_SIDE).contains(&h) {
+        return Err(invalid(
+            path,
+            format!("sides must be 1 to {MAX_TEXTURE_SIDE}, got {w} x {h}"),
+        ));
+    }
+    for (i, level) in t.levels.iter().enumerate() {
+        if (level.width, level.height) != (w, h) || level.texels.len() != (w * h) as usize {
+            return Err(invalid(
+                format!("{path}.levels[{i}]"),
+                format!("expected {w} x {h} texels"),
+            ));
+        }
+        (w, h) = ((w / 2).max(1), (h / 2).max(1));
+    }
+    let last = &t.levels[t.levels.len() - 1];
+    if last.width != 1 || last.height != 1 {
+        return Err(invalid(path, "the mipmap chain must end at 1 x 1"));
     }
     Ok(())
 }

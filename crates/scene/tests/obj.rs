@@ -308,6 +308,7 @@ fn as_read(illum: Option<u8>) -> Material {
         illum,
         back: None,
         color_material: Default::default(),
+        maps: whitted_scene::Maps::default(),
     }
 }
 

@@ -64,6 +64,7 @@ fn each_broken_rule_is_named_by_its_key_path() {
                 normals: vec![Vec3::Z; 3],
                 indices: vec![[0, 1, 2]],
                 colors: Vec::new(),
+                uvs: Vec::new(),
             }),
             material: MaterialId(0),
         });

@@ -26,6 +26,7 @@ pub mod offset;
 pub mod optics;
 pub mod reflection;
 mod stats;
+pub mod texture;
 mod tracer;
 
 pub use stats::RayStats;

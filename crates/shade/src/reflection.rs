@@ -86,7 +86,7 @@ pub fn evaluate(
     params: &ModelParams,
     mut visible: impl FnMut(usize, &LightSample) -> Vec3,
 ) -> Vec3 {
-    let color = evaluate_in::<f32>(
+    let [color, _] = evaluate_in::<f32, false>(
         point.into(),
         normal.into(),
         to_viewer.into(),
@@ -108,9 +108,12 @@ pub fn evaluate(
 /// to the one-lane evaluation of its inputs: each step is the same IEEE operation in the same
 /// order, and where one lane's evaluation would skip a step (a light outside a spot cone, a
 /// material no light can reach), a select keeps that lane's value as it was.
+///
+/// Returns the colour and, with `SEPARATE` (GL_SEPARATE_SPECULAR_COLOR), the specular
+/// light apart from it; without, the specular light is in the colour and the second is 0.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(crate) fn evaluate_in<S: Simd>(
+pub(crate) fn evaluate_in<S: Simd, const SEPARATE: bool>(
     point: S::V3,
     normal: S::V3,
     to_viewer: S::V3,
@@ -119,7 +122,7 @@ pub(crate) fn evaluate_in<S: Simd>(
     params: &ModelParams,
     mut visible: Option<impl FnMut(usize, usize, &LightSample) -> Vec3>,
     active: u32,
-) -> S::V3 {
+) -> [S::V3; 2] {
     let zero = S::splat(0.0);
     let &Reflectances {
         ambient,
@@ -133,11 +136,12 @@ pub(crate) fn evaluate_in<S: Simd>(
     // rays (and adding the loop's zeros could turn a -0 emission into +0).
     let lit = ambient.nonzero() | diffuse.nonzero() | specular.nonzero();
     if !S::any(lit) {
-        return unlit_color;
+        return [unlit_color, S::V3::zero()];
     }
     let has_specular = specular.nonzero();
     let any_specular = S::any(has_specular);
     let mut color = unlit_color;
+    let mut secondary = S::V3::zero();
     for (index, light) in lights.iter().enumerate() {
         let sample = light.sample_in::<S>(point);
         let light_diffuse = S::V3::splat(light.diffuse);
@@ -159,6 +163,7 @@ pub(crate) fn evaluate_in<S: Simd>(
         if let Some(inside) = sample.inside {
             asked = asked & inside;
         }
+        let mut specular_term = S::V3::zero();
         if S::any(asked) {
             // Unobstructed, the transmittance is 1 wherever asked, and `1 * direct` is
             // `direct`, bit for bit.
@@ -180,8 +185,16 @@ pub(crate) fn evaluate_in<S: Simd>(
                     }
                 };
                 let power = cosine.map2(shininess, specular_power);
-                let with = direct + (specular * light_specular).times(power);
-                direct = S::V3::select(speculars, with, direct);
+                let highlight = (specular * light_specular).times(power);
+                if SEPARATE {
+                    let highlight = match through {
+                        None => highlight,
+                        Some(through) => through * highlight,
+                    };
+                    specular_term = S::V3::select(speculars, highlight, specular_term);
+                } else {
+                    direct = S::V3::select(speculars, direct + highlight, direct);
+                }
             }
             let lit_term = match through {
                 None => term + direct,
@@ -194,11 +207,21 @@ pub(crate) fn evaluate_in<S: Simd>(
             Some(inside) => S::V3::select(inside, with, color),
             None => with,
         };
+        if SEPARATE {
+            let with = secondary + specular_term.times(sample.factor);
+            secondary = match sample.inside {
+                Some(inside) => S::V3::select(inside, with, secondary),
+                None => with,
+            };
+        }
     }
     if S::bits(lit) == (1 << S::W) - 1 {
-        return color;
+        return [color, secondary];
     }
-    S::V3::select(lit, color, unlit_color)
+    [
+        S::V3::select(lit, color, unlit_color),
+        S::V3::select(lit, secondary, S::V3::zero()),
+    ]
 }
 
 /// The transmittance toward light `index` in the lanes of `asked` that are `active`, one

@@ -3,6 +3,7 @@
 use crate::light::PreparedLight;
 use crate::reflection::{clamp_color, ModelParams};
 use crate::stats::RayStats;
+use crate::texture::Differential;
 use crate::ShadeError;
 use glam::Vec3;
 use whitted_accel::{Accel, AccelBuilder, BuildOptions, Hit, Ray};
@@ -14,6 +15,7 @@ mod lanes;
 mod local;
 mod recursion;
 mod surface;
+mod texturing;
 mod visibility;
 
 use batch::LARGE_MESH_BYTES;
@@ -52,14 +54,18 @@ pub struct Tracer<'s> {
     build_options: BuildOptions,
     /// Some material transmits: shadow rays must look for transparent occluders.
     any_transparent: bool,
-    /// Some shape shows only its inside (NFF's negative radii): hits need a visibility check.
-    any_inside_only: bool,
+    /// Some hit may be passed through (a shape showing only its inside, NFF's negative radii,
+    /// or a material with a cutout map): hits need a visibility check.
+    any_pass_through: bool,
     /// See [`Tracer::is_local_only`]: eye rays take [`Tracer::shade_local`].
     local_only: bool,
     /// The meshes' vertex data exceeds [`LARGE_MESH_BYTES`]: worth prefetching per hit.
     large_meshes: bool,
     /// What [`lanes`] shades with, where the scene is that module's case.
     lane_setup: Option<lanes::LaneSetup<'s>>,
+    /// The eye rays' differentials (one pixel's step in x and y), where some texture is
+    /// mipmapped; `None` skips the footprint work.
+    eye_differential: Option<Differential>,
 }
 
 /// Shadow rays cross at most this many transparent surfaces before the light counts as
@@ -86,6 +92,25 @@ pub fn accel_builder(scene: &Scene) -> Result<AccelBuilder, ShadeError> {
         debug_assert_eq!(id.0 as usize, index);
     }
     Ok(builder)
+}
+
+/// How an eye ray of `scene`'s camera changes from one pixel to the next: its direction by
+/// one pixel's width along the image's x axis and one pixel's height down its y axis, as the
+/// camera forms directions (`forward + ndc_x right + ndc_y up`, not normalised).
+fn eye_differential(scene: &Scene) -> Differential {
+    let c = &scene.camera;
+    let forward = (c.look_at - c.eye).normalize_or(Vec3::NEG_Z);
+    let right = forward.cross(c.up).normalize_or(Vec3::X);
+    let up = right.cross(forward);
+    let tan_half = (c.fov_y.to_radians() * 0.5).tan();
+    let (w, h) = (scene.image.width as f32, scene.image.height as f32);
+    Differential {
+        origin: [Vec3::ZERO; 2],
+        dir: [
+            right * (tan_half * (w / h) * 2.0 / w),
+            -up * (tan_half * 2.0 / h),
+        ],
+    }
 }
 
 impl<'s> Tracer<'s> {
@@ -116,13 +141,18 @@ impl<'s> Tracer<'s> {
             setup_stats: RayStats::default(),
             build_options: *build_options,
             any_transparent: scene.materials.iter().any(|m| m.transparency != Vec3::ZERO),
-            any_inside_only: scene.objects.iter().any(|o| match &o.shape {
+            any_pass_through: scene.objects.iter().any(|o| match &o.shape {
                 Shape::Sphere(sphere) => sphere.inside,
                 Shape::Cone(cone) => cone.inside,
                 Shape::Mesh(_) => false,
-            }),
+            }) || scene.materials.iter().any(|m| m.maps.alpha.is_some()),
             local_only: false,
             lane_setup: None,
+            eye_differential: scene
+                .materials
+                .iter()
+                .any(texturing::needs_differentials)
+                .then(|| eye_differential(scene)),
             large_meshes: scene
                 .objects
                 .iter()
@@ -134,7 +164,7 @@ impl<'s> Tracer<'s> {
                 > LARGE_MESH_BYTES,
         };
         tracer.local_only = !scene.lighting.shadows
-            && !tracer.any_inside_only
+            && !tracer.any_pass_through
             && (scene.lighting.max_depth <= 1
                 || scene
                     .materials
@@ -209,7 +239,8 @@ impl<'s> Tracer<'s> {
         stats.eye_hits += 1;
         let surface = self.surface(ray, &hit);
         let mut budget = crate::MAX_TREE_RAYS;
-        let color = self.radiance(ray, &hit, &surface, 1, Vec3::ONE, &mut budget, stats);
+        let diff = self.eye_differential.as_ref();
+        let color = self.radiance(ray, &hit, &surface, diff, 1, Vec3::ONE, &mut budget, stats);
         debug_assert!(!color.is_nan(), "NaN colour for ray {ray:?}");
         Sample {
             color: clamp_color(color),

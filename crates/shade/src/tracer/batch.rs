@@ -115,7 +115,14 @@ impl<'s> Tracer<'s> {
         stats.eye_hits += 1;
         let surface = self.surface_with::<false>(ray, &hit);
         // `shade` with shadows off asks no visibility and spawns nothing.
-        let color = self.shade(ray, &hit, &surface, true, stats);
+        let color = self.shade(
+            ray,
+            &hit,
+            &surface,
+            true,
+            self.eye_differential.as_ref(),
+            stats,
+        );
         Sample {
             color: clamp_color(color),
             depth: hit.t * ray.dir.length(),

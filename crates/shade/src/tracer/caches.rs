@@ -18,9 +18,33 @@ pub(super) enum ColorCache {
     /// Clamped colours per vertex (Gouraud) or per face (flat); `back` exists with two-sided
     /// lighting, lit with the negated normal.
     Cached {
-        front: Vec<Vec3>,
-        back: Option<Vec<Vec3>>,
+        front: CachedColors,
+        back: Option<CachedColors>,
     },
+}
+
+/// One side's cached colours.
+#[derive(Clone, Debug, Default)]
+pub(super) struct CachedColors {
+    /// The clamped lit colours, the specular light included unless `secondary` holds it.
+    pub(super) primary: Vec<Vec3>,
+    /// Under GL_SEPARATE_SPECULAR_COLOR, the clamped specular light apart, which a texture
+    /// does not modulate; otherwise empty.
+    pub(super) secondary: Vec<Vec3>,
+}
+
+impl CachedColors {
+    /// The colours of one vertex or face each.
+    fn collect(lit: impl Iterator<Item = [Vec3; 2]>, separate: bool) -> CachedColors {
+        let mut out = CachedColors::default();
+        for [primary, secondary] in lit {
+            out.primary.push(primary);
+            if separate {
+                out.secondary.push(secondary);
+            }
+        }
+        out
+    }
 }
 
 impl<'s> Tracer<'s> {
@@ -40,7 +64,8 @@ impl<'s> Tracer<'s> {
         // One colour per vertex (Gouraud) or per face (flat), for the front and, with two-sided
         // lighting, for the back (the back material, the negated normal).
         let vertex_colors = self.vertex_colors(object);
-        let colors = |back: bool, stats: &mut RayStats| -> Vec<Vec3> {
+        let separate = self.separate_specular();
+        let colors = |back: bool, stats: &mut RayStats| -> CachedColors {
             let face = Reflectances::splat(&material.face(back));
             // The material at vertex `i`: with its colour where the mesh has colours.
             let at = |i: u32| match vertex_colors {
@@ -48,11 +73,14 @@ impl<'s> Tracer<'s> {
                 None => face,
             };
             let sign = if back { -1.0 } else { 1.0 };
-            match self.scene.lighting.shading {
+            let lit = |p, n, m: &Reflectances<f32>, stats: &mut RayStats| {
+                self.lit_vertex(p, error, n, m, separate, stats)
+            };
+            let colors: Vec<[Vec3; 2]> = match self.scene.lighting.shading {
                 ShadingMode::Gouraud | ShadingMode::Phong => (0..mesh.positions.len() as u32)
                     .map(|i| {
                         let (p, n) = (mesh.positions[i as usize], mesh.normals[i as usize]);
-                        self.lit_vertex(p, error, sign * n, &at(i), stats)
+                        lit(p, sign * n, &at(i), stats)
                     })
                     .collect(),
                 // GL's provoking vertex (the third) gives a flat face its colour.
@@ -62,7 +90,7 @@ impl<'s> Tracer<'s> {
                     .map(|&tri| {
                         let third = mesh.positions[tri[2] as usize];
                         let n = sign * facet_normal(mesh, tri);
-                        self.lit_vertex(third, error, n, &at(tri[2]), stats)
+                        lit(third, n, &at(tri[2]), stats)
                     })
                     .collect(),
                 ShadingMode::FlatProvoking => mesh
@@ -70,10 +98,11 @@ impl<'s> Tracer<'s> {
                     .iter()
                     .map(|&[_, _, third]| {
                         let (p, n) = (mesh.positions[third as usize], mesh.normals[third as usize]);
-                        self.lit_vertex(p, error, sign * n, &at(third), stats)
+                        lit(p, sign * n, &at(third), stats)
                     })
                     .collect(),
-            }
+            };
+            CachedColors::collect(colors.into_iter(), separate)
         };
         if self.scene.lighting.shading == ShadingMode::Phong {
             return ColorCache::PerHit;
@@ -84,26 +113,42 @@ impl<'s> Tracer<'s> {
         }
     }
 
-    /// The clamped colour of one vertex, as OpenGL's per-vertex lighting computes it.
+    /// The clamped colour of one vertex, as OpenGL's per-vertex lighting computes it, and with
+    /// `separate` its clamped specular light apart (else 0).
     pub(super) fn lit_vertex(
         &self,
         point: Vec3,
         error: Vec3,
         normal: Vec3,
         material: &Reflectances<f32>,
+        separate: bool,
         stats: &mut RayStats,
-    ) -> Vec3 {
+    ) -> [Vec3; 2] {
         let to_eye = (self.scene.camera.eye - point).normalize_or(self.backward);
         let to_viewer = self.to_viewer(point, to_eye);
-        clamp_color(self.local(
-            point,
-            point,
-            error,
-            normal,
-            to_viewer,
-            material,
-            stats,
-            |_| normal,
-        ))
+        let lit = if separate {
+            self.local::<true>(
+                point,
+                point,
+                error,
+                normal,
+                to_viewer,
+                material,
+                stats,
+                |_| normal,
+            )
+        } else {
+            self.local::<false>(
+                point,
+                point,
+                error,
+                normal,
+                to_viewer,
+                material,
+                stats,
+                |_| normal,
+            )
+        };
+        lit.map(clamp_color)
     }
 }

@@ -72,12 +72,15 @@ pub(super) fn lane_setup<'s>(tracer: &Tracer<'s>) -> Option<LaneSetup<'s>> {
             let spawns = lighting.max_depth > 1
                 && (material.reflectivity != Vec3::ZERO || material.transparency != Vec3::ZERO);
             match (&object.shape, cache) {
-                (Shape::Mesh(mesh), ColorCache::PerHit) if !spawns => Some(LaneMesh {
-                    mesh,
-                    front: 2 * object.material.0 as usize,
-                    two_sided: tracer.two_sided(object),
-                    colors: tracer.vertex_colors(object),
-                }),
+                // Textured meshes take the one-lane instantiation: texels are per hit.
+                (Shape::Mesh(mesh), ColorCache::PerHit) if !spawns && material.maps.is_empty() => {
+                    Some(LaneMesh {
+                        mesh,
+                        front: 2 * object.material.0 as usize,
+                        two_sided: tracer.two_sided(object),
+                        colors: tracer.vertex_colors(object),
+                    })
+                }
                 _ => None,
             }
         })
@@ -401,7 +404,7 @@ impl Tracer<'_> {
             error: surface.error,
         };
         let geometric = surface.geometric;
-        let color = self.local_in(
+        let [color, _] = self.local_in::<S, false>(
             &at,
             surface.shading,
             to_viewer,

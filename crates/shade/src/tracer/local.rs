@@ -5,20 +5,23 @@ use super::{ColorCache, SurfacePoint, Tracer};
 use crate::lanes::{Simd, Vector};
 use crate::light::LightSample;
 use crate::offset::offset_origin;
-use crate::reflection::{evaluate_in, Reflectances};
+use crate::reflection::{clamp_color, evaluate_in, Reflectances};
 use crate::stats::RayStats;
+use crate::texture::Differential;
 use glam::Vec3;
 use whitted_accel::{Hit, Ray};
 use whitted_scene::{ShadingMode, Shape};
 
 impl<'s> Tracer<'s> {
-    /// The local colour at a hit, unclamped, from the cache or the model.
+    /// The local colour at a hit, unclamped, from the cache or the model; `diff` is the ray's
+    /// differentials, where the scene's textures need them.
     pub(super) fn shade(
         &self,
         ray: &Ray,
         hit: &Hit,
         surface: &SurfacePoint,
         primary: bool,
+        diff: Option<&Differential>,
         stats: &mut RayStats,
     ) -> Vec3 {
         let object = self.object(hit);
@@ -28,19 +31,31 @@ impl<'s> Tracer<'s> {
                     Some(back) if surface.back_lit => back,
                     _ => front,
                 };
-                match self.scene.lighting.shading {
+                let Shape::Mesh(mesh) = &object.shape else {
+                    unreachable!("colour caches exist only for meshes")
+                };
+                let at = |colors: &[Vec3]| match self.scene.lighting.shading {
                     ShadingMode::Flat | ShadingMode::FlatProvoking => colors[hit.prim as usize],
                     _ => {
-                        let Shape::Mesh(mesh) = &object.shape else {
-                            unreachable!("colour caches exist only for meshes")
-                        };
                         let [i0, i1, i2] = mesh.indices[hit.prim as usize];
                         let w0 = 1.0 - hit.u - hit.v;
                         w0 * colors[i0 as usize]
                             + hit.u * colors[i1 as usize]
                             + hit.v * colors[i2 as usize]
                     }
+                };
+                let mut color = at(&colors.primary);
+                // GL_MODULATE: the texel times the interpolated (clamped) vertex colour.
+                if let Some(texel) = self
+                    .texels(object, ray, hit, diff, true)
+                    .and_then(|t| t.diffuse)
+                {
+                    color *= texel;
                 }
+                if !colors.secondary.is_empty() {
+                    color += at(&colors.secondary);
+                }
+                color
             }
             ColorCache::PerHit => {
                 // V of OpenGL's infinite viewer for eye rays (`to_viewer`), decided before
@@ -62,23 +77,39 @@ impl<'s> Tracer<'s> {
                     let w = [1.0 - hit.u - hit.v, hit.u, hit.v];
                     material = material.with_color(blend::<f32>(&w, &corners), terms);
                 }
-                self.local(
-                    surface.point,
-                    surface.shadow_point,
-                    surface.error,
-                    surface.shading,
-                    to_viewer,
-                    &material,
-                    stats,
-                    |sample| {
-                        // Leave from the side of the surface the light is on.
-                        if geometric.dot(sample.to_light) >= 0.0 {
-                            geometric
-                        } else {
-                            -geometric
-                        }
-                    },
-                )
+                let texels = self.texels(object, ray, hit, diff, false);
+                if let Some(texels) = &texels {
+                    material = texels.scale(material);
+                }
+                let leave_side = |sample: &LightSample| {
+                    // Leave from the side of the surface the light is on.
+                    if geometric.dot(sample.to_light) >= 0.0 {
+                        geometric
+                    } else {
+                        -geometric
+                    }
+                };
+                let (point, from, error) = (surface.point, surface.shadow_point, surface.error);
+                let normal = surface.shading;
+                let Some(texel) = texels.and_then(|t| t.diffuse) else {
+                    let [color, _] = self.local::<false>(
+                        point, from, error, normal, to_viewer, &material, stats, leave_side,
+                    );
+                    return color;
+                };
+                // GL_MODULATE on the clamped lit colour, as GL clamps a colour before
+                // texturing; the separate specular light is added after.
+                if self.separate_specular() {
+                    let [color, specular] = self.local::<true>(
+                        point, from, error, normal, to_viewer, &material, stats, leave_side,
+                    );
+                    texel * clamp_color(color) + clamp_color(specular)
+                } else {
+                    let [color, _] = self.local::<false>(
+                        point, from, error, normal, to_viewer, &material, stats, leave_side,
+                    );
+                    texel * clamp_color(color)
+                }
             }
         }
     }
@@ -96,9 +127,10 @@ impl<'s> Tracer<'s> {
     }
 
     /// The reflection model with shadow rays, at one point. `leave_side` picks the normal the
-    /// shadow ray's origin is pushed along.
+    /// shadow ray's origin is pushed along. With `SEPARATE`, the specular light comes apart
+    /// (see [`evaluate_in`]).
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn local(
+    pub(super) fn local<const SEPARATE: bool>(
         &self,
         point: Vec3,
         shadow_point: Vec3,
@@ -108,13 +140,13 @@ impl<'s> Tracer<'s> {
         material: &Reflectances<f32>,
         stats: &mut RayStats,
         leave_side: impl Fn(&LightSample) -> Vec3,
-    ) -> Vec3 {
+    ) -> [Vec3; 2] {
         let at = Shadowed::<f32> {
             point: point.into(),
             shadow_point: shadow_point.into(),
             error: error.into(),
         };
-        let color = self.local_in(
+        let lit = self.local_in::<f32, SEPARATE>(
             &at,
             normal.into(),
             to_viewer.into(),
@@ -123,7 +155,7 @@ impl<'s> Tracer<'s> {
             stats,
             |_, sample| leave_side(sample),
         );
-        color.into()
+        lit.map(Vec3::from)
     }
 
     /// [`Tracer::local`] in every lane of `S`: the model, and a shadow ray per lane and light
@@ -132,7 +164,7 @@ impl<'s> Tracer<'s> {
     /// direction.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub(super) fn local_in<S: Simd>(
+    pub(super) fn local_in<S: Simd, const SEPARATE: bool>(
         &self,
         at: &Shadowed<S>,
         normal: S::V3,
@@ -141,7 +173,7 @@ impl<'s> Tracer<'s> {
         active: u32,
         stats: &mut RayStats,
         leave_side: impl Fn(usize, &LightSample) -> Vec3,
-    ) -> S::V3 {
+    ) -> [S::V3; 2] {
         let visible = |_: usize, lane: usize, sample: &LightSample| {
             stats.shadow += 1;
             let from = at.shadow_point.lane(lane);
@@ -149,7 +181,7 @@ impl<'s> Tracer<'s> {
             let origin = offset_origin(from, error, leave_side(lane, sample));
             self.transmittance(origin, sample)
         };
-        evaluate_in(
+        evaluate_in::<S, SEPARATE>(
             at.point,
             normal,
             to_viewer,

@@ -4,14 +4,17 @@ use super::{SurfacePoint, Tracer};
 use crate::offset::offset_origin;
 use crate::optics::{fresnel, reflect, refract};
 use crate::stats::RayStats;
+use crate::texture::Differential;
 use glam::Vec3;
 use whitted_accel::{Hit, Ray};
 
 impl<'s> Tracer<'s> {
     /// The colour a secondary ray brings back: the background where it escapes.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn trace(
         &self,
         ray: &Ray,
+        diff: Option<&Differential>,
         depth: u32,
         weight: Vec3,
         budget: &mut u32,
@@ -21,27 +24,29 @@ impl<'s> Tracer<'s> {
             None => self.scene.image.background,
             Some(hit) => {
                 let surface = self.surface(ray, &hit);
-                self.radiance(ray, &hit, &surface, depth, weight, budget, stats)
+                self.radiance(ray, &hit, &surface, diff, depth, weight, budget, stats)
             }
         }
     }
 
-    /// Local shading plus the reflected and transmitted rays at one hit. `weight` is what this
-    /// hit's colour is multiplied by on its way to the pixel (adaptive depth); `budget` the
-    /// rays the eye ray's tree may still cast ([`crate::MAX_TREE_RAYS`]).
+    /// Local shading plus the reflected and transmitted rays at one hit. `diff` is the ray's
+    /// differentials where textures need them; `weight` is what this hit's colour is
+    /// multiplied by on its way to the pixel (adaptive depth); `budget` the rays the eye ray's
+    /// tree may still cast ([`crate::MAX_TREE_RAYS`]).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn radiance(
         &self,
         ray: &Ray,
         hit: &Hit,
         surface: &SurfacePoint,
+        diff: Option<&Differential>,
         depth: u32,
         weight: Vec3,
         budget: &mut u32,
         stats: &mut RayStats,
     ) -> Vec3 {
         let primary = depth == 1;
-        let mut color = self.shade(ray, hit, surface, primary, stats);
+        let mut color = self.shade(ray, hit, surface, primary, diff, stats);
         let material = self.material(self.object(hit));
         let reflects = material.reflectivity != Vec3::ZERO;
         let transmits = material.transparency != Vec3::ZERO;
@@ -68,6 +73,9 @@ impl<'s> Tracer<'s> {
             kr = material.reflectivity + material.transparency;
             kt = Vec3::ZERO;
         }
+        // Differentials go on with the spawned rays only where the scene follows them.
+        let diff = diff.filter(|_| self.scene.lighting.ray_differentials);
+        let change = diff.map(|d| (d, self.surface_change(ray, hit, surface, d)));
         let threshold = self.scene.lighting.adaptive_threshold;
         let below = |w: Vec3| (weight * w).max_element() < threshold;
         let geometric = surface.geometric;
@@ -88,7 +96,16 @@ impl<'s> Tracer<'s> {
             stats.reflection += 1;
             let origin = offset_origin(surface.point, surface.error, geometric);
             let child = Ray::spawned(origin, r, 0.0, f32::INFINITY);
-            color += kr * self.trace(&child, depth + 1, weight * kr, budget, stats);
+            let child_diff = change.map(|(d, (dp, dn))| d.reflected(dp, ray.dir, n, dn));
+            let seen = self.trace(
+                &child,
+                child_diff.as_ref(),
+                depth + 1,
+                weight * kr,
+                budget,
+                stats,
+            );
+            color += kr * seen;
         }
         if let Some(mut t) = transmitted {
             if below(kt) {
@@ -103,7 +120,17 @@ impl<'s> Tracer<'s> {
                 stats.refraction += 1;
                 let origin = offset_origin(surface.point, surface.error, -geometric);
                 let child = Ray::spawned(origin, t, 0.0, f32::INFINITY);
-                color += kt * self.trace(&child, depth + 1, weight * kt, budget, stats);
+                let child_diff =
+                    change.map(|(d, (dp, dn))| d.refracted(dp, ray.dir, n, dn, eta, t));
+                let seen = self.trace(
+                    &child,
+                    child_diff.as_ref(),
+                    depth + 1,
+                    weight * kt,
+                    budget,
+                    stats,
+                );
+                color += kt * seen;
             }
         }
         color

@@ -1,5 +1,5 @@
-//! What a ray can see: inside-only shapes passed through, and shadow rays filtered by
-//! transparent occluders.
+//! What a ray can see: inside-only shapes and cut-out texels passed through, and shadow rays
+//! filtered by transparent occluders.
 
 use super::{Tracer, MAX_SHADOW_CROSSINGS};
 use crate::light::LightSample;
@@ -10,22 +10,23 @@ use whitted_scene::Shape;
 
 impl<'s> Tracer<'s> {
     /// The nearest hit the ray can see. Shapes with NFF's negative radii show only their
-    /// inside: a ray arriving from outside passes through them (at most
-    /// [`MAX_SHADOW_CROSSINGS`] such surfaces per ray, so no ray can loop).
+    /// inside: a ray arriving from outside passes through them, as through the texels a
+    /// `map_d` cuts out (at most [`MAX_SHADOW_CROSSINGS`] such surfaces per ray, so no ray can
+    /// loop).
     #[inline(always)]
     pub(super) fn closest_visible(&self, ray: &Ray) -> Option<Hit> {
         let hit = self.accel.closest_hit(ray)?;
-        if !self.any_inside_only || !self.inside_only(&hit) || ray.dir.dot(hit.ng) > 0.0 {
+        if !self.any_pass_through || !self.passes(ray, &hit) {
             return Some(hit);
         }
-        self.beyond_inside_only(ray, hit)
+        self.beyond_passed(ray, hit)
     }
 
     /// [`Tracer::closest_visible`], written into `out` (see [`Accel::closest_hit_into`]).
     #[inline(always)]
     pub(super) fn closest_visible_into(&self, ray: &Ray, out: &mut Option<Hit>) {
         self.accel.closest_hit_into(ray, out);
-        if self.any_inside_only {
+        if self.any_pass_through {
             self.visible_into(ray, out);
         }
     }
@@ -36,18 +37,17 @@ impl<'s> Tracer<'s> {
     #[inline(never)]
     pub(super) fn visible_into(&self, ray: &Ray, out: &mut Option<Hit>) {
         if let Some(hit) = *out {
-            let visible = !self.inside_only(&hit) || ray.dir.dot(hit.ng) > 0.0;
-            if !visible {
-                *out = self.beyond_inside_only(ray, hit);
+            if self.passes(ray, &hit) {
+                *out = self.beyond_passed(ray, hit);
             }
         }
     }
 
-    /// [`Tracer::closest_visible`] once the first hit is the outside of an inside-only shape,
-    /// kept out of line: most scenes have none.
+    /// [`Tracer::closest_visible`] once the first hit is one rays pass (the outside of an
+    /// inside-only shape, a cut-out texel), kept out of line: most scenes have none.
     #[cold]
     #[inline(never)]
-    pub(super) fn beyond_inside_only(&self, ray: &Ray, hit: Hit) -> Option<Hit> {
+    pub(super) fn beyond_passed(&self, ray: &Ray, hit: Hit) -> Option<Hit> {
         let mut ray = *ray;
         let mut hit = hit;
         for _ in 0..MAX_SHADOW_CROSSINGS {
@@ -62,21 +62,23 @@ impl<'s> Tracer<'s> {
             };
             ray = Ray::spawned(from, ray.dir, 0.0, tmax);
             hit = self.accel.closest_hit(&ray)?;
-            if !self.inside_only(&hit) || ray.dir.dot(hit.ng) > 0.0 {
+            if !self.passes(&ray, &hit) {
                 return Some(hit);
             }
         }
         None
     }
 
-    /// Whether the hit shape shows only its inside (NFF's negative radii).
+    /// Whether the ray passes through the hit: the outside of a shape that shows only its
+    /// inside (NFF's negative radii), or a texel its material's `map_d` cuts out.
     #[inline]
-    pub(super) fn inside_only(&self, hit: &Hit) -> bool {
-        match &self.object(hit).shape {
+    pub(super) fn passes(&self, ray: &Ray, hit: &Hit) -> bool {
+        let inside_only = match &self.object(hit).shape {
             Shape::Sphere(sphere) => sphere.inside,
             Shape::Cone(cone) => cone.inside,
             Shape::Mesh(_) => false,
-        }
+        };
+        (inside_only && ray.dir.dot(hit.ng) <= 0.0) || self.cut_out(ray, hit)
     }
 
     /// How much of a light reaches `origin`: 1 unobstructed, 0 behind an opaque object, and
@@ -94,7 +96,7 @@ impl<'s> Tracer<'s> {
         };
         let ray = Ray::spawned(origin, sample.to_light, 0.0, tmax(origin));
         let filtered = self.any_transparent && self.scene.lighting.transparent_shadows;
-        if !filtered && !self.any_inside_only {
+        if !filtered && !self.any_pass_through {
             return if self.accel.occluded(&ray) {
                 Vec3::ZERO
             } else {
