@@ -13,7 +13,7 @@
 //! a gluLookAt + gluPerspective camera whose matrices are computed here in f64. whitted renders
 //! with shadows off, depth 1, one sample, linear encoding; its colours are quantised with
 //! `whitted_render::output::quantize` and compared with GL's bytes over the pixels both cover.
-//! 68 cases from two seeds: a UV sphere (exact and computed normals, seen from outside and from
+//! 80 cases from four seeds: a UV sphere (exact and computed normals, seen from outside and from
 //! inside with every visible face a back face), a torus, an open bumpy grid seen from above and
 //! below, faceted meshes (vertex normals = facet normals: GL_FLAT against both `flat` and
 //! `flat_provoking`), a ball over a grid (two materials), suzanne.obj and spot.obj from
@@ -22,9 +22,19 @@
 //! and infinite viewers, one- and two-sided lighting with distinct back materials, random up
 //! vectors, square and 160x112 images, plus bright lights whose attenuation is 2e-4..3e-3;
 //! and, from a seed of their own, six spheres with random vertex colours drawn through
-//! glColorMaterial(GL_FRONT_AND_BACK, mode), each mode at least once, Gouraud and flat.
+//! glColorMaterial(GL_FRONT_AND_BACK, mode), each mode at least once, Gouraud and flat; and
+//! from another, twelve textured spheres (a random 32 x 16 texture uploaded with its whole
+//! mipmap chain by glTexImage2D as GL_RGBA16, glTexEnv GL_MODULATE) for each filter
+//! (GL_NEAREST, GL_LINEAR, GL_LINEAR_MIPMAP_LINEAR), GL_REPEAT and GL_CLAMP_TO_EDGE, and
+//! GL_SINGLE_COLOR and GL_SEPARATE_SPECULAR_COLOR, Gouraud and flat.
 //!
 //! MEASURED (llvmpipe; fractions of the pixels covered by both within one 8-bit level):
+//! - Textures (2026-12-21): GL_NEAREST and GL_LINEAR cases 99.937 % to 100 %, every larger
+//!   difference an edge tie; mipmapped cases 99.11 % to 99.93 % (held to 99 %): whitted's
+//!   level comes from the exact derivatives of the texture coordinates at the pixel centre
+//!   (eye-ray differentials), llvmpipe's from differences across its 2 x 2 pixel quads, which
+//!   differ where the mapping bends (near the poles and across triangle edges, up to 113
+//!   levels at the pole of one case).
 //! - All 68 cases: min 99.906 %, median 100 % (2026-12-21); the six vertex-colour cases
 //!   99.979 % to 100 %, every larger difference an edge tie. Before the grids were made
 //!   coarser (24 and 20 cells a side, now 16 and 14): gouraud (32 cases) min 99.960 %;
@@ -759,6 +769,60 @@ fn cases() -> Vec<Case> {
         }
         cases.push(case);
     }
+    // Textures through glTexImage2D and GL_MODULATE, every filter, both colour controls, from
+    // a stream of their own.
+    let mut texturing = Rng(0x7E87_0BE5_0A11);
+    let filters = [Filter::Nearest, Filter::Linear, Filter::Mipmap];
+    for k in 0..12 {
+        let filter = filters[k % 3];
+        let control = if k / 3 % 2 == 0 {
+            ColorControl::Single
+        } else {
+            ColorControl::Separate
+        };
+        let shading = smooth[k / 6];
+        let mesh = meshes::uv_sphere(Vec3::ZERO, 1.0, 24, 12, true);
+        let mut case = random_case(
+            &mut texturing,
+            &format!(
+                "texture {} {}",
+                filter.name(),
+                if control == ColorControl::Single {
+                    "single"
+                } else {
+                    "separate"
+                }
+            ),
+            vec![mesh],
+            shading,
+            false,
+            false,
+            View::Outside,
+            sq,
+        );
+        let (w, h) = (32u32, 16u32);
+        let texels = (0..w * h)
+            .map(|_| {
+                let c = texturing.color(0.0, 1.0);
+                [c.x, c.y, c.z, 1.0].map(|v| (v * 65535.0).round() as u16)
+            })
+            .collect();
+        let texture = Texture::from_texels("random".into(), false, w, h, texels);
+        case.scene.textures = vec![std::sync::Arc::new(texture)];
+        case.scene.lighting.color_control = control;
+        for m in &mut case.scene.materials {
+            m.maps.diffuse = Some(TextureMap {
+                filter,
+                wrap: if k % 2 == 0 {
+                    Wrap::Repeat
+                } else {
+                    Wrap::ClampToEdge
+                },
+                ..TextureMap::new(TextureId(0))
+            });
+        }
+        cases.push(case);
+    }
     // The external models, when the shared folder is there.
     for (file, count) in [("suzanne.obj", 4), ("spot.obj", 3)] {
         let Some(path) = common::external(
@@ -820,9 +884,19 @@ fn whitted_matches_mesa_fixed_function() {
     // Every case: every pixel more than one level apart is an edge-ownership tie (centre
     // within MAX_EDGE_PX of a projected triangle edge), and >= 99.9% of the pixels covered in
     // both are within one level (see the module docs).
+    // Mipmapped cases: the level differs where llvmpipe's per-quad differences differ from
+    // the exact derivatives (module docs); they are held to 99 % within one level.
+    let mipmapped = |o: &&Outcome| o.name.contains("mipmap");
     let failed: Vec<&Outcome> = outcomes
         .iter()
+        .filter(|o| !mipmapped(o))
         .filter(|o| o.both < 500 || o.worst_edge_px > MAX_EDGE_PX || o.fraction() < 0.999)
+        .chain(
+            outcomes
+                .iter()
+                .filter(mipmapped)
+                .filter(|o| o.both < 500 || o.fraction() < 0.99),
+        )
         .collect();
     assert!(
         failed.is_empty(),

@@ -4,7 +4,10 @@
 //! pages; libGLU is not linked).
 
 use std::os::raw::{c_double, c_float, c_int, c_uchar, c_uint, c_void};
-use whitted_scene::{ColorMaterial, FaceMaterial, Scene, ShadingMode, Shape};
+use whitted_scene::{
+    ColorControl, ColorMaterial, FaceMaterial, Filter, Scene, ShadingMode, Shape, Texture,
+    TextureMap, Wrap,
+};
 
 type GLenum = c_uint;
 type GLint = c_int;
@@ -53,6 +56,26 @@ const GL_MODELVIEW: GLenum = 0x1700;
 const GL_PROJECTION: GLenum = 0x1701;
 const GL_RENDERER: GLenum = 0x1F01;
 const OSMESA_RGBA: GLenum = GL_RGBA;
+const GL_UNSIGNED_SHORT: GLenum = 0x1403;
+const GL_RGBA16: GLint = 0x805B;
+const GL_TEXTURE_2D: GLenum = 0x0DE1;
+const GL_TEXTURE_MAG_FILTER: GLenum = 0x2800;
+const GL_TEXTURE_MIN_FILTER: GLenum = 0x2801;
+const GL_TEXTURE_WRAP_S: GLenum = 0x2802;
+const GL_TEXTURE_WRAP_T: GLenum = 0x2803;
+const GL_TEXTURE_MAX_LEVEL: GLenum = 0x813D;
+const GL_NEAREST: GLint = 0x2600;
+const GL_LINEAR: GLint = 0x2601;
+const GL_LINEAR_MIPMAP_LINEAR: GLint = 0x2703;
+const GL_REPEAT: GLint = 0x2901;
+const GL_CLAMP_TO_EDGE: GLint = 0x812F;
+const GL_TEXTURE_ENV: GLenum = 0x2300;
+const GL_TEXTURE_ENV_MODE: GLenum = 0x2200;
+const GL_MODULATE: GLint = 0x2100;
+const GL_UNPACK_ALIGNMENT: GLenum = 0x0CF5;
+const GL_LIGHT_MODEL_COLOR_CONTROL: GLenum = 0x81F8;
+const GL_SINGLE_COLOR: GLint = 0x81F9;
+const GL_SEPARATE_SPECULAR_COLOR: GLint = 0x81FA;
 
 #[link(name = "OSMesa")]
 extern "C" {
@@ -95,6 +118,24 @@ extern "C" {
     fn glColorMaterial(face: GLenum, mode: GLenum);
     fn glVertex3f(x: GLfloat, y: GLfloat, z: GLfloat);
     fn glFinish();
+    fn glGenTextures(n: GLsizei, textures: *mut c_uint);
+    fn glDeleteTextures(n: GLsizei, textures: *const c_uint);
+    fn glBindTexture(target: GLenum, texture: c_uint);
+    fn glTexImage2D(
+        target: GLenum,
+        level: GLint,
+        internal_format: GLint,
+        w: GLsizei,
+        h: GLsizei,
+        border: GLint,
+        format: GLenum,
+        kind: GLenum,
+        data: *const c_void,
+    );
+    fn glTexParameteri(target: GLenum, pname: GLenum, param: GLint);
+    fn glTexEnvi(target: GLenum, pname: GLenum, param: GLint);
+    fn glPixelStorei(pname: GLenum, param: GLint);
+    fn glTexCoord2f(s: GLfloat, t: GLfloat);
     fn glReadPixels(
         x: GLint,
         y: GLint,
@@ -171,6 +212,51 @@ unsafe fn material(face: GLenum, m: &FaceMaterial) {
     glMaterialf(face, GL_SHININESS, m.shininess);
 }
 
+/// Uploads `texture` with every level of its mipmap chain (16 bits a channel, as whitted
+/// holds it) and sets `map`'s filter and wrap, GL_MODULATE, and GL_TEXTURE_2D on.
+///
+/// # Safety
+/// A GL context must be current.
+unsafe fn bind_texture(texture: &Texture, map: &TextureMap) -> c_uint {
+    let mut name = 0;
+    glGenTextures(1, &mut name);
+    glBindTexture(GL_TEXTURE_2D, name);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    let mipmapped = map.filter == Filter::Mipmap;
+    let levels = if mipmapped { texture.levels.len() } else { 1 };
+    for (k, level) in texture.levels[..levels].iter().enumerate() {
+        // whitted's rows run bottom to top, as GL's do.
+        glTexImage2D(
+            GL_TEXTURE_2D,
+            k as GLint,
+            GL_RGBA16,
+            level.width as GLsizei,
+            level.height as GLsizei,
+            0,
+            GL_RGBA,
+            GL_UNSIGNED_SHORT,
+            level.texels.as_ptr().cast(),
+        );
+    }
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, levels as GLint - 1);
+    let (min, mag) = match map.filter {
+        Filter::Nearest => (GL_NEAREST, GL_NEAREST),
+        Filter::Linear => (GL_LINEAR, GL_LINEAR),
+        Filter::Mipmap => (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR),
+    };
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, min);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, mag);
+    let wrap = match map.wrap {
+        Wrap::Repeat => GL_REPEAT,
+        Wrap::ClampToEdge => GL_CLAMP_TO_EDGE,
+    };
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, wrap);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, wrap);
+    glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE);
+    glEnable(GL_TEXTURE_2D);
+    name
+}
+
 /// Draws `scene`'s meshes with OSMesa's fixed-function pipeline at the scene's image size.
 /// `near` and `far` are the clip planes. Must not run on two threads at once.
 pub fn render(scene: &Scene, near: f64, far: f64) -> GlImage {
@@ -230,6 +316,13 @@ pub fn render(scene: &Scene, near: f64, far: f64) -> GlImage {
         glLightModelfv(GL_LIGHT_MODEL_AMBIENT, rgba(lighting.ambient, 1.0).as_ptr());
         glLightModeli(GL_LIGHT_MODEL_LOCAL_VIEWER, lighting.local_viewer as GLint);
         glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, lighting.two_sided as GLint);
+        glLightModeli(
+            GL_LIGHT_MODEL_COLOR_CONTROL,
+            match lighting.color_control {
+                ColorControl::Single => GL_SINGLE_COLOR,
+                ColorControl::Separate => GL_SEPARATE_SPECULAR_COLOR,
+            },
+        );
 
         // Positions and spot directions with the view matrix current: world space.
         for (i, l) in scene.lights.iter().enumerate() {
@@ -275,6 +368,11 @@ pub fn render(scene: &Scene, near: f64, far: f64) -> GlImage {
                 glColorMaterial(GL_FRONT_AND_BACK, mode);
                 glEnable(GL_COLOR_MATERIAL);
             }
+            let texture = m.maps.diffuse.map(|map| {
+                let t = bind_texture(&scene.textures[map.texture.0 as usize], &map);
+                assert!(map.offset == glam::Vec2::ZERO && map.scale == glam::Vec2::ONE);
+                t
+            });
             glBegin(GL_TRIANGLES);
             for tri in &mesh.indices {
                 for &i in tri {
@@ -284,12 +382,20 @@ pub fn render(scene: &Scene, near: f64, far: f64) -> GlImage {
                         let c = mesh.colors[i as usize];
                         glColor3f(c.x, c.y, c.z);
                     }
+                    if texture.is_some() {
+                        let uv = mesh.uvs[i as usize];
+                        glTexCoord2f(uv.x, uv.y);
+                    }
                     glNormal3f(n.x, n.y, n.z);
                     glVertex3f(p.x, p.y, p.z);
                 }
             }
             glEnd();
             glDisable(GL_COLOR_MATERIAL);
+            if let Some(t) = texture {
+                glDisable(GL_TEXTURE_2D);
+                glDeleteTextures(1, &t);
+            }
         }
         glFinish();
 

@@ -10,10 +10,16 @@ use whitted_scene::{compute_vertex_normals, Mesh};
 pub fn uv_sphere(center: Vec3, radius: f32, segments: u32, rings: u32, analytic: bool) -> Mesh {
     let mut positions = Vec::new();
     let mut normals = Vec::new();
+    let mut uvs = Vec::new();
     for r in 0..=rings {
         let theta = PI * r as f32 / rings as f32;
         for s in 0..=segments {
             let phi = TAU * s as f32 / segments as f32;
+            // Longitude and latitude, t = 1 at the top pole.
+            uvs.push(glam::Vec2::new(
+                s as f32 / segments as f32,
+                1.0 - r as f32 / rings as f32,
+            ));
             let n = Vec3::new(
                 theta.sin() * phi.cos(),
                 theta.cos(),
@@ -49,7 +55,7 @@ pub fn uv_sphere(center: Vec3, radius: f32, segments: u32, rings: u32, analytic:
         normals,
         indices,
         colors: Vec::new(),
-        uvs: Vec::new(),
+        uvs,
     }
 }
 
