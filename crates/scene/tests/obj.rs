@@ -502,3 +502,82 @@ fn vertex_colours_on_some_vertices_or_out_of_range_are_errors_with_a_line() {
         assert!(err.to_string().contains(fragment), "{text}: {err}");
     }
 }
+
+/// A 2 x 1 PNG written by the image crate into `dir`.
+fn png(dir: &std::path::Path, name: &str) {
+    image::RgbaImage::from_fn(2, 1, |x, _| image::Rgba([x as u8 * 200, 10, 20, 255]))
+        .save(dir.join(name))
+        .unwrap();
+}
+
+const TEXTURED_QUAD: &str = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n\
+     vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl a\nf 1/1 2/2 3/3\nusemtl b\nf 1/1 3/3 4/4\n";
+
+#[test]
+fn mtl_maps_and_their_options_are_read_and_shared() {
+    let (dir, obj) = write(&[
+        ("q.obj", TEXTURED_QUAD),
+        (
+            "m.mtl",
+            "newmtl a\nmap_Kd -o 0.5 0.25 -s 2 3 1 -clamp on -bm 1 tex.png\nmap_Ks tex.png\n\
+             newmtl b\nmap_Kd  tex.png  # trailing comment\nmap_d -imfchan m tex.png\n",
+        ),
+    ]);
+    png(dir.path(), "tex.png");
+    let scene = load_obj_scene(&obj).unwrap();
+    assert_eq!(scene.textures.len(), 1, "one file, one texture");
+    let (a, b) = (&scene.materials[0], &scene.materials[1]);
+    let kd = a.maps.diffuse.unwrap();
+    assert_eq!(kd.offset, glam::Vec2::new(0.5, 0.25));
+    assert_eq!(kd.scale, glam::Vec2::new(2.0, 3.0));
+    assert_eq!(kd.wrap, Wrap::ClampToEdge);
+    assert_eq!(a.maps.specular.unwrap().texture, kd.texture);
+    assert_eq!(b.maps.diffuse.unwrap().wrap, Wrap::Repeat);
+    assert!(b.maps.alpha.is_some());
+    // Texture coordinates per vertex, and the image bottom row first (GL's t = 0).
+    let Shape::Mesh(mesh) = &scene.objects[0].shape else {
+        panic!("a mesh")
+    };
+    assert_eq!(mesh.uvs.len(), mesh.positions.len());
+    let level = &scene.textures[0].levels[0];
+    assert_eq!((level.width, level.height), (2, 1));
+    assert_eq!(level.texel(1, 0).x, 200.0 / 255.0);
+    // The level chain ends at one texel.
+    assert_eq!(scene.textures[0].levels.len(), 2);
+}
+
+#[test]
+fn bad_maps_are_errors_naming_the_mtl_line() {
+    for (mtl, line, wanted) in [
+        ("newmtl a\nKd 1 1 1\nmap_Kd missing.png\n", 3, "cannot read texture"),
+        ("newmtl a\nmap_Kd -clamp maybe tex.png\n", 2, "-clamp takes on or off"),
+        ("newmtl a\nmap_Kd -zz tex.png\n", 2, "unknown texture option"),
+        ("newmtl a\nmap_Kd -o 1 2\n", 2, "no texture file named"),
+        ("newmtl a\nmap_Kd notes.txt\n", 2, "not a PNG or JPEG"),
+    ] {
+        let (dir, obj) = write(&[("q.obj", TEXTURED_QUAD), ("m.mtl", mtl)]);
+        png(dir.path(), "tex.png");
+        fs::write(dir.path().join("notes.txt"), "not an image").unwrap();
+        let err = load_obj_scene(&obj).unwrap_err();
+        let text = err.to_string();
+        assert_eq!(err.line, Some(line), "{text}");
+        assert!(err.file.ends_with("m.mtl"), "{text}");
+        assert!(text.contains(wanted), "{text}");
+    }
+}
+
+#[test]
+fn a_truncated_or_oversized_image_is_an_error_not_a_panic() {
+    let (dir, obj) = write(&[("q.obj", TEXTURED_QUAD), ("m.mtl", "newmtl a\nmap_Kd t.png\n")]);
+    png(dir.path(), "t.png");
+    let bytes = fs::read(dir.path().join("t.png")).unwrap();
+    fs::write(dir.path().join("t.png"), &bytes[..bytes.len() / 2]).unwrap();
+    let err = load_obj_scene(&obj).unwrap_err().to_string();
+    assert!(err.contains("malformed image"), "{err}");
+    // A header claiming 20000 x 1: refused from the header, before decoding.
+    let mut header = bytes.clone();
+    header[16..20].copy_from_slice(&20000u32.to_be_bytes());
+    fs::write(dir.path().join("t.png"), &header).unwrap();
+    let err = load_obj_scene(&obj).unwrap_err().to_string();
+    assert!(err.contains("each side must be 1 to 16384"), "{err}");
+}
