@@ -574,10 +574,10 @@ fn a_truncated_or_oversized_image_is_an_error_not_a_panic() {
     fs::write(dir.path().join("t.png"), &bytes[..bytes.len() / 2]).unwrap();
     let err = load_obj_scene(&obj).unwrap_err().to_string();
     assert!(err.contains("malformed image"), "{err}");
-    // A header claiming 20000 x 1: refused from the header, before decoding.
-    let mut header = bytes.clone();
-    header[16..20].copy_from_slice(&20000u32.to_be_bytes());
-    fs::write(dir.path().join("t.png"), &header).unwrap();
+    // 20000 x 1: refused from the header, before decoding.
+    image::GrayImage::new(20000, 1)
+        .save(dir.path().join("t.png"))
+        .unwrap();
     let err = load_obj_scene(&obj).unwrap_err().to_string();
     assert!(err.contains("each side must be 1 to 16384"), "{err}");
 }
