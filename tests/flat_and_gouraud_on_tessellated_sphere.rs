@@ -73,6 +73,7 @@ fn setup(shading: ShadingMode, local_viewer: bool) -> Setup {
             material: MaterialId(0),
         }],
         textures: Vec::new(),
+        warnings: Vec::new(),
     };
     let mut ref_light = RefLight::gl0([2.0, 3.0, 2.0, 1.0]);
     ref_light.diffuse = DVec3::new(1.0, 0.9, 0.8);

@@ -331,6 +331,7 @@ fn random_case(
             })
             .collect(),
         textures: Vec::new(),
+        warnings: Vec::new(),
     };
     let name = format!(
         "{name} {} {}{} {}L {}",
@@ -992,6 +993,7 @@ fn mesa_shininess_zero_quirk() {
                 material: MaterialId(0),
             }],
             textures: Vec::new(),
+            warnings: Vec::new(),
         };
         let fb = common::render(&scene);
         let g = gl::render(&scene, 0.1, 10.0);

@@ -64,6 +64,7 @@ fn scene() -> Scene {
             },
         ],
         textures: Vec::new(),
+        warnings: Vec::new(),
     }
 }
 

@@ -59,7 +59,15 @@ fn a_head_on_quad_with_nearest_filtering_shows_its_texture_texel_for_texel() {
     )
     .unwrap();
     for scene in ["scene.toml", "quad.obj"] {
-        let mut args = vec!["render", scene, "-q", "-o", "out.png"];
+        let mut args = vec![
+            "render",
+            scene,
+            "-q",
+            "-o",
+            "out.png",
+            "--stats-json",
+            "s.json",
+        ];
         let size = format!("{w}x{h}");
         if scene == "quad.obj" {
             // The MTL map is mipmapped by default; head-on at one texel per pixel, lambda is
@@ -77,6 +85,16 @@ fn a_head_on_quad_with_nearest_filtering_shows_its_texture_texel_for_texel() {
             .filter(|(a, b)| a != b)
             .count();
         assert_eq!(differing, 0, "{scene}: pixels unlike their texel");
+        // One texture (the TOML and the MTL name the same file), every level's 8 bytes a
+        // texel: 24 x 16, 12 x 8, 6 x 4, 3 x 2, 1 x 1.
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.path().join("s.json")).unwrap()).unwrap();
+        assert_eq!(json["textures"]["count"], 1, "{scene}");
+        assert_eq!(
+            json["textures"]["bytes"],
+            8 * (384 + 96 + 24 + 6 + 1),
+            "{scene}"
+        );
     }
 }
 

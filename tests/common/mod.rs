@@ -284,6 +284,7 @@ pub fn empty_scene(
         materials: Vec::new(),
         objects: Vec::new(),
         textures: Vec::new(),
+        warnings: Vec::new(),
     }
 }
 

@@ -12,6 +12,10 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    /// Treat the loaders' warnings (a missing MTL or texture, an unknown material, skipped
+    /// elements) as errors: exit 2 after showing them.
+    #[arg(long, global = true)]
+    pub deny_warnings: bool,
 }
 
 /// The subcommands.

@@ -226,6 +226,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
         ..args.camera.overrides()
     };
     let prepared = open(&args.scene, &overrides).bad_input()?;
+    crate::console::show_warnings(&prepared.scene().warnings)?;
     let load_s = load_start.elapsed().as_secs_f64();
     let scene = prepared.scene();
     // The light is given in the file's coordinates; the prepared scene is centred on the eye.

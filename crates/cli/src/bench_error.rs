@@ -174,6 +174,7 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
         ..Overrides::default()
     };
     let prepared = open(&args.scene, &overrides).bad_input()?;
+    crate::console::show_warnings(&prepared.scene().warnings)?;
     let base = prepared.scene();
     std::fs::create_dir_all(&args.out)
         .map_err(|e| bad_input(format!("{}: cannot create: {e}", args.out.display())))?;

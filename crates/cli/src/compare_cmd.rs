@@ -213,6 +213,7 @@ fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
     // Loaded and prepared once through the front door; each mode then changes only the
     // lighting of the prepared (eye-centred) scene.
     let base = open(path, &overrides).bad_input()?;
+    crate::console::show_warnings(&base.scene().warnings)?;
     let cancel = crate::failure::cancel_on_ctrl_c();
     let mut images = Vec::with_capacity(2);
     let mut sides = Vec::with_capacity(2);

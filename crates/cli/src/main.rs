@@ -42,6 +42,7 @@ fn main() {
             }
         },
     };
+    console::deny_warnings(cli.deny_warnings);
     let result = match cli.command {
         args::Command::Render(args) => render_cmd::run(&args),
         args::Command::Compare(args) => compare_cmd::run(&args),

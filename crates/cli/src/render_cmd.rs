@@ -30,6 +30,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     }
     .bad_input()?;
     let scene = prepared.scene();
+    crate::console::show_warnings(&scene.warnings)?;
     // Check every output path before the (possibly long) render, so a typo costs nothing.
     ImageFormat::from_path(&args.output).bad_input()?;
     let aovs = parse_aovs(&args.aov)?;
@@ -144,6 +145,17 @@ struct StatsReport {
     time: TimeReport,
     image: ImageReport,
     bvh: BvhReport,
+    textures: TexturesReport,
+    /// How many warnings the loaders gave (each shown on stderr).
+    warnings: usize,
+}
+
+#[derive(Serialize)]
+struct TexturesReport {
+    /// Distinct texture files (each loaded once, shared by the materials naming it).
+    count: usize,
+    /// Bytes held by their texels, every mipmap level.
+    bytes: usize,
 }
 
 #[derive(Serialize)]
@@ -217,6 +229,11 @@ impl StatsReport {
                 sah_cost: bvh.sah_cost,
                 bytes: bvh.bytes,
             },
+            textures: TexturesReport {
+                count: scene.textures.len(),
+                bytes: scene.textures.iter().map(|t| t.memory_bytes()).sum(),
+            },
+            warnings: scene.warnings.len(),
         }
     }
 }

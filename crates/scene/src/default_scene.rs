@@ -60,5 +60,6 @@ pub fn default_scene() -> Scene {
             material: MaterialId(0),
         }],
         textures: Vec::new(),
+        warnings: Vec::new(),
     }
 }

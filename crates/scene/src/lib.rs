@@ -46,6 +46,7 @@ mod camera;
 mod default_scene;
 mod error;
 pub mod input;
+mod loading;
 pub mod model;
 pub mod nff;
 mod normals;
@@ -56,6 +57,7 @@ pub mod texture;
 pub mod toml_format;
 pub mod transform;
 mod valid;
+mod warning;
 
 pub use anchor::Anchor;
 pub use camera::{frame_bounds, headlight, scene_bounds, View};
@@ -71,6 +73,7 @@ pub use texture::{Filter, Maps, Texture, TextureId, TextureLevel, TextureMap, Te
 pub use toml_format::parse_toml;
 pub use transform::Transform;
 pub use valid::{Invalid, ValidScene};
+pub use warning::{Warning, Warnings};
 
 /// Loads a scene, choosing the format by the file's extension (case-insensitive):
 /// `.toml` is a TOML scene ([`parse_toml`]), `.obj` a bare OBJ ([`load_obj_scene`]), `.nff` an

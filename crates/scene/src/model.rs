@@ -38,6 +38,9 @@ pub struct Scene {
     /// Every texture, each file decoded once; [`crate::TextureId`] indexes this list, and
     /// materials share them (a clone of the scene shares them too).
     pub textures: Vec<Arc<Texture>>,
+    /// What the loaders tolerated (a missing MTL or texture, an unknown material, skipped
+    /// elements), for the caller to show; rendering ignores them.
+    pub warnings: Vec<crate::Warning>,
 }
 
 /// A pinhole camera in the form of `gluLookAt` + `gluPerspective`.

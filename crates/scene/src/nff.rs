@@ -485,6 +485,7 @@ impl<'a> Parser<'a> {
             materials,
             objects,
             textures: Vec::new(),
+            warnings: Vec::new(),
         };
         Ok((scene, counts))
     }

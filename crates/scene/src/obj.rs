@@ -63,9 +63,10 @@ use glam::{DVec2, DVec3, Vec2, Vec3};
 use crate::anchor::{local, Anchor};
 use crate::camera::{frame_box, headlight};
 use crate::error::{quote, show_number, SceneError};
+use crate::loading::Loading;
 use crate::model::{Lighting, Material, MaterialId, Mesh, Object, Scene, Shape};
 use crate::normals::compute_vertex_normals;
-use crate::texture::{Maps, TextureId, TextureMap, TextureSet, Wrap};
+use crate::texture::{Maps, TextureId, TextureMap, Wrap};
 use crate::transform::Transform;
 
 /// Loads an OBJ file: one entry per tobj model (object, group or material run) that has
@@ -78,12 +79,12 @@ use crate::transform::Transform;
 /// The materials come without their texture maps (the textures belong to a scene:
 /// [`load_obj_scene`] keeps them), though each map's file is read and checked.
 pub fn load_obj(path: &Path) -> Result<Vec<(Mesh, Option<Material>)>, SceneError> {
-    let mut textures = TextureSet::default();
+    let mut loading = Loading::default();
     let (mut parts, ..) = load_obj_placed(
         path,
         &Transform::default(),
         Origin::At(DVec3::ZERO),
-        &mut textures,
+        &mut loading,
     )?;
     for m in parts.iter_mut().filter_map(|(_, m)| m.as_mut()) {
         m.maps = Maps::default();
@@ -113,11 +114,11 @@ pub(crate) fn load_obj_placed(
     path: &Path,
     transform: &Transform,
     origin: Origin,
-    textures: &mut TextureSet,
+    loading: &mut Loading,
 ) -> Result<Placed, SceneError> {
     let text = crate::input::read_input_text(path)
         .map_err(|e| SceneError::new(path, format!("cannot read OBJ file: {e}")))?;
-    parse_obj(text, path, transform, origin, textures)
+    parse_obj(text, path, transform, origin, loading)
 }
 
 /// The bounds of `points`, or the box from -1 to 1 when there are none.
@@ -148,9 +149,9 @@ pub(crate) fn load_obj_scene_with(path: &Path, anchor: Anchor) -> Result<Scene, 
         Anchor::Eye => Origin::FramingEye,
         other => Origin::At(other.resolve(None)),
     };
-    let mut textures = TextureSet::default();
+    let mut loading = Loading::default();
     let (parts, origin, framed) =
-        load_obj_placed(path, &Transform::default(), origin, &mut textures)?;
+        load_obj_placed(path, &Transform::default(), origin, &mut loading)?;
     let mut materials = Vec::new();
     let mut objects = Vec::new();
     let mut default_id = None;
@@ -198,7 +199,8 @@ pub(crate) fn load_obj_scene_with(path: &Path, anchor: Anchor) -> Result<Scene, 
         headlight: true,
         materials,
         objects,
-        textures: textures.into_textures(),
+        textures: loading.textures.into_textures(),
+        warnings: loading.warnings.into_vec(),
     })
 }
 
@@ -220,15 +222,20 @@ pub(crate) fn parse_obj(
     path: &Path,
     transform: &Transform,
     origin: Origin,
-    textures: &mut TextureSet,
+    loading: &mut Loading,
 ) -> Result<Placed, SceneError> {
-    check_obj(&text, path)?;
+    let scanned = check_obj(&text, path)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mtl_error: RefCell<Option<SceneError>> = RefCell::new(None);
     let origins: RefCell<Vec<MtlOrigin>> = RefCell::new(Vec::new());
+    let missing_mtl: RefCell<Vec<PathBuf>> = RefCell::new(Vec::new());
     let options = load_options();
     let loader = |mtl: &Path| -> tobj::MTLLoadResult {
         let file = dir.join(mtl);
+        if !file.exists() {
+            missing_mtl.borrow_mut().push(file);
+            return Ok((Vec::new(), Default::default()));
+        }
         let result = crate::input::read_input_text(&file)
             .map_err(|e| SceneError::new(&file, format!("cannot read MTL file: {e}")))
             .and_then(|t| preprocess_mtl(&t, &file));
@@ -271,6 +278,23 @@ pub(crate) fn parse_obj(
         return Err(err);
     }
     let materials = materials.map_err(|e| SceneError::new(path, format!("MTL: {e}")))?;
+    for file in missing_mtl.into_inner() {
+        let message = format!(
+            "MTL file {} not found: its materials are default",
+            file.display()
+        );
+        loading.warnings.push(path, None, message);
+    }
+    for (name, line) in &scanned.usemtl {
+        if !materials.iter().any(|m| &m.name == name) {
+            let message = format!("no material named '{}': the default material", quote(name));
+            loading.warnings.push(path, Some(*line), message);
+        }
+    }
+    if let Some((line, count)) = scanned.skipped {
+        let message = format!("{count} line and point elements (l, p) skipped");
+        loading.warnings.push(path, Some(line), message);
+    }
     let origins = origins.into_inner();
     let mut converted = Vec::with_capacity(materials.len());
     for (i, m) in materials.iter().enumerate() {
@@ -292,7 +316,7 @@ pub(crate) fn parse_obj(
             }
         })?;
         if let Some(origin) = origins.get(i) {
-            material.maps = read_maps(origin, &m.name, textures)?;
+            material.maps = read_maps(origin, &m.name, loading)?;
         }
         converted.push(material);
     }
@@ -337,8 +361,17 @@ fn load_options() -> tobj::LoadOptions {
     options
 }
 
+/// What [`check_obj`] noted on the way for the warnings: each `usemtl` name and line, and the
+/// `l` and `p` elements tobj skips (the first line and the count).
+#[derive(Debug, Default)]
+struct Scanned {
+    usemtl: Vec<(String, usize)>,
+    skipped: Option<(usize, usize)>,
+}
+
 /// Checks `v` and `f` statements before tobj sees them.
-fn check_obj(text: &str, path: &Path) -> Result<(), SceneError> {
+fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
+    let mut scanned = Scanned::default();
     let mut total = [0usize; 3];
     for line in text.lines() {
         match line.split_whitespace().next() {
@@ -356,6 +389,16 @@ fn check_obj(text: &str, path: &Path) -> Result<(), SceneError> {
         let err = |msg: String| SceneError::new(path, msg).at_line(i + 1);
         let mut words = line.split_whitespace();
         match words.next() {
+            Some("usemtl") => {
+                // As tobj reads the name: the rest of the line after the first space.
+                let name = line.split_once(' ').unwrap_or_default().1.trim();
+                scanned.usemtl.push((name.to_string(), i + 1));
+            }
+            Some("l" | "p") => {
+                let (first, count) = scanned.skipped.get_or_insert((i + 1, 0));
+                let _ = first;
+                *count += 1;
+            }
             Some("v") => {
                 seen[0] += 1;
                 let nums: Vec<&str> = words.collect();
@@ -463,7 +506,7 @@ fn check_obj(text: &str, path: &Path) -> Result<(), SceneError> {
             _ => {}
         }
     }
-    Ok(())
+    Ok(scanned)
 }
 
 /// Rewrites MTL colour statements tobj cannot take: one-number colours become three numbers.
@@ -696,7 +739,7 @@ fn read_uvs(flat: &[f64]) -> Result<Vec<Vec2>, String> {
 fn read_maps(
     origin: &MtlOrigin,
     material: &str,
-    textures: &mut TextureSet,
+    loading: &mut Loading,
 ) -> Result<Maps, SceneError> {
     let mut maps = Maps::default();
     for map in &origin.maps {
@@ -709,7 +752,14 @@ fn read_maps(
         let dir = origin.file.parent().unwrap_or(Path::new(""));
         // Exporters on Windows write backslashes.
         let file = dir.join(file.replace('\\', "/"));
-        let texture = textures
+        if !file.exists() {
+            let shown = file.display();
+            let message = format!("texture {shown} not found: {material} has no {}", map.key);
+            loading.warnings.push(&origin.file, Some(map.line), message);
+            continue;
+        }
+        let texture = loading
+            .textures
             .get_or_load(&file, false)
             .map_err(|e| err(e.message))?;
         let read = TextureMap { texture, ..options };

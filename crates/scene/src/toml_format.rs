@@ -59,6 +59,7 @@ use serde::Deserialize as DeriveDeserialize;
 use crate::anchor::{local, Anchor};
 use crate::camera::{frame_bounds, headlight, scene_bounds};
 use crate::error::{line_of, show_number, SceneError};
+use crate::loading::Loading;
 use crate::model::{
     Camera, ColorControl, ColorMaterial, Encoding, FaceMaterial, FresnelModel, ImageSettings,
     Light, Lighting, Material, MaterialId, Object, Scene, ShadingMode, Shape, SpecularModel,
@@ -697,13 +698,18 @@ impl Doc<'_> {
             .enumerate()
             .map(|(i, l)| self.light(l, &root.key("lights").index(i), origin))
             .collect::<Result<Vec<_>, _>>()?;
-        let mut textures = TextureSet::default();
+        let mut loading = Loading::default();
         let materials = raw
             .materials
             .0
             .iter()
             .map(|(name, m)| {
-                self.material(name, m, &root.key("materials").key(name), &mut textures)
+                self.material(
+                    name,
+                    m,
+                    &root.key("materials").key(name),
+                    &mut loading.textures,
+                )
             })
             .collect::<Result<Vec<_>, _>>()?;
         let mut scene = Scene {
@@ -716,6 +722,7 @@ impl Doc<'_> {
             materials,
             objects: Vec::new(),
             textures: Vec::new(),
+            warnings: Vec::new(),
         };
         let toml_materials = scene.materials.len();
         let mut default_id = None;
@@ -727,10 +734,11 @@ impl Doc<'_> {
                 &mut default_id,
                 &mut scene,
                 origin,
-                &mut textures,
+                &mut loading,
             )?;
         }
-        scene.textures = textures.into_textures();
+        scene.textures = loading.textures.into_textures();
+        scene.warnings = loading.warnings.into_vec();
         if camera.is_none() {
             if let Some((min, max)) = scene_bounds(&scene) {
                 scene.camera = frame_bounds(min, max, 45.0);
@@ -1149,7 +1157,7 @@ impl Doc<'_> {
         default_id: &mut Option<MaterialId>,
         scene: &mut Scene,
         origin: DVec3,
-        textures: &mut TextureSet,
+        loading: &mut Loading,
     ) -> Result<(), SceneError> {
         match (&o.mesh, &o.sphere) {
             (Some(_), Some(_)) => {
@@ -1237,7 +1245,7 @@ impl Doc<'_> {
                     &file,
                     &transform,
                     crate::obj::Origin::At(origin),
-                    textures,
+                    loading,
                 )?;
                 for (part, mtl) in parts {
                     let id = match (material, mtl) {

@@ -202,11 +202,50 @@ fn malformed_mtl_is_an_error_naming_the_mtl() {
 }
 
 #[test]
-fn missing_mtl_is_reported() {
+fn a_missing_mtl_is_a_warning_and_the_default_material() {
     let (_d, p) = write(&[("a.obj", TRI_WITH_MTL)]);
-    let err = load_obj(&p).unwrap_err();
-    assert!(err.file.ends_with("m.mtl"), "{err}");
-    assert!(err.to_string().contains("cannot read MTL"), "{err}");
+    let scene = load_obj_scene(&p).unwrap();
+    assert_eq!(scene.materials, vec![Material::default()]);
+    let shown: Vec<String> = scene.warnings.iter().map(|w| w.to_string()).collect();
+    assert_eq!(shown.len(), 2, "{shown:?}");
+    assert!(
+        shown[0].contains("a.obj: MTL file")
+            && shown[0].ends_with("m.mtl not found: its materials are default"),
+        "{shown:?}"
+    );
+    // Its material is then unknown too, at the usemtl's line.
+    assert!(
+        shown[1].contains("a.obj:5: no material named 'grey'"),
+        "{shown:?}"
+    );
+}
+
+#[test]
+fn skipped_elements_and_missing_textures_are_warnings_counted_once() {
+    let obj = format!("{TEXTURED_QUAD}l 1 2\nl 2 3\np 4\n");
+    let (_d, p) = write(&[
+        ("q.obj", &obj),
+        (
+            "m.mtl",
+            "newmtl a\nmap_Kd gone.png\nnewmtl b\nmap_Kd gone.png\n",
+        ),
+    ]);
+    let scene = load_obj_scene(&p).unwrap();
+    let shown: Vec<String> = scene.warnings.iter().map(|w| w.to_string()).collect();
+    assert_eq!(shown.len(), 3, "{shown:?}");
+    assert!(
+        shown[1].contains("m.mtl:2: texture ") && shown[1].contains("a has no map_Kd"),
+        "{shown:?}"
+    );
+    assert!(
+        shown[2].contains("m.mtl:4: texture ") && shown[2].contains("b has no map_Kd"),
+        "{shown:?}"
+    );
+    assert!(
+        shown[0].contains("q.obj:14: 3 line and point elements (l, p) skipped"),
+        "{shown:?}"
+    );
+    assert!(scene.materials.iter().all(|m| m.maps.is_empty()));
 }
 
 #[test]
@@ -220,6 +259,13 @@ fn unknown_usemtl_is_tolerated() {
     ]);
     let parts = load_obj(&p).unwrap();
     assert!(parts[0].1.is_none());
+    let scene = load_obj_scene(&p).unwrap();
+    let shown: Vec<String> = scene.warnings.iter().map(|w| w.to_string()).collect();
+    assert_eq!(shown.len(), 1);
+    assert!(
+        shown[0].ends_with("a.obj:5: no material named 'other': the default material"),
+        "{shown:?}"
+    );
 }
 
 #[test]
@@ -549,9 +595,16 @@ fn mtl_maps_and_their_options_are_read_and_shared() {
 #[test]
 fn bad_maps_are_errors_naming_the_mtl_line() {
     for (mtl, line, wanted) in [
-        ("newmtl a\nKd 1 1 1\nmap_Kd missing.png\n", 3, "cannot read texture"),
-        ("newmtl a\nmap_Kd -clamp maybe tex.png\n", 2, "-clamp takes on or off"),
-        ("newmtl a\nmap_Kd -zz tex.png\n", 2, "unknown texture option"),
+        (
+            "newmtl a\nmap_Kd -clamp maybe tex.png\n",
+            2,
+            "-clamp takes on or off",
+        ),
+        (
+            "newmtl a\nmap_Kd -zz tex.png\n",
+            2,
+            "unknown texture option",
+        ),
         ("newmtl a\nmap_Kd -o 1 2\n", 2, "no texture file named"),
         ("newmtl a\nmap_Kd notes.txt\n", 2, "not a PNG or JPEG"),
     ] {
@@ -568,7 +621,10 @@ fn bad_maps_are_errors_naming_the_mtl_line() {
 
 #[test]
 fn a_truncated_or_oversized_image_is_an_error_not_a_panic() {
-    let (dir, obj) = write(&[("q.obj", TEXTURED_QUAD), ("m.mtl", "newmtl a\nmap_Kd t.png\n")]);
+    let (dir, obj) = write(&[
+        ("q.obj", TEXTURED_QUAD),
+        ("m.mtl", "newmtl a\nmap_Kd t.png\n"),
+    ]);
     png(dir.path(), "t.png");
     let bytes = fs::read(dir.path().join("t.png")).unwrap();
     fs::write(dir.path().join("t.png"), &bytes[..bytes.len() / 2]).unwrap();
