@@ -15,6 +15,10 @@
 //!    * `max_depth`: ray-tree depth 1 to 8, at 16 spp and the scene's adaptive-depth threshold;
 //!    * `depth_threshold`: the adaptive-depth threshold ([`whitted_scene::Lighting`]'s
 //!      `adaptive_threshold`) 0, 1/512, 1/64 and 1/8, at 16 spp and the scene's depth;
+//!    * `texture` (scenes with texture maps): every map `nearest`, `bilinear`, `mipmap` with a
+//!      footprint on eye rays only, and `mipmap` with ray differentials through mirrors and
+//!      glass, at 1 spp (the reference point-samples its textures: their integral over the
+//!      pixel);
 //!    * `reference`: the reference against itself (RMSE 0), a check of the pipeline.
 //!
 //!    The `uniform` and `adaptive` rows use the scene's own depth and threshold.
@@ -49,7 +53,7 @@ use whitted_metrics::{ImageRef, Metrics};
 use whitted_render::adaptive::render_adaptive;
 use whitted_render::output;
 use whitted_render::{camera::CameraRays, open, render, Framebuffer, RenderOptions};
-use whitted_scene::{Encoding, Overrides, Scene, ValidScene};
+use whitted_scene::{Encoding, Filter, Overrides, Scene, ValidScene};
 use whitted_shade::Tracer;
 
 /// `whitted bench error`.
@@ -98,6 +102,9 @@ struct Setting {
     levels: Option<u32>,
     max_depth: u32,
     depth_threshold: f32,
+    /// Every texture map's filter, and whether secondary rays carry differentials; `None`
+    /// keeps the scene's.
+    texture: Option<(Filter, bool)>,
 }
 
 /// One row of the outputs.
@@ -196,7 +203,8 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
     };
 
     // The reference.
-    let reference_scene = with_lighting(base, REFERENCE_DEPTH, 0.0)?;
+    // Textures point-sampled: the reference is the texture's own integral over the pixel.
+    let reference_scene = with_lighting(base, REFERENCE_DEPTH, 0.0, Some((Filter::Nearest, true)))?;
     let tracer = Tracer::new(&reference_scene, &BuildOptions::default()).bad_input()?;
     let reference_options = RenderOptions {
         samples: args.reference_spp,
@@ -221,7 +229,7 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
     let settings = settings(base);
     let scenes: Vec<ValidScene> = settings
         .iter()
-        .map(|s| with_lighting(base, s.max_depth, s.depth_threshold))
+        .map(|s| with_lighting(base, s.max_depth, s.depth_threshold, s.texture))
         .collect::<Result<_, _>>()?;
     let tracers = scenes
         .iter()
@@ -353,6 +361,7 @@ fn settings(scene: &Scene) -> Vec<Setting> {
             levels: None,
             max_depth: depth,
             depth_threshold: threshold,
+            texture: None,
         });
     }
     for levels in ADAPTIVE_LEVELS {
@@ -377,6 +386,7 @@ fn settings(scene: &Scene) -> Vec<Setting> {
             levels: None,
             max_depth: d,
             depth_threshold: threshold,
+            texture: None,
         });
     }
     for (name, t) in [
@@ -393,15 +403,46 @@ fn settings(scene: &Scene) -> Vec<Setting> {
             levels: None,
             max_depth: depth,
             depth_threshold: t,
+            texture: None,
         });
+    }
+    if scene.materials.iter().any(|m| !m.maps.is_empty()) {
+        for (label, filter, differentials) in [
+            ("nearest", Filter::Nearest, false),
+            ("bilinear", Filter::Linear, false),
+            ("mipmap, eye rays only", Filter::Mipmap, false),
+            ("mipmap, ray differentials", Filter::Mipmap, true),
+        ] {
+            out.push(Setting {
+                group: "texture",
+                label: format!("{label}, 1 spp"),
+                spp: Some(1),
+                adaptive: None,
+                levels: None,
+                max_depth: depth,
+                depth_threshold: threshold,
+                texture: Some((filter, differentials)),
+            });
+        }
     }
     out
 }
 
-fn with_lighting(base: &Scene, max_depth: u32, threshold: f32) -> Result<ValidScene, Failure> {
+fn with_lighting(
+    base: &Scene,
+    max_depth: u32,
+    threshold: f32,
+    texture: Option<(Filter, bool)>,
+) -> Result<ValidScene, Failure> {
     let mut scene = base.clone();
     scene.lighting.max_depth = max_depth;
     scene.lighting.adaptive_threshold = threshold;
+    if let Some((filter, differentials)) = texture {
+        for m in &mut scene.materials {
+            m.maps.iter_mut().for_each(|map| map.filter = filter);
+        }
+        scene.lighting.ray_differentials = differentials;
+    }
     scene.validate().bad_input()
 }
 

@@ -58,6 +58,10 @@ const CASES: &[(&str, &str, usize, &str, &str)] = &[
     ("bad encoding", "[image]\nencoding = \"gamma\"\n", 2, "image.encoding", "\"srgb\""),
     ("bad shading", "[lighting]\nshading = \"smooth\"\n", 2, "lighting.shading", "\"gouraud\""),
     ("bad color_material", "[materials.m]\ncolor_material = \"albedo\"\n", 2, "materials.m.color_material", "\"ambient_and_diffuse\""),
+    ("missing texture", "[materials.m]\ndiffuse = 1\ndiffuse_map = \"nowhere.png\"\n", 3, "materials.m.diffuse_map", "cannot read texture"),
+    ("missing texture in a map table", "[materials.m]\ndiffuse_map = { file = \"nowhere.png\", filter = \"nearest\" }\n", 2, "materials.m.diffuse_map.file", "cannot read texture"),
+    ("bad texture filter", "[materials.m]\ndiffuse_map = { file = \"x.png\", filter = \"cubic\" }\n", 2, "materials.m.diffuse_map.filter", "\"mipmap\""),
+    ("bad color_control", "[lighting]\ncolor_control = \"split\"\n", 2, "lighting.color_control", "\"separate\""),
     ("rotate with 2 numbers", "[[objects]]\nsphere = { radius = 1 }\nrotate = [90, 0]\n", 3, "objects[0].rotate", "3 numbers"),
     // The same keys written every way TOML allows: inline tables, arrays of tables, dotted
     // keys, implicit tables, values running over several lines.

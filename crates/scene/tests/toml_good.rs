@@ -33,6 +33,8 @@ transparent_shadows = false
 adaptive_threshold = 0.25
 fresnel = "schlick"
 shadow_terminator = false
+color_control = "separate"
+ray_differentials = false
 
 [[lights]]
 position = [1, 2, 3, 1]
@@ -58,6 +60,8 @@ transparency = [0.1, 0.2, 0.3]
 ior = 1.5
 fresnel = true
 color_material = "emission"
+diffuse_map = { file = "t.png", filter = "nearest", wrap = "clamp_to_edge", offset = [0.5, 0], scale = [2, 3], encoding = "srgb" }
+specular_map = "t.png"
 
 [materials.gold.back]
 ambient = [0.01, 0.02, 0.03]
@@ -99,6 +103,9 @@ fn every_documented_key_parses_to_the_value_written() {
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
     )
     .unwrap();
+    image::RgbImage::new(4, 2)
+        .save(dir.path().join("t.png"))
+        .unwrap();
     let path = dir.path().join("full.toml");
     fs::write(&path, FULL).unwrap();
     let s = load(&path).unwrap();
@@ -123,6 +130,8 @@ fn every_documented_key_parses_to_the_value_written() {
     assert_eq!(s.lighting.max_depth, 3);
     assert!(!s.lighting.transparent_shadows);
     assert_eq!(s.lighting.adaptive_threshold, 0.25);
+    assert_eq!(s.lighting.color_control, ColorControl::Separate);
+    assert!(!s.lighting.ray_differentials);
     assert_eq!(s.lighting.fresnel, FresnelModel::Schlick);
     assert!(!s.lighting.shadow_terminator);
 
@@ -153,6 +162,19 @@ fn every_documented_key_parses_to_the_value_written() {
     assert_eq!(g.ior, 1.5);
     assert!(g.fresnel);
     assert_eq!(g.color_material, ColorMaterial::Emission);
+    let map = g.maps.diffuse.expect("diffuse_map");
+    assert_eq!(map.filter, Filter::Nearest);
+    assert_eq!(map.wrap, Wrap::ClampToEdge);
+    assert_eq!(
+        (map.offset, map.scale),
+        (glam::Vec2::new(0.5, 0.0), glam::Vec2::new(2.0, 3.0))
+    );
+    // sRGB and linear readings of one file are two textures.
+    let specular = g.maps.specular.expect("specular_map");
+    assert_ne!(specular.texture, map.texture);
+    assert_eq!(s.textures.len(), 2);
+    assert!(s.textures[map.texture.0 as usize].srgb);
+    assert_eq!(specular.filter, Filter::Mipmap);
     assert_eq!(
         g.back,
         Some(FaceMaterial {

@@ -27,11 +27,12 @@ struct Label {
 }
 
 /// The groups, in legend order, with their colours.
-const GROUPS: [(&str, RGBColor); 4] = [
+const GROUPS: [(&str, RGBColor); 5] = [
     ("uniform", RGBColor(31, 119, 180)),
     ("adaptive", RGBColor(214, 39, 40)),
     ("max_depth", RGBColor(44, 160, 44)),
     ("depth_threshold", RGBColor(255, 127, 14)),
+    ("texture", RGBColor(148, 103, 189)),
 ];
 
 pub(super) fn write_plots(dir: &Path, report: &Report) -> anyhow::Result<()> {
