@@ -374,6 +374,7 @@ fn settings(scene: &Scene) -> Vec<Setting> {
                 levels: Some(levels),
                 max_depth: depth,
                 depth_threshold: threshold,
+                texture: None,
             });
         }
     }
