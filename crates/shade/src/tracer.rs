@@ -388,6 +388,7 @@ mod tests {
         files.sort();
         let wide = cfg!(target_arch = "x86_64") && std::arch::is_x86_feature_detected!("avx2");
         let (mut compared, mut hits, mut in_lanes, mut shadow_rays) = (0, 0, 0, 0);
+        let mut textured_in_lanes = 0;
         let mut local_compared = 0;
         for file in &files {
             let mut base = whitted_scene::load(file).expect("scene loads");
@@ -415,6 +416,11 @@ mod tests {
                     };
                 }
                 scene.lighting.shadows = variant & 8 != 0;
+                // Textured meshes take the lanes under GL_SINGLE_COLOR only: half the
+                // variants make sure they do.
+                if variant & 4 == 0 {
+                    scene.lighting.color_control = whitted_scene::ColorControl::Single;
+                }
                 if variant & 16 != 0 {
                     spots(&mut scene);
                 }
@@ -466,6 +472,7 @@ mod tests {
                 hits += reference_stats.eye_hits;
                 shadow_rays += reference_stats.shadow;
                 in_lanes += tracer.lane_setup.as_ref().map_or(0, |s| s.meshes());
+                textured_in_lanes += tracer.lane_setup.as_ref().map_or(0, |s| s.textured());
             }
         }
         // Every scene in scenes/ qualifies once its mirrors and glass are cleared.
@@ -478,6 +485,10 @@ mod tests {
             "only {local_compared} local-only"
         );
         assert!(in_lanes >= 30, "only {in_lanes} meshes shaded in lanes");
+        assert!(
+            textured_in_lanes >= 16,
+            "only {textured_in_lanes} textured meshes shaded in lanes"
+        );
         assert!(hits > 100_000, "only {hits} hits compared");
         assert!(
             shadow_rays > 100_000,

@@ -34,6 +34,8 @@ pub(super) struct LaneSetup<'s> {
     pub(super) wide: bool,
     /// Some object the lanes take has vertex colours.
     any_colors: bool,
+    /// Some object the lanes take has a diffuse map (GL_MODULATE, single colour).
+    any_textured: bool,
 }
 
 impl LaneSetup<'_> {
@@ -41,6 +43,12 @@ impl LaneSetup<'_> {
     #[cfg(test)]
     pub(super) fn meshes(&self) -> usize {
         self.objects.iter().flatten().count()
+    }
+
+    /// How many of them are textured.
+    #[cfg(test)]
+    pub(super) fn textured(&self) -> usize {
+        self.objects.iter().flatten().filter(|o| o.textured).count()
     }
 }
 
@@ -54,6 +62,8 @@ struct LaneMesh<'s> {
     two_sided: bool,
     /// Its vertex colours and the terms they replace, if it has both.
     colors: Option<(&'s [Vec3], [bool; 4])>,
+    /// Its material's one map is the diffuse map: each hit's texel modulates its colour.
+    textured: bool,
 }
 
 /// Which of `tracer`'s eye-ray hits can be shaded in lanes, if any.
@@ -71,16 +81,24 @@ pub(super) fn lane_setup<'s>(tracer: &Tracer<'s>) -> Option<LaneSetup<'s>> {
             let material = tracer.material(object);
             let spawns = lighting.max_depth > 1
                 && (material.reflectivity != Vec3::ZERO || material.transparency != Vec3::ZERO);
+            // A diffuse map modulates the lanes' colours, texel by texel; the other maps
+            // (which change the reflectances) and the separate specular colour take the
+            // per-hit path.
+            let maps = &material.maps;
+            let textured = maps.diffuse.is_some();
+            let lanes_can = maps.ambient.is_none()
+                && maps.specular.is_none()
+                && maps.shininess.is_none()
+                && maps.alpha.is_none()
+                && !(textured && tracer.separate_specular());
             match (&object.shape, cache) {
-                // Textured meshes take the one-lane instantiation: texels are per hit.
-                (Shape::Mesh(mesh), ColorCache::PerHit) if !spawns && material.maps.is_empty() => {
-                    Some(LaneMesh {
-                        mesh,
-                        front: 2 * object.material.0 as usize,
-                        two_sided: tracer.two_sided(object),
-                        colors: tracer.vertex_colors(object),
-                    })
-                }
+                (Shape::Mesh(mesh), ColorCache::PerHit) if !spawns && lanes_can => Some(LaneMesh {
+                    mesh,
+                    front: 2 * object.material.0 as usize,
+                    two_sided: tracer.two_sided(object),
+                    colors: tracer.vertex_colors(object),
+                    textured,
+                }),
                 _ => None,
             }
         })
@@ -93,10 +111,12 @@ pub(super) fn lane_setup<'s>(tracer: &Tracer<'s>) -> Option<LaneSetup<'s>> {
     #[cfg(not(target_arch = "x86_64"))]
     let wide = false;
     let any_colors = objects.iter().flatten().any(|o| o.colors.is_some());
+    let any_textured = objects.iter().flatten().any(|o| o.textured);
     Some(LaneSetup {
         objects,
         wide,
         any_colors,
+        any_textured,
     })
 }
 
@@ -122,6 +142,10 @@ struct Group<S: Simd> {
     terms: [S::Array; 4],
     /// Some lane since the group was last started holds a mesh with vertex colours.
     colored: bool,
+    /// Each lane's diffuse-map texel (1 where its mesh has none), where the scene's lanes
+    /// take a textured mesh (`textured`).
+    texel: [S::Array; 3],
+    textured: bool,
 }
 
 impl<S: Simd> Group<S> {
@@ -142,6 +166,8 @@ impl<S: Simd> Group<S> {
             c: [[zero; 3]; 3],
             terms: [zero; 4],
             colored: false,
+            texel: [zero; 3],
+            textured: false,
         }
     }
 }
@@ -207,11 +233,17 @@ impl Tracer<'_> {
         // as vectors straight away waited for those stores to reach the cache (a
         // store-forwarding stall, the lanes' hottest instruction in a profile).
         let mut groups = [Group::<S>::new(), Group::<S>::new()];
+        for group in &mut groups {
+            group.textured = setup.any_textured;
+        }
         let mut members = [S::Indices::default(); 2];
         let (mut current, mut filled, mut pending) = (0, 0, false);
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
             if let Some(hit) = hit {
                 if Self::gather(setup, ray, hit, filled, &mut groups[current]) {
+                    if setup.any_textured {
+                        self.gather_texel(setup, ray, hit, filled, &mut groups[current]);
+                    }
                     members[current].as_mut()[filled] = k;
                     filled += 1;
                     if filled == S::W {
@@ -318,6 +350,33 @@ impl Tracer<'_> {
         true
     }
 
+    /// Writes the texel the hit's diffuse map reads (1 without one) into `lane` of `group`:
+    /// the per-hit path's lookup, with the eye rays' differentials.
+    #[inline(never)]
+    fn gather_texel<S: Simd>(
+        &self,
+        setup: &LaneSetup,
+        ray: &Ray,
+        hit: &Hit,
+        lane: usize,
+        group: &mut Group<S>,
+    ) {
+        let textured =
+            matches!(setup.objects.get(hit.geom.0 as usize), Some(Some(o)) if o.textured);
+        let texel = if textured {
+            let object = self.object(hit);
+            let diff = self.eye_differential.as_ref();
+            self.texels(object, ray, hit, diff, false)
+                .and_then(|t| t.diffuse)
+                .unwrap_or(Vec3::ONE)
+        } else {
+            Vec3::ONE
+        };
+        for axis in 0..3 {
+            group.texel[axis].as_mut()[lane] = texel[axis];
+        }
+    }
+
     /// Shades the group whose lanes hold the hits `members` (the rays' indices in the batch)
     /// and stores their samples.
     #[inline(always)]
@@ -421,7 +480,12 @@ impl Tracer<'_> {
                 }
             },
         );
-        (clamp_in::<S>(color), surface.shading, depth)
+        let mut color = clamp_in::<S>(color);
+        if g.textured {
+            // GL_MODULATE on the clamped colour, clamped again as the per-hit path's sample.
+            color = clamp_in::<S>(load(&g.texel) * color);
+        }
+        (color, surface.shading, depth)
     }
 }
 
