@@ -132,10 +132,32 @@ fn bad_command_line_values_are_rejected_before_rendering() {
 #[test]
 fn an_unknown_output_extension_is_rejected() {
     let dir = tempfile::tempdir().unwrap();
-    let out = whitted(dir.path(), &["render", "-o", "out.jpg", "--quiet"]);
+    let out = whitted(dir.path(), &["render", "-o", "out.tif", "--quiet"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(stderr(&out).contains("jpg"));
-    assert!(!dir.path().join("out.jpg").exists());
+    assert!(stderr(&out).contains("tif"));
+    assert!(!dir.path().join("out.tif").exists());
+}
+
+#[test]
+fn jpeg_output_decodes_close_to_the_png() {
+    // The image crate's decoder reads whitted's JPEG; at quality 95 the embedded scene
+    // differs from its PNG by about a level on average.
+    let dir = tempfile::tempdir().unwrap();
+    for out in ["a.png", "a.jpg"] {
+        let run = whitted(dir.path(), &["render", "-q", "--size", "64x48", "-o", out]);
+        assert!(run.status.success(), "{}", stderr(&run));
+    }
+    let png = image::open(dir.path().join("a.png")).unwrap().to_rgb8();
+    let jpg = image::open(dir.path().join("a.jpg")).unwrap().to_rgb8();
+    assert_eq!(jpg.dimensions(), (64, 48));
+    let total: u64 = png
+        .as_raw()
+        .iter()
+        .zip(jpg.as_raw())
+        .map(|(&a, &b)| u64::from(a.abs_diff(b)))
+        .sum();
+    let mean = total as f64 / png.as_raw().len() as f64;
+    assert!(mean < 2.0, "mean difference {mean} levels");
 }
 
 #[test]

@@ -42,7 +42,10 @@ use whitted_scene::Encoding;
 use crate::{Framebuffer, OutputError};
 
 /// The supported extensions, for error messages.
-pub const SUPPORTED: &str = ".png, .ppm, .pfm, .exr";
+pub const SUPPORTED: &str = ".png, .jpg, .ppm, .pfm, .exr";
+
+/// The JPEG quality whitted writes (of 100): visually lossless for renders, still lossy.
+pub const JPEG_QUALITY: u8 = 95;
 
 /// An image file format, chosen by extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -51,6 +54,8 @@ pub enum ImageFormat {
     Png,
     /// Binary PPM (`P6`), 8-bit RGB.
     Ppm,
+    /// JPEG (`.jpg`, `.jpeg`), 8-bit RGB at quality [`JPEG_QUALITY`]: lossy, for previews.
+    Jpeg,
     /// Portable float map, 32-bit float.
     Pfm,
     /// OpenEXR, 32-bit float.
@@ -70,6 +75,7 @@ impl ImageFormat {
         match ext.to_ascii_lowercase().as_str() {
             "png" => Ok(ImageFormat::Png),
             "ppm" => Ok(ImageFormat::Ppm),
+            "jpg" | "jpeg" => Ok(ImageFormat::Jpeg),
             "pfm" => Ok(ImageFormat::Pfm),
             "exr" => Ok(ImageFormat::Exr),
             _ => Err(OutputError::UnknownFormat {
@@ -84,6 +90,7 @@ impl ImageFormat {
         match self {
             ImageFormat::Png => "png",
             ImageFormat::Ppm => "ppm",
+            ImageFormat::Jpeg => "jpg",
             ImageFormat::Pfm => "pfm",
             ImageFormat::Exr => "exr",
         }
@@ -167,7 +174,7 @@ pub fn write_color(path: &Path, fb: &Framebuffer, encoding: Encoding) -> Result<
     check_framebuffer(path, fb)?;
     let (w, h) = (fb.width, fb.height);
     match format {
-        ImageFormat::Png | ImageFormat::Ppm => {
+        ImageFormat::Png | ImageFormat::Ppm | ImageFormat::Jpeg => {
             let bytes = encode_8bit(&fb.color, encoding);
             write_atomic(path, |out| {
                 if format == ImageFormat::Png {
@@ -177,6 +184,9 @@ pub fn write_color(path: &Path, fb: &Framebuffer, encoding: Encoding) -> Result<
                         h,
                         image::ExtendedColorType::Rgb8,
                     )?;
+                } else if format == ImageFormat::Jpeg {
+                    image::codecs::jpeg::JpegEncoder::new_with_quality(out, JPEG_QUALITY)
+                        .write_image(&bytes, w, h, image::ExtendedColorType::Rgb8)?;
                 } else {
                     write!(out, "P6\n{w} {h}\n255\n")?;
                     out.write_all(&bytes)?;
@@ -635,11 +645,15 @@ mod tests {
             ImageFormat::from_path(Path::new("x.Exr")).unwrap(),
             ImageFormat::Exr
         );
-        let e = ImageFormat::from_path(Path::new("x.jpg"))
+        assert_eq!(
+            ImageFormat::from_path(Path::new("x.JPEG")).unwrap(),
+            ImageFormat::Jpeg
+        );
+        let e = ImageFormat::from_path(Path::new("x.tif"))
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("'.jpg'") && e.contains(".pfm") && e.contains("x.jpg"),
+            e.contains("'.tif'") && e.contains(".pfm") && e.contains("x.tif"),
             "{e}"
         );
         assert!(ImageFormat::from_path(Path::new("noext")).is_err());

@@ -66,6 +66,7 @@ use crate::error::{quote, show_number, SceneError};
 use crate::loading::Loading;
 use crate::model::{Lighting, Material, MaterialId, Mesh, Object, Scene, Shape};
 use crate::normals::compute_vertex_normals;
+use crate::polygon::{newell_normal, triangulate_polygon};
 use crate::texture::{Maps, TextureId, TextureMap, Wrap};
 use crate::transform::Transform;
 
@@ -224,7 +225,12 @@ pub(crate) fn parse_obj(
     origin: Origin,
     loading: &mut Loading,
 ) -> Result<Placed, SceneError> {
-    let scanned = check_obj(&text, path)?;
+    let mut scanned = check_obj(&text, path)?;
+    let text = if scanned.concave.is_empty() {
+        text
+    } else {
+        clip_concave_faces(&text, &std::mem::take(&mut scanned.concave))
+    };
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mtl_error: RefCell<Option<SceneError>> = RefCell::new(None);
     let origins: RefCell<Vec<MtlOrigin>> = RefCell::new(Vec::new());
@@ -367,11 +373,18 @@ fn load_options() -> tobj::LoadOptions {
 struct Scanned {
     usemtl: Vec<(String, usize)>,
     skipped: Option<(usize, usize)>,
+    /// Concave faces: their 0-based line and the ear-clipped triangles of their corners.
+    concave: Vec<(usize, Vec<[u32; 3]>)>,
 }
+
+/// The most corners a concave face may have: ear clipping is quadratic in them, and this
+/// many take well under a second (NFF's polygon bound). Convex faces of any size are fanned.
+pub const MAX_CONCAVE_CORNERS: usize = 10_000;
 
 /// Checks `v` and `f` statements before tobj sees them.
 fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
     let mut scanned = Scanned::default();
+    let mut positions: Vec<Vec3> = Vec::new();
     let mut total = [0usize; 3];
     for line in text.lines() {
         match line.split_whitespace().next() {
@@ -420,6 +433,7 @@ fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
                         }
                     }
                 }
+                positions.push(Vec3::new(values[0], values[1], values[2]));
                 let has_color = nums.len() == 6;
                 if *colored.get_or_insert(has_color) != has_color {
                     let (this, first) = if has_color {
@@ -468,7 +482,8 @@ fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
                     ))
                     .with_key("f"));
                 }
-                for corner in corners {
+                let mut at = Vec::with_capacity(corners.len());
+                for &corner in &corners {
                     let parts: Vec<&str> = corner.split('/').collect();
                     if parts.len() > 3 || parts[0].is_empty() {
                         return Err(
@@ -500,6 +515,30 @@ fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
                             ))
                             .with_key("f"));
                         }
+                        if k == 0 {
+                            let i = if idx > 0 {
+                                idx as usize - 1
+                            } else {
+                                seen[0] - idx.unsigned_abs() as usize
+                            };
+                            // A vertex defined after the face (legal, rare): the face is
+                            // fanned as tobj does.
+                            at.push(positions.get(i).copied());
+                        }
+                    }
+                }
+                if corners.len() > 3 {
+                    if let Some(points) = at.into_iter().collect::<Option<Vec<Vec3>>>() {
+                        if !is_convex(&points) {
+                            if points.len() > MAX_CONCAVE_CORNERS {
+                                return Err(err(format!(
+                                    "a concave face of {} corners: at most {MAX_CONCAVE_CORNERS}",
+                                    points.len()
+                                ))
+                                .with_key("f"));
+                            }
+                            scanned.concave.push((i, triangulate_polygon(&points)));
+                        }
                     }
                 }
             }
@@ -507,6 +546,43 @@ fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
         }
     }
     Ok(scanned)
+}
+
+/// Whether the fan from the first corner triangulates the polygon: every turn bends the same
+/// way about its Newell normal (collinear corners allowed).
+fn is_convex(points: &[Vec3]) -> bool {
+    let normal = newell_normal(points).as_dvec3();
+    let n = points.len();
+    (0..n).all(|i| {
+        let a = points[(i + n - 1) % n].as_dvec3();
+        let b = points[i].as_dvec3();
+        let c = points[(i + 1) % n].as_dvec3();
+        (b - a).cross(c - b).dot(normal) >= 0.0
+    })
+}
+
+/// `text` with each concave face replaced by its ear-clipped triangles (one `f` line each,
+/// with the face's own corner tokens), for tobj, which fans every face from its first corner.
+fn clip_concave_faces(text: &str, concave: &[(usize, Vec<[u32; 3]>)]) -> String {
+    let mut out = String::with_capacity(text.len() + 64 * concave.len());
+    let mut next = concave.iter().peekable();
+    for (i, line) in text.lines().enumerate() {
+        match next.peek() {
+            Some((at, triangles)) if *at == i => {
+                let corners: Vec<&str> = line.split_whitespace().skip(1).collect();
+                for t in triangles {
+                    let [a, b, c] = t.map(|k| corners[k as usize]);
+                    out.push_str(&format!("f {a} {b} {c}\n"));
+                }
+                next.next();
+            }
+            _ => {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+    }
+    out
 }
 
 /// Rewrites MTL colour statements tobj cannot take: one-number colours become three numbers.

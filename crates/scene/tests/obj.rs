@@ -637,3 +637,29 @@ fn a_truncated_or_oversized_image_is_an_error_not_a_panic() {
     let err = load_obj_scene(&obj).unwrap_err().to_string();
     assert!(err.contains("each side must be 1 to 16384"), "{err}");
 }
+
+#[test]
+fn concave_faces_are_ear_clipped_not_fanned() {
+    // An L-shaped hexagon (area 3) starting at a corner that cannot see the whole polygon:
+    // the fan from it would wind one triangle backwards over the others.
+    let (_d, p) = write(&[(
+        "l.obj",
+        "v 2 1 0\nv 1 1 0\nv 1 2 0\nv 0 2 0\nv 0 0 0\nv 2 0 0\nvt 0 0\nf 1/1 2/1 3/1 4/1 5/1 6/1\n\
+         v 5 0 0\nv 6 0 0\nv 6 1 0\nv 5 1 0\nf 7 8 9 10\n",
+    )]);
+    let parts = load_obj(&p).unwrap();
+    let mut total = 0.0;
+    let mut triangles = 0;
+    for (mesh, _) in &parts {
+        for t in &mesh.indices {
+            let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+            let n = (b - a).cross(c - a);
+            assert!(n.z >= 0.0, "a triangle wound against its face: {t:?}");
+            total += n.z / 2.0;
+            triangles += 1;
+        }
+    }
+    // 4 triangles for the hexagon, 2 for the convex quad (fanned as before).
+    assert_eq!(triangles, 6);
+    assert!((total - 4.0).abs() < 1e-6, "area {total}");
+}
