@@ -34,7 +34,7 @@ pub enum Command {
 pub struct RenderArgs {
     /// Scene file: .toml, .obj or .nff. Without it, the embedded default scene is rendered.
     pub scene: Option<PathBuf>,
-    /// Output image: .png, .ppm (8-bit), .pfm or .exr (32-bit float, linear).
+    /// Output image: .png, .ppm, .jpg (8-bit), .pfm or .exr (32-bit float, linear).
     #[arg(short, long, default_value = "whitted.png")]
     pub output: PathBuf,
     /// Image size, WIDTHxHEIGHT.

@@ -397,7 +397,7 @@ mod tests {
         let t = Texture::from_texels(PathBuf::from("t"), false, 6, 3, texels);
         let sizes: Vec<(u32, u32)> = t.levels.iter().map(|l| (l.width, l.height)).collect();
         assert_eq!(sizes, vec![(6, 3), (3, 1), (1, 1)]);
-        // Level 1's first texel: the mean of texels 0, 1, 6 and 7 of level 0.
-        assert_eq!(t.levels[1].texels[0][0], (0 + 100 + 600 + 700) / 4);
+        // Level 1's first texel: the mean of texels 0, 1, 6 and 7 of level 0 (0, 100, 600, 700).
+        assert_eq!(t.levels[1].texels[0][0], (100 + 600 + 700) / 4);
     }
 }

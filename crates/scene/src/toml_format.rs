@@ -1149,6 +1149,7 @@ impl Doc<'_> {
         })
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn object(
         &self,
         o: &RawObject,

@@ -36,8 +36,8 @@ pub fn sample(
                 .length()
                 .max((dy * map.scale * size).length());
             let lambda = rho.log2();
-            // NaN (a zero footprint gives -inf, which is magnification) lands here too.
-            if !(lambda > 0.0) {
+            // NaN lands here too (a zero footprint gives -inf, which is magnification).
+            if lambda.is_nan() || lambda <= 0.0 {
                 return bilinear(base, st, map.wrap);
             }
             let last = texture.levels.len() - 1;
@@ -168,7 +168,7 @@ impl Differential {
     fn unit_dir(&self, dir: Vec3) -> [Vec3; 2] {
         let len2 = dir.length_squared();
         let len = len2.sqrt();
-        if !(len > 0.0) {
+        if len.is_nan() || len <= 0.0 {
             return [Vec3::ZERO; 2];
         }
         self.dir
@@ -193,7 +193,7 @@ pub fn barycentric_change(p: [Vec3; 3], dp: Vec3) -> [f32; 2] {
     let e2 = p[2] - p[0];
     let n = e1.cross(e2);
     let nn = n.length_squared();
-    if !(nn > 0.0) {
+    if nn.is_nan() || nn <= 0.0 {
         return [0.0; 2];
     }
     let b1 = dp.cross(e2).dot(n) / nn;
