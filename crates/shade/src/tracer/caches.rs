@@ -126,29 +126,17 @@ impl<'s> Tracer<'s> {
     ) -> [Vec3; 2] {
         let to_eye = (self.scene.camera.eye - point).normalize_or(self.backward);
         let to_viewer = self.to_viewer(point, to_eye);
-        let lit = if separate {
-            self.local::<true>(
-                point,
-                point,
-                error,
-                normal,
-                to_viewer,
-                material,
-                stats,
-                |_| normal,
-            )
-        } else {
-            self.local::<false>(
-                point,
-                point,
-                error,
-                normal,
-                to_viewer,
-                material,
-                stats,
-                |_| normal,
-            )
-        };
+        let lit = self.local(
+            separate,
+            point,
+            point,
+            error,
+            normal,
+            to_viewer,
+            material,
+            stats,
+            |_| normal,
+        );
         lit.map(clamp_color)
     }
 }

@@ -91,24 +91,18 @@ impl<'s> Tracer<'s> {
                 };
                 let (point, from, error) = (surface.point, surface.shadow_point, surface.error);
                 let normal = surface.shading;
-                let Some(texel) = texels.and_then(|t| t.diffuse) else {
-                    let [color, _] = self.local::<false>(
-                        point, from, error, normal, to_viewer, &material, stats, leave_side,
-                    );
-                    return color;
-                };
-                // GL_MODULATE on the clamped lit colour, as GL clamps a colour before
-                // texturing; the separate specular light is added after.
-                if self.separate_specular() {
-                    let [color, specular] = self.local::<true>(
-                        point, from, error, normal, to_viewer, &material, stats, leave_side,
-                    );
-                    texel * clamp_color(color) + clamp_color(specular)
-                } else {
-                    let [color, _] = self.local::<false>(
-                        point, from, error, normal, to_viewer, &material, stats, leave_side,
-                    );
-                    texel * clamp_color(color)
+                let texel = texels.and_then(|t| t.diffuse);
+                // The separate specular light matters only under a texture.
+                let separate = texel.is_some() && self.separate_specular();
+                let [color, specular] = self.local(
+                    separate, point, from, error, normal, to_viewer, &material, stats, leave_side,
+                );
+                match texel {
+                    None => color,
+                    // GL_MODULATE on the clamped lit colour, as GL clamps a colour before
+                    // texturing; the separate specular light is added after.
+                    Some(texel) if separate => texel * clamp_color(color) + clamp_color(specular),
+                    Some(texel) => texel * clamp_color(color),
                 }
             }
         }
@@ -127,11 +121,12 @@ impl<'s> Tracer<'s> {
     }
 
     /// The reflection model with shadow rays, at one point. `leave_side` picks the normal the
-    /// shadow ray's origin is pushed along. With `SEPARATE`, the specular light comes apart
+    /// shadow ray's origin is pushed along. With `separate`, the specular light comes apart
     /// (see [`evaluate_in`]).
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn local<const SEPARATE: bool>(
+    pub(super) fn local(
         &self,
+        separate: bool,
         point: Vec3,
         shadow_point: Vec3,
         error: Vec3,
@@ -146,15 +141,13 @@ impl<'s> Tracer<'s> {
             shadow_point: shadow_point.into(),
             error: error.into(),
         };
-        let lit = self.local_in::<f32, SEPARATE>(
-            &at,
-            normal.into(),
-            to_viewer.into(),
-            material,
-            1,
-            stats,
-            |_, sample| leave_side(sample),
-        );
+        let (normal, to_viewer) = (normal.into(), to_viewer.into());
+        let leave = |_, sample: &LightSample| leave_side(sample);
+        let lit = if separate {
+            self.local_in::<f32, true>(&at, normal, to_viewer, material, 1, stats, leave)
+        } else {
+            self.local_in::<f32, false>(&at, normal, to_viewer, material, 1, stats, leave)
+        };
         lit.map(Vec3::from)
     }
 
