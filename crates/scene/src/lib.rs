@@ -53,6 +53,7 @@ mod normals;
 mod obj;
 mod overrides;
 pub mod polygon;
+mod smoothing;
 pub mod texture;
 pub mod toml_format;
 pub mod transform;

@@ -1,8 +1,11 @@
 //! Wavefront OBJ meshes and their MTL materials, through `tobj`.
 //!
-//! tobj 4.0.5 is driven with `single_index` and `triangulate` on. Its triangulation fans every
-//! polygon from its first vertex, which is exact for convex polygons only; OBJ files with
-//! concave faces should be triangulated by their exporter. Points and lines are ignored.
+//! tobj 4.0.5 is driven with `single_index` and `triangulate` on. It fans every polygon from
+//! its first vertex and ignores smoothing groups, so before it reads the text whitted
+//! rewrites two kinds of face: a concave one becomes its ear-clipped triangles (in its
+//! best-fit plane, [`crate::polygon`]), and in a file with `s` statements and no `vn` every
+//! corner gets the normal of its smoothing group as a `vn` ([`crate::smoothing`]). Points and
+//! lines are skipped, with a warning.
 //!
 //! Because tobj panics or indexes out of bounds on some malformed input, every file is checked
 //! here first, and the OBJ and MTL texts are handed to `tobj::load_obj_buf` / `load_mtl_buf`
@@ -67,6 +70,7 @@ use crate::loading::Loading;
 use crate::model::{Lighting, Material, MaterialId, Mesh, Object, Scene, Shape};
 use crate::normals::compute_vertex_normals;
 use crate::polygon::{newell_normal, triangulate_polygon};
+use crate::smoothing::{group_normals, with_normal, GroupNormals, GroupedFace};
 use crate::texture::{Maps, TextureId, TextureMap, Wrap};
 use crate::transform::Transform;
 
@@ -226,10 +230,11 @@ pub(crate) fn parse_obj(
     loading: &mut Loading,
 ) -> Result<Placed, SceneError> {
     let mut scanned = check_obj(&text, path)?;
-    let text = if scanned.concave.is_empty() {
+    let text = if scanned.concave.is_empty() && scanned.smoothing.is_none() {
         text
     } else {
-        clip_concave_faces(&text, &std::mem::take(&mut scanned.concave))
+        let concave = std::mem::take(&mut scanned.concave);
+        rewrite_faces(&text, &concave, scanned.smoothing.take().as_ref())
     };
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mtl_error: RefCell<Option<SceneError>> = RefCell::new(None);
@@ -375,6 +380,8 @@ struct Scanned {
     skipped: Option<(usize, usize)>,
     /// Concave faces: their 0-based line and the ear-clipped triangles of their corners.
     concave: Vec<(usize, Vec<[u32; 3]>)>,
+    /// With smoothing groups and no `vn`: the normals each face corner takes.
+    smoothing: Option<GroupNormals>,
 }
 
 /// The most corners a concave face may have: ear clipping is quadratic in them, and this
@@ -386,14 +393,20 @@ fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
     let mut scanned = Scanned::default();
     let mut positions: Vec<Vec3> = Vec::new();
     let mut total = [0usize; 3];
+    let mut has_groups = false;
     for line in text.lines() {
         match line.split_whitespace().next() {
             Some("v") => total[0] += 1,
             Some("vt") => total[1] += 1,
             Some("vn") => total[2] += 1,
+            Some("s") => has_groups = true,
             _ => {}
         }
     }
+    // The file's own normals win over its smoothing groups.
+    let grouping = has_groups && total[2] == 0;
+    let mut group = 0u32;
+    let mut grouped: Vec<GroupedFace> = Vec::new();
     let mut seen = [0usize; 3];
     // Whether the first `v` line carried a colour: tobj lines colours up with vertices by
     // count, so a file where only some do would colour the wrong vertices.
@@ -402,6 +415,19 @@ fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
         let err = |msg: String| SceneError::new(path, msg).at_line(i + 1);
         let mut words = line.split_whitespace();
         match words.next() {
+            Some("s") => {
+                let value = words.next().unwrap_or("");
+                group = match value {
+                    "off" => 0,
+                    _ => value.parse().map_err(|_| {
+                        err(format!(
+                            "expected off or a group number, got '{}'",
+                            quote(value)
+                        ))
+                        .with_key("s")
+                    })?,
+                };
+            }
             Some("usemtl") => {
                 // As tobj reads the name: the rest of the line after the first space.
                 let name = line.split_once(' ').unwrap_or_default().1.trim();
@@ -483,6 +509,7 @@ fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
                     .with_key("f"));
                 }
                 let mut at = Vec::with_capacity(corners.len());
+                let mut vertices = Vec::with_capacity(corners.len());
                 for &corner in &corners {
                     let parts: Vec<&str> = corner.split('/').collect();
                     if parts.len() > 3 || parts[0].is_empty() {
@@ -524,8 +551,17 @@ fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
                             // A vertex defined after the face (legal, rare): the face is
                             // fanned as tobj does.
                             at.push(positions.get(i).copied());
+                            vertices.push(i);
                         }
                     }
+                }
+                let known = at.iter().all(Option::is_some);
+                if grouping && known {
+                    grouped.push(GroupedFace {
+                        line: i,
+                        group,
+                        vertices,
+                    });
                 }
                 if corners.len() > 3 {
                     if let Some(points) = at.into_iter().collect::<Option<Vec<Vec3>>>() {
@@ -545,6 +581,9 @@ fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
             _ => {}
         }
     }
+    if grouping && !grouped.is_empty() {
+        scanned.smoothing = Some(group_normals(&positions, &grouped));
+    }
     Ok(scanned)
 }
 
@@ -561,23 +600,54 @@ fn is_convex(points: &[Vec3]) -> bool {
     })
 }
 
-/// `text` with each concave face replaced by its ear-clipped triangles (one `f` line each,
-/// with the face's own corner tokens), for tobj, which fans every face from its first corner.
-fn clip_concave_faces(text: &str, concave: &[(usize, Vec<[u32; 3]>)]) -> String {
+/// `text` as tobj should read it: the smoothing groups' normals as `vn` statements first and
+/// on their faces' corners, and each concave face replaced by its ear-clipped triangles (one
+/// `f` line each, with the face's own corner tokens), since tobj fans every face from its
+/// first corner and ignores `s`.
+fn rewrite_faces(
+    text: &str,
+    concave: &[(usize, Vec<[u32; 3]>)],
+    smoothing: Option<&GroupNormals>,
+) -> String {
     let mut out = String::with_capacity(text.len() + 64 * concave.len());
+    let mut normals = smoothing.map(|s| s.corners.iter().peekable());
+    if let Some(s) = smoothing {
+        for n in &s.normals {
+            out.push_str(&format!("vn {} {} {}\n", n.x, n.y, n.z));
+        }
+    }
     let mut next = concave.iter().peekable();
     for (i, line) in text.lines().enumerate() {
-        match next.peek() {
-            Some((at, triangles)) if *at == i => {
-                let corners: Vec<&str> = line.split_whitespace().skip(1).collect();
+        let corner_normals = normals
+            .as_mut()
+            .and_then(|it| it.next_if(|(at, _)| *at == i))
+            .map(|(_, n)| n);
+        let clipped = next.next_if(|(at, _)| *at == i).map(|(_, t)| t);
+        if corner_normals.is_none() && clipped.is_none() {
+            out.push_str(line);
+            out.push('\n');
+            continue;
+        }
+        let mut corners: Vec<String> = line
+            .split_whitespace()
+            .skip(1)
+            .map(str::to_string)
+            .collect();
+        if let Some(normals) = corner_normals {
+            for (corner, &n) in corners.iter_mut().zip(normals) {
+                *corner = with_normal(corner, n);
+            }
+        }
+        match clipped {
+            Some(triangles) => {
                 for t in triangles {
-                    let [a, b, c] = t.map(|k| corners[k as usize]);
+                    let [a, b, c] = t.map(|k| corners[k as usize].as_str());
                     out.push_str(&format!("f {a} {b} {c}\n"));
                 }
-                next.next();
             }
-            _ => {
-                out.push_str(line);
+            None => {
+                out.push_str("f ");
+                out.push_str(&corners.join(" "));
                 out.push('\n');
             }
         }

@@ -663,3 +663,87 @@ fn concave_faces_are_ear_clipped_not_fanned() {
     assert_eq!(triangles, 6);
     assert!((total - 4.0).abs() < 1e-6, "area {total}");
 }
+
+/// A unit cube's 8 vertices and 6 outward quads, the smoothing statement `groups[k]` before
+/// face k (empty for none).
+fn cube(groups: [&str; 6]) -> String {
+    let mut text =
+        String::from("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n");
+    let faces = [
+        "1 4 3 2", "5 6 7 8", "1 2 6 5", "4 8 7 3", "1 5 8 4", "2 3 7 6",
+    ];
+    for (face, group) in faces.iter().zip(groups) {
+        if !group.is_empty() {
+            text.push_str(&format!("s {group}\n"));
+        }
+        text.push_str(&format!("f {face}\n"));
+    }
+    text
+}
+
+/// Every (position, normal) pair of a mesh loaded from `text`.
+fn corner_normals(text: &str) -> Vec<(Vec3, Vec3)> {
+    let (_d, p) = write(&[("c.obj", text)]);
+    let parts = load_obj(&p).unwrap();
+    let mesh = &parts[0].0;
+    mesh.positions
+        .iter()
+        .copied()
+        .zip(mesh.normals.iter().copied())
+        .collect()
+}
+
+#[test]
+fn smoothing_groups_decide_which_faces_share_normals() {
+    // No `s` and no `vn`: smooth over every face, as before (8 vertices, diagonal normals).
+    let smooth = corner_normals(&cube([""; 6]));
+    assert_eq!(smooth.len(), 8);
+    let diagonal = 1.0 / 3f32.sqrt();
+    assert!(smooth
+        .iter()
+        .all(|(_, n)| n.abs().abs_diff_eq(Vec3::splat(diagonal), 1e-6)));
+    // `s 1` everywhere: the same.
+    let one = corner_normals(&cube(["1"; 6]));
+    assert_eq!(one.len(), 8);
+    assert!(one
+        .iter()
+        .all(|(_, n)| n.abs().abs_diff_eq(Vec3::splat(diagonal), 1e-6)));
+    // `s off`: every corner its face's normal, so every vertex splits in three.
+    let flat = corner_normals(&cube(["off", "", "", "", "", ""]));
+    assert_eq!(flat.len(), 24);
+    for (_, n) in &flat {
+        assert_eq!(n.abs().max_element(), 1.0, "not a facet normal: {n}");
+        assert_eq!(n.abs().element_sum(), 1.0, "not a facet normal: {n}");
+    }
+    // The faces at z = 0 and z = 1 in group 2, the others in group 1: those two keep their
+    // facet normals, the others are smooth around the cube (no z, diagonal in x and y).
+    let split = corner_normals(&cube(["2", "2", "1", "1", "1", "1"]));
+    assert_eq!(split.len(), 16);
+    let side = 1.0 / 2f32.sqrt();
+    let (caps, sides): (Vec<_>, Vec<_>) = split.iter().partition(|(_, n)| n.z != 0.0);
+    assert_eq!((caps.len(), sides.len()), (8, 8));
+    for (p, n) in caps {
+        assert_eq!(
+            n.z,
+            if p.z == 0.0 { -1.0 } else { 1.0 },
+            "cap normal {n} at {p}"
+        );
+    }
+    for (_, n) in sides {
+        assert!(
+            n.abs().abs_diff_eq(Vec3::new(side, side, 0.0), 1e-6),
+            "side normal {n}"
+        );
+    }
+}
+
+#[test]
+fn a_bad_smoothing_group_is_an_error_naming_its_line() {
+    let (_d, p) = write(&[("c.obj", &cube(["", "", "smooth", "", "", ""]))]);
+    let err = load_obj(&p).unwrap_err();
+    assert_eq!(err.line, Some(11), "{err}");
+    assert!(
+        err.to_string().contains("expected off or a group number"),
+        "{err}"
+    );
+}
