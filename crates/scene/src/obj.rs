@@ -229,6 +229,7 @@ pub(crate) fn parse_obj(
     origin: Origin,
     loading: &mut Loading,
 ) -> Result<Placed, SceneError> {
+    let text = tidy_lines(text);
     let mut scanned = check_obj(&text, path)?;
     let text = if scanned.concave.is_empty() && scanned.smoothing.is_none() {
         text
@@ -585,6 +586,55 @@ fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
         scanned.smoothing = Some(group_normals(&positions, &grouped));
     }
     Ok(scanned)
+}
+
+/// The OBJ text with what tobj does not read made plain, keeping every line where it was (so
+/// errors still name the file's lines): `\` continuations joined (the continued lines left
+/// empty), trailing `# comments` cut, tabs made spaces. Text without any is returned as is.
+fn tidy_lines(text: String) -> String {
+    // Most files need nothing (a header of whole-line comments is read by tobj): a large
+    // mesh is not copied for it.
+    let untidy = |line: &str| {
+        line.contains('\t')
+            || line.trim_end().ends_with('\\')
+            || line
+                .find('#')
+                .is_some_and(|at| !line[..at].trim().is_empty())
+    };
+    if !text.lines().any(untidy) {
+        return text;
+    }
+    let mut out = String::with_capacity(text.len());
+    let mut joined = 0;
+    for line in text.lines() {
+        let line = match line.find('#') {
+            // A whole-line comment stays for tobj; one after a statement is cut.
+            Some(at) if !line[..at].trim().is_empty() => &line[..at],
+            _ => line,
+        };
+        let (line, continued) = match line.trim_end().strip_suffix('\\') {
+            Some(head) => (head, true),
+            None => (line, false),
+        };
+        out.extend(line.chars().map(|c| if c == '\t' { ' ' } else { c }));
+        if continued {
+            out.push(' ');
+            joined += 1;
+            continue;
+        }
+        out.push('\n');
+        for _ in 0..joined {
+            out.push('\n');
+        }
+        joined = 0;
+    }
+    if joined > 0 {
+        out.push('\n');
+        for _ in 1..joined {
+            out.push('\n');
+        }
+    }
+    out
 }
 
 /// Whether the fan from the first corner triangulates the polygon: every turn bends the same

@@ -747,3 +747,20 @@ fn a_bad_smoothing_group_is_an_error_naming_its_line() {
         "{err}"
     );
 }
+
+#[test]
+fn continuations_trailing_comments_and_tabs_are_read() {
+    let (_d, p) = write(&[(
+        "t.obj",
+        "v 0 0 0 # origin\nv\t1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 \\\n 3\nf 2 4 3 # second\nf 1 2\n",
+    )]);
+    // The last face is malformed: its error names line 8, as the file numbers it.
+    let err = load_obj(&p).unwrap_err();
+    assert_eq!(err.line, Some(8), "{err}");
+    let (_d, p) = write(&[(
+        "t.obj",
+        "v 0 0 0 # origin\nv\t1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 \\\n 3\nf 2 4 3 # second\n",
+    )]);
+    let parts = load_obj(&p).unwrap();
+    assert_eq!(parts[0].0.indices.len(), 2);
+}
