@@ -405,3 +405,83 @@ fn srgb_textures_are_decoded_by_the_standard_curve() {
         }
     }
 }
+
+/// The centre pixel of a quad facing +z (texture coordinates 0..1 over x and y in -1..1),
+/// diffuse 1 under a directional light from `light`, with `maps` on its material.
+fn relief_pixel(maps: Maps, texture: Texture, light: Vec3) -> Vec3 {
+    let mut scene = common::empty_scene(Vec3::new(0.0, 0.0, 4.0), Vec3::ZERO, 30.0, 9, 9);
+    scene.lights.push(Light {
+        position: light.extend(0.0),
+        specular: Vec3::ZERO,
+        ..Light::default()
+    });
+    scene.textures = vec![Arc::new(texture)];
+    let material = Material {
+        ambient: Vec3::ZERO,
+        diffuse: Vec3::ONE,
+        maps,
+        ..Material::default()
+    };
+    let quad = textured_quad(
+        Vec3::new(-1.0, -1.0, 0.0),
+        Vec3::new(2.0, 0.0, 0.0),
+        Vec3::new(0.0, 2.0, 0.0),
+    );
+    common::add(&mut scene, Shape::Mesh(quad), material);
+    common::render(&scene).color[4 * 9 + 4]
+}
+
+#[test]
+fn a_normal_map_turns_the_shading_normal_in_tangent_space() {
+    // Every texel (0.8, 0.5, 0.9): the tangent-space normal (0.6, 0, 0.8), tangent +x.
+    let texture = flat_texture(Vec4::new(0.8, 0.5, 0.9, 1.0));
+    let map = TextureMap {
+        filter: Filter::Nearest,
+        ..TextureMap::new(TextureId(0))
+    };
+    let maps = Maps {
+        normal: Some(map),
+        ..Maps::default()
+    };
+    let n = Vec3::new(0.6, 0.0, 0.8);
+    for light in [Vec3::Z, Vec3::new(1.0, 0.0, 1.0), Vec3::new(0.0, 1.0, 1.0)] {
+        let got = relief_pixel(maps, texture.clone(), light);
+        let want = n.dot(light.normalize());
+        assert!(
+            (got - Vec3::splat(want)).abs().max_element() < 1e-4,
+            "{light}: {got} vs {want}"
+        );
+    }
+}
+
+#[test]
+fn a_bump_map_tilts_the_normal_by_the_height_gradient() {
+    // Height u (a 64-texel ramp) scaled by 0.5 over a quad 2 wide: the surface moved along
+    // +z by u / 2 has the normal (-1, 0, 4) / sqrt(17) (Blinn 1978).
+    let texels = (0..64)
+        .map(|i| [((i as f64 + 0.5) / 64.0 * 65535.0).round() as u16; 3])
+        .map(|[r, g, b]| [r, g, b, 65535])
+        .collect();
+    let ramp = Texture::from_texels("ramp".into(), false, 64, 1, texels);
+    let maps = Maps {
+        bump: Some(TextureMap {
+            filter: Filter::Linear,
+            wrap: Wrap::ClampToEdge,
+            ..TextureMap::new(TextureId(0))
+        }),
+        bump_scale: 0.5,
+        ..Maps::default()
+    };
+    let n = Vec3::new(-1.0, 0.0, 4.0).normalize();
+    for light in [Vec3::Z, Vec3::new(-1.0, 0.0, 1.0)] {
+        let got = relief_pixel(maps, ramp.clone(), light);
+        let want = n.dot(light.normalize());
+        assert!(
+            (got - Vec3::splat(want)).abs().max_element() < 1e-3,
+            "{light}: {got} vs {want}"
+        );
+    }
+    // Without the map, the flat quad's N.L.
+    let flat = relief_pixel(Maps::default(), ramp, Vec3::new(-1.0, 0.0, 1.0));
+    assert!((flat.x - 0.5f32.sqrt()).abs() < 1e-5, "{flat}");
+}

@@ -724,7 +724,9 @@ struct MapLine {
 }
 
 /// The MTL keywords whose statements name a texture this loader reads, and the map each fills.
-const MAP_KEYS: [&str; 5] = ["map_Kd", "map_Ka", "map_Ks", "map_Ns", "map_d"];
+const MAP_KEYS: [&str; 9] = [
+    "map_Kd", "map_Ka", "map_Ks", "map_Ns", "map_d", "bump", "map_Bump", "map_bump", "norm",
+];
 
 fn preprocess_mtl(text: &str, file: &Path) -> Result<(String, Vec<MtlLines>), SceneError> {
     let mut out = String::with_capacity(text.len() + 64);
@@ -931,7 +933,8 @@ fn read_uvs(flat: &[f64]) -> Result<Vec<Vec2>, String> {
 
 /// The texture maps of one MTL material, each file read (relative to the MTL file's folder)
 /// through `textures`, with MTL's options: `-o u [v [w]]` and `-s u [v [w]]` (w ignored),
-/// `-clamp on|off`; the other options of the MTL specification are read and ignored.
+/// `-clamp on|off`, `-bm` for bump maps; the other options of the MTL specification are read
+/// and ignored.
 fn read_maps(
     origin: &MtlOrigin,
     material: &str,
@@ -944,7 +947,7 @@ fn read_maps(
                 .at_line(map.line)
                 .with_key(format!("{material}.{}", map.key))
         };
-        let (options, file) = parse_map_options(&map.value).map_err(err)?;
+        let (options, bump_scale, file) = parse_map_options(&map.value).map_err(err)?;
         let dir = origin.file.parent().unwrap_or(Path::new(""));
         // Exporters on Windows write backslashes.
         let file = dir.join(file.replace('\\', "/"));
@@ -964,7 +967,12 @@ fn read_maps(
             "map_Ka" => &mut maps.ambient,
             "map_Ks" => &mut maps.specular,
             "map_Ns" => &mut maps.shininess,
-            _ => &mut maps.alpha,
+            "map_d" => &mut maps.alpha,
+            "norm" => &mut maps.normal,
+            _ => {
+                maps.bump_scale = bump_scale;
+                &mut maps.bump
+            }
         };
         *slot = Some(read);
     }
@@ -973,8 +981,9 @@ fn read_maps(
 
 /// Splits a map statement into its options and its file name (the rest of the line, which
 /// may hold spaces).
-fn parse_map_options(value: &str) -> Result<(TextureMap, &str), String> {
+fn parse_map_options(value: &str) -> Result<(TextureMap, f32, &str), String> {
     let mut map = TextureMap::new(TextureId(0));
+    let mut bump_scale = 1.0;
     let words: Vec<&str> = value.split_whitespace().collect();
     let number = |w: Option<&&str>| {
         w.and_then(|w| w.parse::<f32>().ok())
@@ -1013,7 +1022,12 @@ fn parse_map_options(value: &str) -> Result<(TextureMap, &str), String> {
                 };
                 i += 1;
             }
-            "blendu" | "blendv" | "cc" | "imfchan" | "texres" | "type" | "bm" | "boost" | "mm" => {
+            "bm" => {
+                bump_scale =
+                    number(words.get(i)).ok_or_else(|| "-bm needs a number".to_string())?;
+                i += 1;
+            }
+            "blendu" | "blendv" | "cc" | "imfchan" | "texres" | "type" | "boost" | "mm" => {
                 let takes = if name == "mm" { 2 } else { 1 };
                 if words.len() < i + takes {
                     return Err(format!("-{name} needs a value"));
@@ -1028,7 +1042,7 @@ fn parse_map_options(value: &str) -> Result<(TextureMap, &str), String> {
     };
     // The file name is the rest of the line, spaces and all.
     let start = first.as_ptr() as usize - value.as_ptr() as usize;
-    Ok((map, value[start..].trim_end()))
+    Ok((map, bump_scale, value[start..].trim_end()))
 }
 
 /// Converts one tobj mesh, checking every index.

@@ -324,7 +324,7 @@ impl TextureMap {
 }
 
 /// A material's textures.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Maps {
     /// MTL's `map_Kd`: the OpenGL texture, applied as GL_MODULATE (the texel multiplies the
     /// lit colour; see [`crate::ColorControl`] for the specular term).
@@ -338,6 +338,30 @@ pub struct Maps {
     /// MTL's `map_d`: a cutout; rays pass where its alpha (its grey value in an image without
     /// alpha) is below 0.5, GL's alpha test.
     pub alpha: Option<TextureMap>,
+    /// MTL's `bump` / `map_Bump`: a height field (its red, grey, channel) that tilts the
+    /// shading normal (Blinn 1978), in Phong mode.
+    pub bump: Option<TextureMap>,
+    /// The bump height's scale (MTL's `-bm`), in units of the surface per unit of texture
+    /// coordinate; default 1.
+    pub bump_scale: f32,
+    /// MTL's `norm`: a tangent-space normal map (RGB = (n + 1) / 2, tangent along +u), in
+    /// Phong mode.
+    pub normal: Option<TextureMap>,
+}
+
+impl Default for Maps {
+    fn default() -> Self {
+        Maps {
+            diffuse: None,
+            ambient: None,
+            specular: None,
+            shininess: None,
+            alpha: None,
+            bump: None,
+            bump_scale: 1.0,
+            normal: None,
+        }
+    }
 }
 
 impl Maps {
@@ -349,6 +373,8 @@ impl Maps {
             ("specular_map", &self.specular),
             ("shininess_map", &self.shininess),
             ("alpha_map", &self.alpha),
+            ("bump_map", &self.bump),
+            ("normal_map", &self.normal),
         ]
         .into_iter()
         .filter_map(|(k, m)| m.as_ref().map(|m| (k, m)))
@@ -362,6 +388,8 @@ impl Maps {
             &mut self.specular,
             &mut self.shininess,
             &mut self.alpha,
+            &mut self.bump,
+            &mut self.normal,
         ]
         .into_iter()
         .flatten()

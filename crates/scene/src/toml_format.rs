@@ -26,10 +26,11 @@
 //! [materials.NAME]  # ambient = 0.2, diffuse = 0.8, specular = 0, emission = 0, shininess = 0,
 //!                   # reflectivity = 0, transparency = 0, ior = 1,
 //!                   # color_material = "ambient_and_diffuse", diffuse_map, ambient_map,
-//!                   # specular_map, shininess_map, alpha_map = "file.png" or
+//!                   # specular_map, shininess_map, alpha_map, bump_map, normal_map =
+//!                   # "file.png" or
 //!                   # { file, filter = "mipmap" | "linear" | "nearest",
 //!                   #   wrap = "repeat" | "clamp_to_edge", offset = [0, 0], scale = [1, 1],
-//!                   #   encoding = "linear" | "srgb" }
+//!                   #   encoding = "linear" | "srgb" }, bump_scale = 1
 //! [[objects]]   # mesh = "file.obj" or sphere = { center = [0, 0, 0], radius = 1 },
 //!               # material = "NAME", translate = [x, y, z], scale = s or [sx, sy, sz],
 //!               # rotate = [rx, ry, rz] (degrees; see the `transform` module)
@@ -475,6 +476,9 @@ struct RawMaterial {
     specular_map: Option<RawMap>,
     shininess_map: Option<RawMap>,
     alpha_map: Option<RawMap>,
+    bump_map: Option<RawMap>,
+    bump_scale: Option<f64>,
+    normal_map: Option<RawMap>,
 }
 
 /// A texture map: a file name, or a table with the file and its settings.
@@ -1029,11 +1033,15 @@ impl Doc<'_> {
             ("specular_map", &m.specular_map, &mut maps.specular),
             ("shininess_map", &m.shininess_map, &mut maps.shininess),
             ("alpha_map", &m.alpha_map, &mut maps.alpha),
+            ("bump_map", &m.bump_map, &mut maps.bump),
+            ("normal_map", &m.normal_map, &mut maps.normal),
         ] {
             if let Some(raw) = raw {
                 *slot = Some(self.map(raw, &path.key(key), textures)?);
             }
         }
+        let bump_scale = self.scalar(m.bump_scale, &path.key("bump_scale"), 1.0)?;
+        material.maps.bump_scale = bump_scale;
         Ok(material)
     }
 

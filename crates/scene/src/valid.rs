@@ -138,6 +138,12 @@ impl Scene {
             for (key, map) in m.maps.iter() {
                 self.check_map(&format!("{path}.{key}"), map)?;
             }
+            if !m.maps.bump_scale.is_finite() {
+                return Err(invalid(
+                    format!("{path}.bump_scale"),
+                    format!("must be finite, got {}", m.maps.bump_scale),
+                ));
+            }
         }
         for (i, object) in self.objects.iter().enumerate() {
             self.check_object(&format!("objects[{i}]"), object)?;

@@ -565,8 +565,10 @@ fn mtl_maps_and_their_options_are_read_and_shared() {
         ("q.obj", TEXTURED_QUAD),
         (
             "m.mtl",
-            "newmtl a\nmap_Kd -o 0.5 0.25 -s 2 3 1 -clamp on -bm 1 tex.png\nmap_Ks tex.png\n\
-             newmtl b\nmap_Kd  tex.png  # trailing comment\nmap_d -imfchan m tex.png\n",
+            "newmtl a\nmap_Kd -o 0.5 0.25 -s 2 3 1 -clamp on tex.png\nmap_Ks tex.png\n\
+             bump -bm 0.3 tex.png\n\
+             newmtl b\nmap_Kd  tex.png  # trailing comment\nmap_d -imfchan m tex.png\n\
+             norm tex.png\n",
         ),
     ]);
     png(dir.path(), "tex.png");
@@ -580,6 +582,8 @@ fn mtl_maps_and_their_options_are_read_and_shared() {
     assert_eq!(a.maps.specular.unwrap().texture, kd.texture);
     assert_eq!(b.maps.diffuse.unwrap().wrap, Wrap::Repeat);
     assert!(b.maps.alpha.is_some());
+    assert_eq!((a.maps.bump.is_some(), a.maps.bump_scale), (true, 0.3));
+    assert!(b.maps.normal.is_some() && b.maps.bump.is_none());
     // Texture coordinates per vertex, and the image bottom row first (GL's t = 0).
     let Shape::Mesh(mesh) = &scene.objects[0].shape else {
         panic!("a mesh")

@@ -62,6 +62,7 @@ fresnel = true
 color_material = "emission"
 diffuse_map = { file = "t.png", filter = "nearest", wrap = "clamp_to_edge", offset = [0.5, 0], scale = [2, 3], encoding = "srgb" }
 specular_map = "t.png"
+bump_scale = 0.25
 
 [materials.gold.back]
 ambient = [0.01, 0.02, 0.03]
@@ -175,6 +176,7 @@ fn every_documented_key_parses_to_the_value_written() {
     assert_eq!(s.textures.len(), 2);
     assert!(s.textures[map.texture.0 as usize].srgb);
     assert_eq!(specular.filter, Filter::Mipmap);
+    assert_eq!(g.maps.bump_scale, 0.25);
     assert_eq!(
         g.back,
         Some(FaceMaterial {

@@ -59,6 +59,8 @@ pub struct Tracer<'s> {
     any_pass_through: bool,
     /// See [`Tracer::is_local_only`]: eye rays take [`Tracer::shade_local`].
     local_only: bool,
+    /// Some material has a bump or normal map: Phong-mode mesh hits tilt their normal.
+    any_relief: bool,
     /// The meshes' vertex data exceeds [`LARGE_MESH_BYTES`]: worth prefetching per hit.
     large_meshes: bool,
     /// What [`lanes`] shades with, where the scene is that module's case.
@@ -147,6 +149,10 @@ impl<'s> Tracer<'s> {
                 Shape::Mesh(_) => false,
             }) || scene.materials.iter().any(|m| m.maps.alpha.is_some()),
             local_only: false,
+            any_relief: scene
+                .materials
+                .iter()
+                .any(|m| m.maps.bump.is_some() || m.maps.normal.is_some()),
             lane_setup: None,
             eye_differential: scene
                 .materials

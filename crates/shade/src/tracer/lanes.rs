@@ -90,6 +90,8 @@ pub(super) fn lane_setup<'s>(tracer: &Tracer<'s>) -> Option<LaneSetup<'s>> {
                 && maps.specular.is_none()
                 && maps.shininess.is_none()
                 && maps.alpha.is_none()
+                && maps.bump.is_none()
+                && maps.normal.is_none()
                 && !(textured && tracer.separate_specular());
             match (&object.shape, cache) {
                 (Shape::Mesh(mesh), ColorCache::PerHit) if !spawns && lanes_can => Some(LaneMesh {

@@ -255,7 +255,11 @@ impl<'s> Tracer<'s> {
                 sided::<f32, SPAWNS>(&at, dir, two_sided, switches.smooth)
             }
         };
-        SurfacePoint::from_lane(&lanes, 0)
+        let mut point = SurfacePoint::from_lane(&lanes, 0);
+        if self.any_relief && switches.smooth {
+            self.relief(object, hit, &mut point);
+        }
+        point
     }
 }
 

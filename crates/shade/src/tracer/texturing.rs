@@ -177,6 +177,75 @@ impl<'s> Tracer<'s> {
     }
 }
 
+impl<'s> Tracer<'s> {
+    /// Tilts the shading normal of a mesh hit by its material's bump map (Blinn 1978: the
+    /// surface moved along its normal by the height, the normal of the moved surface) or
+    /// normal map (tangent space from the texture coordinates: tangent along +u, bitangent
+    /// along +v), Phong mode only. The geometric normal, which decides sides and offsets, is
+    /// left alone.
+    pub(super) fn relief(&self, object: &Object, hit: &Hit, surface: &mut SurfacePoint) {
+        let maps = &self.material(object).maps;
+        if maps.bump.is_none() && maps.normal.is_none() {
+            return;
+        }
+        let Shape::Mesh(mesh) = &object.shape else {
+            return;
+        };
+        if mesh.uvs.is_empty() {
+            return;
+        }
+        let [i0, i1, i2] = mesh.indices[hit.prim as usize];
+        let p = [i0, i1, i2].map(|i| mesh.positions[i as usize]);
+        let uv = [i0, i1, i2].map(|i| mesh.uvs[i as usize]);
+        let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
+        let (d1, d2) = (uv[1] - uv[0], uv[2] - uv[0]);
+        let det = d1.x * d2.y - d1.y * d2.x;
+        let dpdu = (e1 * d2.y - e2 * d1.y) / det;
+        let dpdv = (e2 * d1.x - e1 * d2.x) / det;
+        if !(dpdu.is_finite() && dpdv.is_finite()) {
+            return;
+        }
+        let n = surface.shading;
+        let at = uv[0] * (1.0 - hit.u - hit.v) + uv[1] * hit.u + uv[2] * hit.v;
+        let tilted = if let Some(map) = &maps.normal {
+            let texture = &self.scene.textures[map.texture.0 as usize];
+            let c = sample(texture, map, at, None).truncate() * 2.0 - Vec3::ONE;
+            let t = (dpdu - n * n.dot(dpdu)).normalize_or_zero();
+            let mut b = n.cross(t);
+            if dpdu.cross(dpdv).dot(n) < 0.0 {
+                b = -b;
+            }
+            t * c.x + b * c.y + n * c.z
+        } else if let Some(map) = &maps.bump {
+            let texture = &self.scene.textures[map.texture.0 as usize];
+            let size = texture.levels[0].width.max(texture.levels[0].height) as f32;
+            // Central differences half a texel apart, in the hit's texture coordinates.
+            let step = 0.5 / (size * map.scale.abs().max_element().max(f32::MIN_POSITIVE));
+            let height = |d: Vec2| sample(texture, map, at + d, None).x;
+            let du = (height(Vec2::new(step, 0.0)) - height(Vec2::new(-step, 0.0))) / (2.0 * step);
+            let dv = (height(Vec2::new(0.0, step)) - height(Vec2::new(0.0, -step))) / (2.0 * step);
+            let k = maps.bump_scale;
+            let moved = (dpdu + n * (k * du)).cross(dpdv + n * (k * dv));
+            if moved.dot(n) < 0.0 {
+                -moved
+            } else {
+                moved
+            }
+        } else {
+            return;
+        };
+        let Some(shading) = tilted.try_normalize() else {
+            return;
+        };
+        surface.shading = shading;
+        surface.incident = if shading.dot(surface.geometric) >= 0.0 {
+            shading
+        } else {
+            -shading
+        };
+    }
+}
+
 /// Some map of `material` is mipmapped, so rays need their differentials.
 pub(super) fn needs_differentials(material: &Material) -> bool {
     material
