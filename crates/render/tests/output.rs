@@ -273,7 +273,7 @@ fn unknown_extension_names_it_and_the_list() {
     let err = write_color(&p, &sample_fb(), Encoding::Linear).unwrap_err();
     let msg = err.to_string();
     assert!(
-        msg.contains("'.tiff'") && msg.contains(".png, .ppm, .pfm, .exr"),
+        msg.contains("'.tiff'") && msg.contains(".png, .jpg, .ppm, .pfm, .exr"),
         "{msg}"
     );
     assert!(msg.contains("keep.tiff"), "{msg}");
