@@ -224,12 +224,6 @@ impl TextureSet {
         Ok(id)
     }
 
-    /// Adds a texture made in memory.
-    pub fn add(&mut self, texture: Texture) -> TextureId {
-        self.textures.push(Arc::new(texture));
-        TextureId(self.textures.len() as u32 - 1)
-    }
-
     /// The textures, in [`TextureId`] order.
     pub fn into_textures(self) -> Vec<Arc<Texture>> {
         self.textures
@@ -400,9 +394,6 @@ impl Maps {
         self.iter().next().is_none()
     }
 }
-
-/// Where texture coordinates come from for a hit with none of its own.
-pub const DEFAULT_UV: Vec2 = Vec2::ZERO;
 
 #[cfg(test)]
 mod tests {

@@ -885,10 +885,7 @@ impl Doc<'_> {
                 l.color_control.as_ref(),
                 &path.key("color_control"),
                 d.color_control,
-                &[
-                    ("single", ColorControl::Single),
-                    ("separate", ColorControl::Separate),
-                ],
+                &[0, 1].map(|i| (ColorControl::NAMES[i], ColorControl::ALL[i])),
             )?,
             ray_differentials: l.ray_differentials.unwrap_or(d.ray_differentials),
         })
@@ -1070,10 +1067,7 @@ impl Doc<'_> {
                 t.wrap.as_ref(),
                 &path.key("wrap"),
                 map.wrap,
-                &[
-                    ("repeat", Wrap::Repeat),
-                    ("clamp_to_edge", Wrap::ClampToEdge),
-                ],
+                &[0, 1].map(|i| (Wrap::NAMES[i], Wrap::ALL[i])),
             )?;
             if let Some(o) = &t.offset {
                 map.offset = Vec2::from(self.array::<2>(o, &path.key("offset"))?);
