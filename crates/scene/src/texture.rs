@@ -389,9 +389,15 @@ impl Maps {
         .flatten()
     }
 
-    /// No map at all.
+    /// No map at all. Asked per hit by the per-hit path: plain tests, no iterator.
     pub fn is_empty(&self) -> bool {
-        self.iter().next().is_none()
+        self.diffuse.is_none()
+            && self.ambient.is_none()
+            && self.specular.is_none()
+            && self.shininess.is_none()
+            && self.alpha.is_none()
+            && self.bump.is_none()
+            && self.normal.is_none()
     }
 }
 
