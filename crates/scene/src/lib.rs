@@ -4,8 +4,9 @@
 //! and already validated: a camera,
 //! image settings, OpenGL's lighting-model switches, lights, materials and objects (triangle
 //! meshes, analytic spheres and cones). Scenes come from TOML scene files ([`parse_toml`],
-//! documented in [`toml_format`]), bare Wavefront OBJ files ([`load_obj_scene`]), NFF files of the
-//! Standard Procedural Databases ([`load_nff`], documented in [`nff`]) or the built-in Red Book
+//! documented in [`toml_format`]), bare Wavefront OBJ files ([`load_obj_scene`]) or PLY files
+//! ([`load_ply_scene`], documented in [`ply`]), NFF files of the Standard Procedural Databases
+//! ([`load_nff`], documented in [`nff`]) or the built-in Red Book
 //! sphere ([`default_scene`]); [`load`] picks the loader by file extension.
 //!
 //! Every loader reports problems as a [`SceneError`] naming the file, the line and the key.
@@ -52,6 +53,7 @@ pub mod nff;
 mod normals;
 mod obj;
 mod overrides;
+pub mod ply;
 pub mod polygon;
 mod smoothing;
 pub mod texture;
@@ -69,6 +71,7 @@ pub use nff::{load_nff, nff_fov_y, parse_nff, parse_nff_counted, NffCounts};
 pub use normals::compute_vertex_normals;
 pub use obj::{load_obj, load_obj_scene};
 pub use overrides::{OverrideError, Overrides, Spd};
+pub use ply::{load_ply, load_ply_scene, parse_ply};
 pub use polygon::{newell_normal, triangulate_polygon};
 pub use texture::{Filter, Maps, Texture, TextureId, TextureLevel, TextureMap, TextureSet, Wrap};
 pub use toml_format::parse_toml;
@@ -77,10 +80,10 @@ pub use valid::{Invalid, ValidScene};
 pub use warning::{Warning, Warnings};
 
 /// Loads a scene, choosing the format by the file's extension (case-insensitive):
-/// `.toml` is a TOML scene ([`parse_toml`]), `.obj` a bare OBJ ([`load_obj_scene`]), `.nff` an
-/// NFF scene ([`load_nff`]). Any other extension is an error naming it. Positions are stored
-/// in the world's coordinates ([`Anchor::World`]); see [`load_with`] for scenes far from the
-/// origin.
+/// `.toml` is a TOML scene ([`parse_toml`]), `.obj` a bare OBJ ([`load_obj_scene`]), `.ply` a
+/// bare PLY ([`load_ply_scene`]), `.nff` an NFF scene ([`load_nff`]). Any other extension is
+/// an error naming it. Positions are stored in the world's coordinates ([`Anchor::World`]);
+/// see [`load_with`] for scenes far from the origin.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
     load_with(path, Anchor::World)
 }
@@ -100,14 +103,15 @@ pub fn load_with(path: &Path, anchor: Anchor) -> Result<Scene, SceneError> {
             toml_format::parse_toml_with(&text, path, anchor)
         }
         "obj" => obj::load_obj_scene_with(path, anchor),
+        "ply" => ply::load_ply_scene_with(path, anchor),
         "nff" => nff::load_nff_with(path, anchor),
         "" => Err(SceneError::new(
             path,
-            "no file extension: expected .toml, .obj or .nff",
+            "no file extension: expected .toml, .obj, .ply or .nff",
         )),
         other => Err(SceneError::new(
             path,
-            format!("unsupported scene format '.{other}': expected .toml, .obj or .nff"),
+            format!("unsupported scene format '.{other}': expected .toml, .obj, .ply or .nff"),
         )),
     }
 }

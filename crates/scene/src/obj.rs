@@ -150,13 +150,26 @@ pub fn load_obj_scene(path: &Path) -> Result<Scene, SceneError> {
 
 /// [`load_obj_scene`] with positions relative to `anchor` (see [`crate::load_with`]).
 pub(crate) fn load_obj_scene_with(path: &Path, anchor: Anchor) -> Result<Scene, SceneError> {
+    load_mesh_scene(path, anchor, load_obj_placed)
+}
+
+/// How a mesh format reads a file: [`load_obj_placed`]'s signature.
+pub(crate) type PlacedLoader =
+    fn(&Path, &Transform, Origin, &mut Loading) -> Result<Placed, SceneError>;
+
+/// A bare mesh file read by `load` as a scene, as [`load_obj_scene`] describes (shared by the
+/// mesh formats, so each bare file gets the same camera, light and image).
+pub(crate) fn load_mesh_scene(
+    path: &Path,
+    anchor: Anchor,
+    load: PlacedLoader,
+) -> Result<Scene, SceneError> {
     let origin = match anchor {
         Anchor::Eye => Origin::FramingEye,
         other => Origin::At(other.resolve(None)),
     };
     let mut loading = Loading::default();
-    let (parts, origin, framed) =
-        load_obj_placed(path, &Transform::default(), origin, &mut loading)?;
+    let (parts, origin, framed) = load(path, &Transform::default(), origin, &mut loading)?;
     let mut materials = Vec::new();
     let mut objects = Vec::new();
     let mut default_id = None;
@@ -207,6 +220,23 @@ pub(crate) fn load_obj_scene_with(path: &Path, anchor: Anchor) -> Result<Scene, 
         textures: loading.textures.into_textures(),
         warnings: loading.warnings.into_vec(),
     })
+}
+
+/// The point `origin` names for a file whose positions (before `transform`) are `points`,
+/// and for [`Origin::FramingEye`] the f64 bounds it framed.
+pub(crate) fn resolve_origin(
+    origin: Origin,
+    transform: &Transform,
+    points: impl Iterator<Item = DVec3>,
+) -> (DVec3, Option<(DVec3, DVec3)>) {
+    match origin {
+        Origin::At(point) => (point, None),
+        Origin::FramingEye => {
+            let matrix = transform.matrix();
+            let (lo, hi) = bounds(points.map(|p| matrix.transform_point3(p)));
+            (frame_box(lo, hi, OBJ_FOV_Y).0, Some((lo, hi)))
+        }
+    }
 }
 
 /// Where each MTL material came from, for error messages.
@@ -333,15 +363,8 @@ pub(crate) fn parse_obj(
         converted.push(material);
     }
 
-    let (origin, framed) = match origin {
-        Origin::At(point) => (point, None),
-        Origin::FramingEye => {
-            let matrix = transform.matrix();
-            let points = models.iter().flat_map(|m| m.mesh.positions.chunks_exact(3));
-            let (lo, hi) = bounds(points.map(|c| matrix.transform_point3(DVec3::from_slice(c))));
-            (frame_box(lo, hi, OBJ_FOV_Y).0, Some((lo, hi)))
-        }
-    };
+    let points = models.iter().flat_map(|m| m.mesh.positions.chunks_exact(3));
+    let (origin, framed) = resolve_origin(origin, transform, points.map(DVec3::from_slice));
     let mut parts = Vec::new();
     for model in models {
         let mesh =
@@ -639,7 +662,7 @@ fn tidy_lines(text: String) -> String {
 
 /// Whether the fan from the first corner triangulates the polygon: every turn bends the same
 /// way about its Newell normal (collinear corners allowed).
-fn is_convex(points: &[Vec3]) -> bool {
+pub(crate) fn is_convex(points: &[Vec3]) -> bool {
     let normal = newell_normal(points).as_dvec3();
     let n = points.len();
     (0..n).all(|i| {

@@ -31,7 +31,7 @@
 //!                   # { file, filter = "mipmap" | "linear" | "nearest",
 //!                   #   wrap = "repeat" | "clamp_to_edge", offset = [0, 0], scale = [1, 1],
 //!                   #   encoding = "linear" | "srgb" }, bump_scale = 1
-//! [[objects]]   # mesh = "file.obj" or sphere = { center = [0, 0, 0], radius = 1 },
+//! [[objects]]   # mesh = "file.obj" (or .ply) or sphere = { center = [0, 0, 0], radius = 1 },
 //!               # material = "NAME", translate = [x, y, z], scale = s or [sx, sy, sz],
 //!               # rotate = [rx, ry, rz] (degrees; see the `transform` module)
 //! ```
@@ -1244,12 +1244,13 @@ impl Doc<'_> {
                 if !file.is_file() {
                     return Err(self.err(&mp, format!("mesh file not found: {}", file.display())));
                 }
-                let (parts, ..) = crate::obj::load_obj_placed(
-                    &file,
-                    &transform,
-                    crate::obj::Origin::At(origin),
-                    loading,
-                )?;
+                let ext = file.extension().and_then(|e| e.to_str());
+                let load: crate::obj::PlacedLoader =
+                    match ext.map(str::to_ascii_lowercase).as_deref() {
+                        Some("ply") => crate::ply::load_ply_placed,
+                        _ => crate::obj::load_obj_placed,
+                    };
+                let (parts, ..) = load(&file, &transform, crate::obj::Origin::At(origin), loading)?;
                 for (part, mtl) in parts {
                     let id = match (material, mtl) {
                         (Some(id), _) => id,
