@@ -21,7 +21,7 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render a scene (TOML, OBJ or NFF; the embedded Red Book lit sphere when none is given).
+    /// Render a scene (TOML, OBJ, PLY or NFF; the embedded Red Book lit sphere when none is given).
     Render(RenderArgs),
     /// Compare a scene rendered two ways (rasterizer-equivalent vs ray traced), or two images.
     Compare(crate::compare_cmd::CompareArgs),
@@ -32,7 +32,7 @@ pub enum Command {
 /// `whitted render`.
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// Scene file: .toml, .obj or .nff. Without it, the embedded default scene is rendered.
+    /// Scene file: .toml, .obj, .ply or .nff. Without it, the embedded default scene is rendered.
     pub scene: Option<PathBuf>,
     /// Output image: .png, .ppm, .jpg (8-bit), .pfm or .exr (32-bit float, linear).
     #[arg(short, long, default_value = "whitted.png")]

@@ -53,7 +53,7 @@ pub enum Benchmark {
 /// `whitted bench traversal`.
 #[derive(Debug, Args)]
 pub struct TraversalArgs {
-    /// Mesh or scene file: .obj, .toml or .nff.
+    /// Mesh or scene file: .obj, .ply, .toml or .nff.
     pub scene: PathBuf,
     /// Image size, WIDTHxHEIGHT (one primary ray per pixel centre).
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
