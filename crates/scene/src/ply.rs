@@ -14,7 +14,7 @@
 //! - `face`: a `vertex_indices` (or `vertex_index`) list of any integer count and index type:
 //!   polygons of any size, convex ones fanned from their first corner, concave ones
 //!   ear-clipped in their best-fit plane ([`crate::polygon`], as OBJ and NFF faces are; at
-//!   most [`crate::obj::MAX_CONCAVE_CORNERS`] corners).
+//!   most 10,000 corners, the OBJ reader's bound).
 //! - `tristrips`: `vertex_indices` lists, -1 restarting the strip; the winding alternates
 //!   (triangle k of a strip is `v[k] v[k+1] v[k+2]` for even k, `v[k+1] v[k] v[k+2]` for odd),
 //!   and the zero-area triangles strips use to stitch (two equal indices) are left out. The
@@ -24,7 +24,7 @@
 //!
 //! A value is read as its declared type: an ASCII `float` is rounded to f32 as the binary
 //! encodings store it, so one mesh written in any encoding loads the same. Positions are then
-//! placed in f64 and rounded to f32 once, as OBJ's are ([`crate::obj`]).
+//! placed in f64 and rounded to f32 once, as OBJ's are ([`crate::load_obj`]).
 //!
 //! Errors (a [`SceneError`], never a panic) name the header line, or in the body the item
 //! (numbered from 0, as face indices count vertices) and for an ASCII body its line, for a
