@@ -140,10 +140,17 @@ fn srgb_to_linear(c: f64) -> f64 {
 
 /// Decodes an image file (PNG or JPEG, 8 or 16 bits, grey, grey + alpha, RGB or RGBA).
 pub fn load_texture(path: &Path, srgb: bool) -> Result<Texture, SceneError> {
+    let bytes = crate::input::read_input(path)
+        .map_err(|e| SceneError::new(path, format!("cannot read texture: {e}")))?;
+    load_texture_bytes(&bytes, path, srgb)
+}
+
+/// [`load_texture`] for an image already in memory (a glTF buffer view or data URI), with the
+/// same checks and limits; `name` is the texture's [`Texture::file`] and names it in errors.
+pub fn load_texture_bytes(bytes: &[u8], name: &Path, srgb: bool) -> Result<Texture, SceneError> {
+    let path = name;
     let fail = |m: String| SceneError::new(path, m);
-    let bytes =
-        crate::input::read_input(path).map_err(|e| fail(format!("cannot read texture: {e}")))?;
-    let reader = image::ImageReader::new(Cursor::new(&bytes[..]))
+    let reader = image::ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| fail(format!("cannot read texture: {e}")))?;
     if !matches!(
@@ -160,7 +167,7 @@ pub fn load_texture(path: &Path, srgb: bool) -> Result<Texture, SceneError> {
             "a {width} x {height} texture: each side must be 1 to {MAX_TEXTURE_SIDE}"
         )));
     }
-    let mut reader = image::ImageReader::new(Cursor::new(&bytes[..]))
+    let mut reader = image::ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| fail(format!("cannot read texture: {e}")))?;
     let mut limits = image::Limits::default();
@@ -171,16 +178,20 @@ pub fn load_texture(path: &Path, srgb: bool) -> Result<Texture, SceneError> {
         .decode()
         .map_err(|e| fail(format!("malformed image: {e}")))?;
     let rgba = decoded.to_rgba16();
-    let lut: Option<Vec<u16>> = srgb.then(|| {
-        (0..=65535u32)
-            .map(|c| (srgb_to_linear(f64::from(c) / 65535.0) * 65535.0).round() as u16)
-            .collect()
+    // 65536 powf calls: made once per process, not per texture (a glTF may hold many).
+    static SRGB_LUT: std::sync::OnceLock<Vec<u16>> = std::sync::OnceLock::new();
+    let lut: Option<&Vec<u16>> = srgb.then(|| {
+        SRGB_LUT.get_or_init(|| {
+            (0..=65535u32)
+                .map(|c| (srgb_to_linear(f64::from(c) / 65535.0) * 65535.0).round() as u16)
+                .collect()
+        })
     });
     let w = width as usize;
     let mut texels = Vec::with_capacity(w * height as usize);
     // Rows bottom to top: OpenGL's first row is t = 0.
     for row in rgba.as_raw().chunks_exact(4 * w).rev() {
-        texels.extend(row.chunks_exact(4).map(|p| match &lut {
+        texels.extend(row.chunks_exact(4).map(|p| match lut {
             Some(lut) => [
                 lut[usize::from(p[0])],
                 lut[usize::from(p[1])],
@@ -210,18 +221,33 @@ pub struct TextureSet {
 impl TextureSet {
     /// The texture of `path` read with `srgb`, loaded if this is its first use.
     pub fn get_or_load(&mut self, path: &Path, srgb: bool) -> Result<TextureId, SceneError> {
-        let key = (
-            std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()),
-            srgb,
-        );
+        let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        self.get_or_make(key, srgb, || load_texture(path, srgb))
+    }
+
+    /// The texture cached under (`key`, `srgb`), made by `make` if this is its first use: for
+    /// textures that are not a file of their own, keyed by a name such as
+    /// `model.glb#image 2` that no file path takes.
+    pub fn get_or_make(
+        &mut self,
+        key: PathBuf,
+        srgb: bool,
+        make: impl FnOnce() -> Result<Texture, SceneError>,
+    ) -> Result<TextureId, SceneError> {
+        let key = (key, srgb);
         if let Some(&id) = self.by_file.get(&key) {
             return Ok(id);
         }
-        let texture = load_texture(path, srgb)?;
+        let texture = make()?;
         let id = TextureId(self.textures.len() as u32);
         self.textures.push(Arc::new(texture));
         self.by_file.insert(key, id);
         Ok(id)
+    }
+
+    /// A texture loaded so far.
+    pub fn get(&self, id: TextureId) -> Option<&Arc<Texture>> {
+        self.textures.get(id.0 as usize)
     }
 
     /// The textures, in [`TextureId`] order.
