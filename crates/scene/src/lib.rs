@@ -5,7 +5,8 @@
 //! image settings, OpenGL's lighting-model switches, lights, materials and objects (triangle
 //! meshes, analytic spheres and cones). Scenes come from TOML scene files ([`parse_toml`],
 //! documented in [`toml_format`]), bare Wavefront OBJ files ([`load_obj_scene`]) or PLY files
-//! ([`load_ply_scene`], documented in [`ply`]), NFF files of the Standard Procedural Databases
+//! ([`load_ply_scene`], documented in [`ply`]), glTF 2.0 files ([`load_gltf_scene`], documented
+//! in [`gltf`]), NFF files of the Standard Procedural Databases
 //! ([`load_nff`], documented in [`nff`]) or the built-in Red Book
 //! sphere ([`default_scene`]); [`load`] picks the loader by file extension.
 //!
@@ -46,6 +47,7 @@ mod anchor;
 mod camera;
 mod default_scene;
 mod error;
+pub mod gltf;
 pub mod input;
 mod loading;
 pub mod model;
@@ -66,6 +68,7 @@ pub use anchor::Anchor;
 pub use camera::{frame_bounds, headlight, scene_bounds, View};
 pub use default_scene::default_scene;
 pub use error::SceneError;
+pub use gltf::{load_gltf_scene, load_gltf_scene_with};
 pub use model::*;
 pub use nff::{load_nff, nff_fov_y, parse_nff, parse_nff_counted, NffCounts};
 pub use normals::compute_vertex_normals;
@@ -81,7 +84,8 @@ pub use warning::{Warning, Warnings};
 
 /// Loads a scene, choosing the format by the file's extension (case-insensitive):
 /// `.toml` is a TOML scene ([`parse_toml`]), `.obj` a bare OBJ ([`load_obj_scene`]), `.ply` a
-/// bare PLY ([`load_ply_scene`]), `.nff` an NFF scene ([`load_nff`]). Any other extension is
+/// bare PLY ([`load_ply_scene`]), `.gltf` and `.glb` a glTF 2.0 scene ([`load_gltf_scene`]),
+/// `.nff` an NFF scene ([`load_nff`]). Any other extension is
 /// an error naming it. Positions are stored in the world's coordinates ([`Anchor::World`]);
 /// see [`load_with`] for scenes far from the origin.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
@@ -104,14 +108,15 @@ pub fn load_with(path: &Path, anchor: Anchor) -> Result<Scene, SceneError> {
         }
         "obj" => obj::load_obj_scene_with(path, anchor),
         "ply" => ply::load_ply_scene_with(path, anchor),
+        "gltf" | "glb" => gltf::load_gltf_scene_with(path, anchor, None),
         "nff" => nff::load_nff_with(path, anchor),
         "" => Err(SceneError::new(
             path,
-            "no file extension: expected .toml, .obj, .ply or .nff",
+            "no file extension: expected .toml, .obj, .ply, .gltf, .glb or .nff",
         )),
         other => Err(SceneError::new(
             path,
-            format!("unsupported scene format '.{other}': expected .toml, .obj, .ply or .nff"),
+            format!("unsupported scene format '.{other}': expected .toml, .obj, .ply, .gltf, .glb or .nff"),
         )),
     }
 }

@@ -170,6 +170,19 @@ pub(crate) fn load_mesh_scene(
     };
     let mut loading = Loading::default();
     let (parts, origin, framed) = load(path, &Transform::default(), origin, &mut loading)?;
+    Ok(mesh_scene(parts, origin, framed, loading))
+}
+
+/// The scene of a bare mesh file's placed parts, as [`load_obj_scene`] describes it: each part
+/// with its material (or the default material, pushed once), the automatic camera framing them
+/// (their f64 bounds `framed` when the loader read them), the headlight, a 512x512 image. A
+/// format with cameras and lights of its own (glTF) replaces them afterwards.
+pub(crate) fn mesh_scene(
+    parts: Vec<Part>,
+    origin: DVec3,
+    framed: Option<(DVec3, DVec3)>,
+    loading: Loading,
+) -> Scene {
     let mut materials = Vec::new();
     let mut objects = Vec::new();
     let mut default_id = None;
@@ -208,7 +221,7 @@ pub(crate) fn load_mesh_scene(
         fov_y: OBJ_FOV_Y,
     };
     let lights = vec![headlight(&camera)];
-    Ok(Scene {
+    Scene {
         camera,
         image: crate::toml_format::default_image(),
         lighting: Lighting::default(),
@@ -219,7 +232,7 @@ pub(crate) fn load_mesh_scene(
         objects,
         textures: loading.textures.into_textures(),
         warnings: loading.warnings.into_vec(),
-    })
+    }
 }
 
 /// The point `origin` names for a file whose positions (before `transform`) are `points`,

@@ -31,7 +31,8 @@
 //!                   # { file, filter = "mipmap" | "linear" | "nearest",
 //!                   #   wrap = "repeat" | "clamp_to_edge", offset = [0, 0], scale = [1, 1],
 //!                   #   encoding = "linear" | "srgb" }, bump_scale = 1
-//! [[objects]]   # mesh = "file.obj" (or .ply) or sphere = { center = [0, 0, 0], radius = 1 },
+//! [[objects]]   # mesh = "file.obj" (or .ply, .gltf, .glb: its meshes and materials) or
+//!               # sphere = { center = [0, 0, 0], radius = 1 },
 //!               # material = "NAME", translate = [x, y, z], scale = s or [sx, sy, sz],
 //!               # rotate = [rx, ry, rz] (degrees; see the `transform` module)
 //! ```
@@ -1248,6 +1249,7 @@ impl Doc<'_> {
                 let load: crate::obj::PlacedLoader =
                     match ext.map(str::to_ascii_lowercase).as_deref() {
                         Some("ply") => crate::ply::load_ply_placed,
+                        Some("gltf" | "glb") => crate::gltf::load_gltf_placed,
                         _ => crate::obj::load_obj_placed,
                     };
                 let (parts, ..) = load(&file, &transform, crate::obj::Origin::At(origin), loading)?;
