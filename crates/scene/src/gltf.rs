@@ -130,8 +130,9 @@ pub const MAX_GLTF_VERTICES: usize = 1 << 25;
 pub const MAX_GLTF_TRIANGLES: usize = 1 << 25;
 
 /// The most elements an accessor without a bufferView (zeros, with sparse substitutions)
-/// may have beyond 16 per substitution: nothing in the file bounds its count otherwise.
-pub const VIEWLESS_ELEMENTS: usize = 1 << 16;
+/// may have beyond 16 per substitution: nothing in the file bounds its count otherwise, and
+/// glTF uses such accessors for morph targets, which whitted does not read.
+pub const VIEWLESS_ELEMENTS: usize = 1 << 10;
 
 /// The extensions this loader reads.
 const READ_EXTENSIONS: [&str; 4] = [

@@ -1,7 +1,8 @@
 //! glTF 2.0 loading against hand-written files: node transforms, strips and fans, mirrored
 //! winding, cameras, lights, the material mapping, textures from data URIs and GLB buffer
-//! views, malformed files as errors (never panics), and Keenan Crane's Spot as written by
-//! trimesh against its OBJ (when ../shared/external is there).
+//! views, malformed files as errors (never panics, never an allocation out of proportion to
+//! the file), and Keenan Crane's Spot as written by trimesh against its OBJ (when
+//! ../shared/external is there).
 
 use std::f64::consts::FRAC_1_SQRT_2;
 use std::fs;
@@ -12,6 +13,31 @@ use whitted_scene::*;
 
 #[path = "../../../tests/common/external.rs"]
 mod external;
+
+/// Counts the bytes allocated on each thread: the measure of a load's work in the fuzz test.
+struct Counting;
+
+thread_local! {
+    static ALLOCATED: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+// SAFETY: System's allocator, with a thread-local counter beside it.
+unsafe impl std::alloc::GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        let _ = ALLOCATED.try_with(|a| a.set(a.get() + layout.size() as u64));
+        unsafe { std::alloc::System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, size: usize) -> *mut u8 {
+        let _ = ALLOCATED.try_with(|a| a.set(a.get() + size as u64));
+        unsafe { std::alloc::System.realloc(ptr, layout, size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
 
 /// Standard base64 with padding (RFC 4648), written here so the test does not share the
 /// loader's decoder.
@@ -804,9 +830,9 @@ fn malformed_files_are_errors_naming_the_file_and_the_json_path() {
                  "indices": {"bufferView": 1, "componentType": 5123}, "values": {"bufferView": 1}}"#),
          "meshes[0].primitives[0].indices", "elements: at most"),
         ("a large count without a view", with(r#"{"bufferView": 1, "componentType": 5123, "count": 3"#,
-             r#"{"componentType": 5123, "count": 100000, "sparse": {"count": 1,
+             r#"{"componentType": 5123, "count": 5000, "sparse": {"count": 1,
                  "indices": {"bufferView": 1, "componentType": 5123}, "values": {"bufferView": 1}}"#),
-         "accessors[1]", "100000 elements without a bufferView: at most 65536"),
+         "accessors[1]", "5000 elements without a bufferView: at most 1024"),
         ("a cycle", with(r#""nodes": [{"mesh": 0}]"#, r#""nodes": [{"mesh": 0, "children": [1]}, {"children": [0]}], "scenes": [{"nodes": [0]}]"#),
          "nodes[0]", "reached twice"),
         ("a node with two parents", with(r#""nodes": [{"mesh": 0}]"#,
@@ -1081,7 +1107,18 @@ fn mutated_files_are_loaded_or_refused_in_one_line_and_never_panic() {
         let bytes = mutate(seed, &mut rng);
         let path = dir.path().join(name);
         fs::write(&path, &bytes).unwrap();
+        let before = ALLOCATED.with(|a| a.get());
         let result = std::panic::catch_unwind(|| load_gltf_scene(&path));
+        let bytes_allocated = ALLOCATED.with(|a| a.get()) - before;
+        // A load allocates at most a fixed amount plus a fixed amount per byte of input (the
+        // PNG decoder's buffers are most of the fixed part).
+        let bound = (1 << 20) + 256 * bytes.len() as u64;
+        assert!(
+            bytes_allocated <= bound,
+            "input {n}: {bytes_allocated} bytes allocated for {} bytes: {}",
+            bytes.len(),
+            String::from_utf8_lossy(&bytes)
+        );
         match result {
             Err(_) => panic!("panicked on input {n}: {}", String::from_utf8_lossy(&bytes)),
             Ok(Ok(scene)) => {
