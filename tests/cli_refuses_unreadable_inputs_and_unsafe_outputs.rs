@@ -330,3 +330,125 @@ fn tiny_scales_and_far_cameras_render() {
         assert!(out.status.success(), "{text}: {}", stderr(&out));
     }
 }
+
+/// `whitted ARGS` in `dir` allowed to write files of at most `bytes` (`RLIMIT_FSIZE`, with
+/// SIGXFSZ ignored so the write fails with EFBIG instead of killing the process): a disk that
+/// fills up in the middle of a write.
+fn run_with_file_limit(dir: &Path, args: &[&str], bytes: u64) -> std::process::Output {
+    use std::os::unix::process::CommandExt;
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_whitted"));
+    cmd.args(args).current_dir(dir).stdin(Stdio::null());
+    // SAFETY: only async-signal-safe calls (setrlimit, signal) between fork and exec.
+    unsafe {
+        cmd.pre_exec(move || {
+            let limit = libc::rlimit {
+                rlim_cur: bytes as libc::rlim_t,
+                rlim_max: bytes as libc::rlim_t,
+            };
+            if libc::setrlimit(libc::RLIMIT_FSIZE, &limit) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            Ok(())
+        });
+    }
+    cmd.output().unwrap()
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn a_write_that_fails_midway_leaves_every_output_as_it_was() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scene = "[image]\nwidth = 64\nheight = 64\n[[objects]]\nsphere = { radius = 1 }\n\
+                 [camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n";
+    std::fs::write(d.join("s.toml"), scene).unwrap();
+    for f in [
+        "out.png", "d.exr", "n.pfm", "s.json", "big.exr", "big.pfm", "c.png",
+    ] {
+        std::fs::write(d.join(f), format!("old {f}")).unwrap();
+    }
+    let before = names(d);
+    // A 64 x 64 PNG of a sphere fits in 8 KiB; a float image of it (48 KiB) does not. The
+    // PNG is written first, so only staging every output before committing any keeps it.
+    let limit = 8 << 10;
+    for (args, failing) in [
+        (
+            vec![
+                "render",
+                "s.toml",
+                "-q",
+                "-o",
+                "out.png",
+                "--aov",
+                "depth=d.exr",
+            ],
+            "d.exr",
+        ),
+        (
+            vec![
+                "render",
+                "s.toml",
+                "-q",
+                "-o",
+                "out.png",
+                "--stats-json",
+                "s.json",
+                "--aov",
+                "normal=n.pfm",
+            ],
+            "n.pfm",
+        ),
+        (vec!["render", "s.toml", "-q", "-o", "big.exr"], "big.exr"),
+        (vec!["render", "s.toml", "-q", "-o", "big.pfm"], "big.pfm"),
+        (
+            vec![
+                "compare", "s.toml", "-q", "--size", "256x256", "-o", "c.png",
+            ],
+            "c.png",
+        ),
+    ] {
+        let out = run_with_file_limit(d, &args, limit);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        // The system's own reason, for the path the user gave (never a temporary file's).
+        assert!(
+            err.contains(failing) && err.contains("File too large") && !err.contains(".tmp"),
+            "{args:?}: {err}"
+        );
+        assert_eq!(names(d), before, "{args:?} left files behind");
+        for f in [
+            "out.png", "d.exr", "n.pfm", "s.json", "big.exr", "big.pfm", "c.png",
+        ] {
+            assert_eq!(
+                std::fs::read_to_string(d.join(f)).unwrap(),
+                format!("old {f}"),
+                "{args:?} touched {f}"
+            );
+        }
+    }
+    // Without the limit the same run writes everything.
+    let out = whitted(
+        d,
+        &[
+            "render",
+            "s.toml",
+            "-q",
+            "-o",
+            "out.png",
+            "--aov",
+            "depth=d.exr",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_ne!(std::fs::read(d.join("d.exr")).unwrap(), b"old d.exr");
+}

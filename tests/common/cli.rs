@@ -101,3 +101,34 @@ pub fn read_pfm(bytes: &[u8]) -> (usize, usize, usize, Vec<f32>) {
     }
     (w, h, channels, out)
 }
+
+/// [`whitted`], also returning the child's peak resident set in bytes (`ru_maxrss` of
+/// `wait4`, so other children of the test process do not count).
+// The child is reaped by wait4, which std's lint cannot see.
+#[allow(clippy::zombie_processes)]
+pub fn whitted_peak_rss(dir: &Path, args: &[&str]) -> (Output, u64) {
+    use std::os::unix::process::ExitStatusExt;
+    let (out_path, err_path) = (dir.join(".whitted-stdout"), dir.join(".whitted-stderr"));
+    let child = Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::fs::File::create(&out_path).expect("stdout file"))
+        .stderr(std::fs::File::create(&err_path).expect("stderr file"))
+        .spawn()
+        .expect("the whitted binary runs");
+    let mut status = 0;
+    // SAFETY: `rusage` is plain data that wait4 fills; the pid is our own child's.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
+    assert_eq!(pid, child.id() as libc::pid_t, "wait4 reaps the child");
+    let output = Output {
+        status: std::process::ExitStatus::from_raw(status),
+        stdout: std::fs::read(&out_path).expect("stdout"),
+        stderr: std::fs::read(&err_path).expect("stderr"),
+    };
+    let _ = std::fs::remove_file(out_path);
+    let _ = std::fs::remove_file(err_path);
+    // Linux reports ru_maxrss in KiB.
+    (output, usage.ru_maxrss as u64 * 1024)
+}

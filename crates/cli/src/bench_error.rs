@@ -59,7 +59,7 @@ use whitted_shade::Tracer;
 /// `whitted bench error`.
 #[derive(Debug, Args)]
 pub struct ErrorArgs {
-    /// Scene file: .toml, .obj or .nff.
+    /// Scene file: .toml, .obj, .nff, .ply, .gltf or .glb.
     pub scene: PathBuf,
     /// Image size, WIDTHxHEIGHT (default: the scene's).
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
@@ -219,11 +219,7 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
         pool.install(|| timed_render(&tracer, &camera, width, height, &reference_options))?;
     drop(tracer);
     let reference = display(&reference, encoding);
-    let reference_img = ImageRef {
-        width,
-        height,
-        pixels: &reference,
-    };
+    let reference_img = ImageRef::float(width, height, &reference);
 
     // The settings, each scene variant with its own tracer.
     let settings = settings(base);
@@ -253,11 +249,7 @@ pub fn run(args: &ErrorArgs) -> Result<(), Failure> {
             times[i].push(seconds);
             if round == 0 {
                 let pixels = display(&fb, encoding);
-                let img = ImageRef {
-                    width,
-                    height,
-                    pixels: &pixels,
-                };
+                let img = ImageRef::float(width, height, &pixels);
                 let m = Metrics::compute(&reference_img, &img).failed()?;
                 log(format!(
                     "{} {}: {:.4} s, RMSE {:.5}",

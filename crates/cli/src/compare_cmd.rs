@@ -22,15 +22,15 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use whitted_accel::BuildOptions;
-use whitted_metrics::{ImageRef, Metrics};
-use whitted_render::output::{self, ImageFormat};
-use whitted_render::{open, prepare, render, Framebuffer, Prepared, RenderError};
+use whitted_metrics::{Composite, ImageRef, Metrics, Pixels};
+use whitted_render::output::{self, Channels, ImageFormat, StoredImage, StoredPixels};
+use whitted_render::{open, prepare, render, Prepared, RenderError};
 use whitted_scene::{Encoding, Overrides, Scene};
 
 /// `whitted compare SCENE | IMG1 IMG2`.
 #[derive(Debug, Args)]
 pub struct CompareArgs {
-    /// A scene (.toml, .obj, .nff) to render two ways, or two images (.png, .ppm, .pfm, .exr)
+    /// A scene (.toml, .obj, .nff, .ply, .gltf, .glb) to render two ways, or two images (.png, .ppm, .pfm, .exr)
     /// of the same size, the first being the reference.
     #[arg(num_args = 1..=2, required = true, value_name = "SCENE | IMG1 IMG2")]
     pub inputs: Vec<PathBuf>,
@@ -74,30 +74,27 @@ pub fn run(args: &CompareArgs) -> Result<(), Failure> {
         b,
         sides,
     } = compared;
-    let (ia, ib) = (
-        ImageRef {
-            width,
-            height,
-            pixels: &a,
-        },
-        ImageRef {
-            width,
-            height,
-            pixels: &b,
-        },
-    );
+    let (ia, ib) = (image_ref(width, height, &a), image_ref(width, height, &b));
     let metrics = Metrics::compute(&ia, &ib).bad_input()?;
     let picture =
-        whitted_metrics::composite(&ia, &ib, [&sides[0].label, &sides[1].label], &metrics)
-            .failed()?;
-    let picture = Framebuffer {
-        width: picture.width,
-        height: picture.height,
-        color: picture.pixels,
-        depth: Vec::new(),
-        normal: Vec::new(),
-    };
-    output::write_color(&args.output, &picture, Encoding::Linear).failed()?;
+        Composite::new(&ia, &ib, [&sides[0].label, &sides[1].label], &metrics).failed()?;
+    // Written a row at a time: the picture of two large images never exists whole.
+    let mut row = vec![Vec3::ZERO; picture.width() as usize];
+    output::write_8bit_rows(
+        &args.output,
+        picture.width(),
+        picture.height(),
+        Channels::Rgb,
+        |y, bytes| {
+            picture.row(y, &mut row);
+            for (o, c) in bytes.chunks_exact_mut(3).zip(&row) {
+                for (b, v) in o.iter_mut().zip(c.to_array()) {
+                    *b = output::quantize(v, Encoding::Linear);
+                }
+            }
+        },
+    )
+    .failed()?;
 
     let report = Report::new(&args.output, width, height, sides, &metrics);
     if args.json {
@@ -110,19 +107,32 @@ pub fn run(args: &CompareArgs) -> Result<(), Failure> {
         note!(
             "whitted: wrote {} ({}x{})",
             args.output.display(),
-            picture.width,
-            picture.height
+            picture.width(),
+            picture.height()
         );
     }
     Ok(())
+}
+
+/// The metrics' view of stored pixels.
+fn image_ref(width: u32, height: u32, pixels: &StoredPixels) -> ImageRef<'_> {
+    ImageRef {
+        width,
+        height,
+        pixels: match pixels {
+            StoredPixels::Float(p) => Pixels::Float(p),
+            StoredPixels::Rgb8(p) => Pixels::Rgb8(p),
+            StoredPixels::Rgb16(p) => Pixels::Rgb16(p),
+        },
+    }
 }
 
 /// Two images of display values, and what they are.
 struct Compared {
     width: u32,
     height: u32,
-    a: Vec<Vec3>,
-    b: Vec<Vec3>,
+    a: StoredPixels,
+    b: StoredPixels,
     sides: [Side; 2],
 }
 
@@ -175,8 +185,16 @@ fn compare_images(args: &CompareArgs, a: &Path, b: &Path) -> Result<Compared, Fa
             "{flag} applies to a scene, not to two images"
         )));
     }
-    let (aw, ah, pa) = output::read_image(a).bad_input()?;
-    let (bw, bh, pb) = output::read_image(b).bad_input()?;
+    let StoredImage {
+        width: aw,
+        height: ah,
+        pixels: pa,
+    } = output::read_stored_image(a).bad_input()?;
+    let StoredImage {
+        width: bw,
+        height: bh,
+        pixels: pb,
+    } = output::read_stored_image(b).bad_input()?;
     if (aw, ah) != (bw, bh) {
         return Err(bad_input(format!(
             "{} is {aw}x{ah} but {} is {bw}x{bh}: images must have the same size",
@@ -234,8 +252,8 @@ fn compare_scene(args: &CompareArgs, path: &Path) -> Result<Compared, Failure> {
         size = (image.width, image.height);
         images.push(render_mode(args, &prepared, &mode.name, &cancel)?);
     }
-    let b = images.pop().unwrap_or_default();
-    let a = images.pop().unwrap_or_default();
+    let b = StoredPixels::Float(images.pop().unwrap_or_default());
+    let a = StoredPixels::Float(images.pop().unwrap_or_default());
     let [sa, sb]: [Side; 2] = sides
         .try_into()
         .map_err(|_| anyhow::anyhow!("internal: two sides expected"))

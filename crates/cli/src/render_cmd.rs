@@ -80,13 +80,26 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let render_s = render_start.elapsed().as_secs_f64();
     stats.add(&tracer.setup_stats());
 
-    output::write_color(&args.output, &framebuffer, scene.image.encoding).failed()?;
+    // Every file is staged before any is committed: a write that fails (a full disk) leaves
+    // all the targets as they were.
+    let mut staged =
+        vec![output::stage_color(&args.output, &framebuffer, scene.image.encoding).failed()?];
     for (aov, path) in &aovs {
-        output::write_aov(path, &framebuffer, *aov).failed()?;
+        staged.push(output::stage_aov(path, &framebuffer, *aov).failed()?);
     }
+    let mut json_to_stdout = None;
     if let Some(path) = &args.stats_json {
         let report = StatsReport::new(scene, &tracer, stats, [load_s, build_s, render_s]);
-        write_json(path, &report).failed()?;
+        let text = serde_json::to_string_pretty(&report).failed()?;
+        if path == Path::new("-") {
+            json_to_stdout = Some(text);
+        } else {
+            staged.push(output::stage_bytes(path, text.as_bytes()).failed()?);
+        }
+    }
+    output::commit_all(staged).failed()?;
+    if let Some(text) = json_to_stdout {
+        say!("{text}");
     }
     if !args.quiet {
         note!(
@@ -236,16 +249,4 @@ impl StatsReport {
             warnings: scene.warnings.len(),
         }
     }
-}
-
-/// Writes JSON atomically (temporary file, then rename), like the images.
-/// Writes the stats JSON atomically, or to stdout for `-`.
-fn write_json(path: &Path, report: &StatsReport) -> anyhow::Result<()> {
-    let text = serde_json::to_string_pretty(report)?;
-    if path == Path::new("-") {
-        say!("{text}");
-    } else {
-        output::write_bytes_atomic(path, text.as_bytes())?;
-    }
-    Ok(())
 }

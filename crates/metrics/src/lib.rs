@@ -47,10 +47,13 @@
 
 #![warn(missing_docs)]
 
+mod flip;
 mod picture;
+mod ssim;
 pub mod text;
 
-pub use picture::{band_height, composite, heat, heat_scale, text_scale, Picture};
+pub use flip::flip;
+pub use picture::{band_height, composite, heat, heat_scale, text_scale, Composite, Picture};
 
 use glam::Vec3;
 
@@ -91,6 +94,39 @@ pub enum CompareError {
     },
 }
 
+/// The pixels of an image, in the form they were read or rendered in: an 8-bit file is held
+/// as its bytes (3 per pixel), not widened to floats, so two large images fit in memory and
+/// every metric reads them a row at a time ([`ImageRef::row`]).
+#[derive(Clone, Copy, Debug)]
+pub enum Pixels<'a> {
+    /// One display value per pixel.
+    Float(&'a [Vec3]),
+    /// Three bytes per pixel, R, G, B: display value `byte / 255`.
+    Rgb8(&'a [u8]),
+    /// Three 16-bit words per pixel: display value `word / 65535`.
+    Rgb16(&'a [u16]),
+}
+
+impl Pixels<'_> {
+    /// How many pixels the buffer holds.
+    fn len(&self) -> usize {
+        match self {
+            Pixels::Float(p) => p.len(),
+            Pixels::Rgb8(p) => p.len() / 3,
+            Pixels::Rgb16(p) => p.len() / 3,
+        }
+    }
+
+    /// Whole pixels only: a byte buffer of 3n + 1 bytes is malformed, not n pixels.
+    fn whole(&self) -> bool {
+        match self {
+            Pixels::Float(_) => true,
+            Pixels::Rgb8(p) => p.len() % 3 == 0,
+            Pixels::Rgb16(p) => p.len() % 3 == 0,
+        }
+    }
+}
+
 /// An image of display values (see the module docs), row 0 at the top.
 #[derive(Clone, Copy, Debug)]
 pub struct ImageRef<'a> {
@@ -98,14 +134,52 @@ pub struct ImageRef<'a> {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// `width * height` pixels.
-    pub pixels: &'a [Vec3],
+    /// `width * height` pixels, row by row.
+    pub pixels: Pixels<'a>,
 }
 
-impl ImageRef<'_> {
-    fn check(&self) -> Result<(), CompareError> {
+impl<'a> ImageRef<'a> {
+    /// An image of float display values.
+    pub fn float(width: u32, height: u32, pixels: &'a [Vec3]) -> ImageRef<'a> {
+        ImageRef {
+            width,
+            height,
+            pixels: Pixels::Float(pixels),
+        }
+    }
+
+    /// Pixels `x0..x0 + out.len()` of row `y` as display values (8-bit ones exactly as
+    /// `byte as f32 / 255.0`), as stored: unclamped.
+    ///
+    /// # Panics
+    /// If the span lies outside the image (the caller checked the image with [`check`]).
+    ///
+    /// [`check`]: ImageRef::check
+    pub fn row(&self, y: u32, x0: u32, out: &mut [Vec3]) {
+        let start = y as usize * self.width as usize + x0 as usize;
+        let range = start..start + out.len();
+        match self.pixels {
+            Pixels::Float(p) => out.copy_from_slice(&p[range]),
+            Pixels::Rgb8(p) => {
+                let bytes = &p[3 * range.start..3 * range.end];
+                for (o, c) in out.iter_mut().zip(bytes.chunks_exact(3)) {
+                    *o = Vec3::from_array([c[0], c[1], c[2]].map(|v| f32::from(v) / 255.0));
+                }
+            }
+            Pixels::Rgb16(p) => {
+                let words = &p[3 * range.start..3 * range.end];
+                for (o, c) in out.iter_mut().zip(words.chunks_exact(3)) {
+                    *o = Vec3::from_array([c[0], c[1], c[2]].map(|v| f32::from(v) / 65535.0));
+                }
+            }
+        }
+    }
+
+    /// Checks that the buffer holds exactly `width * height` pixels and the image is not
+    /// empty.
+    pub fn check(&self) -> Result<(), CompareError> {
         let expected = self.width as usize * self.height as usize;
-        if expected == 0 || self.pixels.len() != expected {
+        if expected == 0 || !self.pixels.whole() || self.pixels.len() != expected {
             return Err(CompareError::BadBuffer {
                 width: self.width,
                 height: self.height,
@@ -114,6 +188,22 @@ impl ImageRef<'_> {
             });
         }
         Ok(())
+    }
+}
+
+/// Both images' rows, one at a time, into two reused buffers: what every streaming metric
+/// reads, so none holds more than a window of rows.
+pub(crate) fn for_each_row(
+    a: &ImageRef<'_>,
+    b: &ImageRef<'_>,
+    mut f: impl FnMut(&[Vec3], &[Vec3]),
+) {
+    let w = a.width as usize;
+    let (mut ra, mut rb) = (vec![Vec3::ZERO; w], vec![Vec3::ZERO; w]);
+    for y in 0..a.height {
+        a.row(y, 0, &mut ra);
+        b.row(y, 0, &mut rb);
+        f(&ra, &rb);
     }
 }
 
@@ -189,39 +279,68 @@ impl Stored {
     pub fn identical(&self) -> bool {
         self.rmse == 0.0 && self.nonfinite_a == 0 && self.nonfinite_b == 0
     }
+}
 
-    fn compute(a: &ImageRef<'_>, b: &ImageRef<'_>) -> Stored {
-        let (mut sq, mut rel, mut max_abs, mut n) = (0.0f64, 0.0f64, 0.0f64, 0u64);
-        let (mut bad_a, mut bad_b) = (0u64, 0u64);
-        for (p, q) in a.pixels.iter().zip(b.pixels) {
+/// The per-pixel sums of one pass over both images, a row at a time.
+#[derive(Default)]
+struct Tally {
+    /// Display values: squared error, largest difference, pixels above 1 and 8 levels.
+    sq: f64,
+    max_d: f64,
+    over1: u64,
+    over8: u64,
+    /// Stored values, over pixels finite in both: squared and relative squared error, the
+    /// largest absolute difference, their count; and the non-finite pixels of each.
+    stored_sq: f64,
+    stored_rel: f64,
+    stored_max: f64,
+    stored_n: u64,
+    bad_a: u64,
+    bad_b: u64,
+}
+
+impl Tally {
+    fn add_row(&mut self, ra: &[Vec3], rb: &[Vec3]) {
+        for (p, q) in ra.iter().zip(rb) {
+            for c in 0..3 {
+                let e = unit(p[c]) - unit(q[c]);
+                self.sq += e * e;
+            }
+            let d = difference(*p, *q);
+            self.max_d = self.max_d.max(d);
+            self.over1 += u64::from(d * 255.0 > 1.0 + LEVEL_TOLERANCE);
+            self.over8 += u64::from(d * 255.0 > 8.0 + LEVEL_TOLERANCE);
             let (fp, fq) = (p.is_finite(), q.is_finite());
-            bad_a += u64::from(!fp);
-            bad_b += u64::from(!fq);
+            self.bad_a += u64::from(!fp);
+            self.bad_b += u64::from(!fq);
             if !(fp && fq) {
                 continue;
             }
-            n += 1;
+            self.stored_n += 1;
             for c in 0..3 {
                 let (x, y) = (f64::from(p[c]), f64::from(q[c]));
                 let e = x - y;
-                sq += e * e;
-                rel += e * e / (x * x + 0.01);
-                max_abs = max_abs.max(e.abs());
+                self.stored_sq += e * e;
+                self.stored_rel += e * e / (x * x + 0.01);
+                self.stored_max = self.stored_max.max(e.abs());
             }
         }
+    }
+
+    fn stored(&self) -> Stored {
         let mean = |v: f64| {
-            if n == 0 {
+            if self.stored_n == 0 {
                 0.0
             } else {
-                (v / (3.0 * n as f64)).sqrt()
+                (v / (3.0 * self.stored_n as f64)).sqrt()
             }
         };
         Stored {
-            rmse: mean(sq),
-            relative_rmse: mean(rel),
-            max_abs,
-            nonfinite_a: bad_a,
-            nonfinite_b: bad_b,
+            rmse: mean(self.stored_sq),
+            relative_rmse: mean(self.stored_rel),
+            max_abs: self.stored_max,
+            nonfinite_a: self.bad_a,
+            nonfinite_b: self.bad_b,
         }
     }
 }
@@ -229,21 +348,19 @@ impl Stored {
 impl Metrics {
     /// Every metric of `b` against `a` (`a` is FLIP's reference). The images must have the
     /// same, non-zero size.
+    ///
+    /// Memory: besides the two images, a few rows (RMSE, SSIM) and one FLIP tile per thread
+    /// ([`flip`]), whatever the images' size.
     pub fn compute(a: &ImageRef<'_>, b: &ImageRef<'_>) -> Result<Metrics, CompareError> {
         check_pair(a, b)?;
-        let n = a.pixels.len() as f64;
-        let (mut sq, mut max_d, mut over1, mut over8) = (0.0f64, 0.0f64, 0u64, 0u64);
-        for (p, q) in a.pixels.iter().zip(b.pixels) {
-            for c in 0..3 {
-                let e = unit(p[c]) - unit(q[c]);
-                sq += e * e;
-            }
-            let d = difference(*p, *q);
-            max_d = max_d.max(d);
-            over1 += u64::from(d * 255.0 > 1.0 + LEVEL_TOLERANCE);
-            over8 += u64::from(d * 255.0 > 8.0 + LEVEL_TOLERANCE);
-        }
-        let mse = sq / (3.0 * n);
+        let n = a.width as f64 * a.height as f64;
+        let mut tally = Tally::default();
+        let mut ssim = ssim::Stream::new(a.width as usize, a.height as usize);
+        for_each_row(a, b, |ra, rb| {
+            tally.add_row(ra, rb);
+            ssim.push(ra, rb);
+        });
+        let mse = tally.sq / (3.0 * n);
         let rmse = mse.sqrt();
         let psnr_db = if mse == 0.0 {
             f64::INFINITY
@@ -253,12 +370,12 @@ impl Metrics {
         Ok(Metrics {
             rmse,
             psnr_db,
-            ssim: ssim(a, b)?,
+            ssim: ssim.mean(),
             flip: flip(a, b)?,
-            max_difference: max_d,
-            fraction_above_1: over1 as f64 / n,
-            fraction_above_8: over8 as f64 / n,
-            stored: Stored::compute(a, b),
+            max_difference: tally.max_d,
+            fraction_above_1: tally.over1 as f64 / n,
+            fraction_above_8: tally.over8 as f64 / n,
+            stored: tally.stored(),
         })
     }
 }
@@ -266,86 +383,12 @@ impl Metrics {
 /// The slack, in 8-bit levels, of the "more than k/255" counts (module docs).
 const LEVEL_TOLERANCE: f64 = 1e-3;
 
-/// Rec. 709 luminance of clamped display values.
-fn luminance(p: Vec3) -> f64 {
-    0.2126 * unit(p.x) + 0.7152 * unit(p.y) + 0.0722 * unit(p.z)
-}
-
-/// The 1-D factor of the separable Gaussian window: `side` taps, sigma 1.5, summing to 1.
-fn gaussian_taps(side: usize) -> Vec<f64> {
-    const SIGMA: f64 = 1.5;
-    let centre = (side as f64 - 1.0) / 2.0;
-    let taps: Vec<f64> = (0..side)
-        .map(|i| {
-            let x = i as f64 - centre;
-            (-x * x / (2.0 * SIGMA * SIGMA)).exp()
-        })
-        .collect();
-    let sum: f64 = taps.iter().sum();
-    taps.into_iter().map(|t| t / sum).collect()
-}
-
 /// Mean SSIM on luminance (module docs: Wang et al. 2004, 11x11 Gaussian, sigma 1.5, 'valid').
 pub fn ssim(a: &ImageRef<'_>, b: &ImageRef<'_>) -> Result<f64, CompareError> {
     check_pair(a, b)?;
-    const C1: f64 = 0.01 * 0.01; // (K1 L)^2, L = 1
-    const C2: f64 = 0.03 * 0.03; // (K2 L)^2
-    let (w, h) = (a.width as usize, a.height as usize);
-    let side = 11.min(w).min(h);
-    let taps = gaussian_taps(side);
-    let x: Vec<f64> = a.pixels.iter().map(|&p| luminance(p)).collect();
-    let y: Vec<f64> = b.pixels.iter().map(|&p| luminance(p)).collect();
-    // The five filtered planes: x, y, x^2, y^2, xy. The 2-D window is the outer product of
-    // `taps` with itself, so filter the rows, then the columns.
-    let (ow, oh) = (w - side + 1, h - side + 1);
-    let mut rows = vec![[0.0f64; 5]; ow * h];
-    for r in 0..h {
-        for c in 0..ow {
-            let mut acc = [0.0f64; 5];
-            for (k, t) in taps.iter().enumerate() {
-                let i = r * w + c + k;
-                let (u, v) = (x[i], y[i]);
-                acc[0] += t * u;
-                acc[1] += t * v;
-                acc[2] += t * u * u;
-                acc[3] += t * v * v;
-                acc[4] += t * u * v;
-            }
-            rows[r * ow + c] = acc;
-        }
-    }
-    let mut total = 0.0;
-    for r in 0..oh {
-        for c in 0..ow {
-            let mut m = [0.0f64; 5];
-            for (k, t) in taps.iter().enumerate() {
-                let s = &rows[(r + k) * ow + c];
-                for j in 0..5 {
-                    m[j] += t * s[j];
-                }
-            }
-            let (mx, my) = (m[0], m[1]);
-            let (vx, vy, cxy) = (m[2] - mx * mx, m[3] - my * my, m[4] - mx * my);
-            total += ((2.0 * mx * my + C1) * (2.0 * cxy + C2))
-                / ((mx * mx + my * my + C1) * (vx + vy + C2));
-        }
-    }
-    Ok(total / (ow * oh) as f64)
-}
-
-/// Mean LDR-ꟻLIP of `b` against the reference `a` (module docs), via `nv-flip`.
-pub fn flip(a: &ImageRef<'_>, b: &ImageRef<'_>) -> Result<f64, CompareError> {
-    check_pair(a, b)?;
-    let bytes = |img: &ImageRef<'_>| -> Vec<u8> {
-        img.pixels
-            .iter()
-            .flat_map(|p| p.to_array().map(|v| (unit(v) * 255.0).round() as u8))
-            .collect()
-    };
-    let reference = nv_flip::FlipImageRgb8::with_data(a.width, a.height, &bytes(a));
-    let test = nv_flip::FlipImageRgb8::with_data(b.width, b.height, &bytes(b));
-    let map = nv_flip::flip(reference, test, nv_flip::DEFAULT_PIXELS_PER_DEGREE);
-    Ok(f64::from(nv_flip::FlipPool::from_image(&map).mean()))
+    let mut stream = ssim::Stream::new(a.width as usize, a.height as usize);
+    for_each_row(a, b, |ra, rb| stream.push(ra, rb));
+    Ok(stream.mean())
 }
 
 #[cfg(test)]
@@ -356,11 +399,7 @@ pub(crate) mod tests {
     fn stored_values_tell_hdr_images_and_non_finite_pixels_apart() {
         let image = |v: f32| vec![Vec3::splat(v); 4];
         fn r(pixels: &[Vec3]) -> ImageRef<'_> {
-            ImageRef {
-                width: 2,
-                height: 2,
-                pixels,
-            }
+            ImageRef::float(2, 2, pixels)
         }
         let (two, one) = (image(2.0), image(1.0));
         let m = Metrics::compute(&r(&two), &r(&one)).unwrap();
@@ -397,11 +436,7 @@ pub(crate) mod tests {
         let p = img(20, 15, |x, y| {
             Vec3::new(x as f32 / 20.0, y as f32 / 15.0, 0.3)
         });
-        let a = ImageRef {
-            width: 20,
-            height: 15,
-            pixels: &p,
-        };
+        let a = ImageRef::float(20, 15, &p);
         let m = Metrics::compute(&a, &a).unwrap();
         assert_eq!(m.rmse, 0.0);
         assert_eq!(m.psnr_db, f64::INFINITY);
@@ -412,7 +447,7 @@ pub(crate) mod tests {
 
     #[test]
     fn ssim_window_taps_are_a_normalised_gaussian_of_sigma_1_5() {
-        let t = gaussian_taps(11);
+        let t = crate::ssim::gaussian_taps(11);
         assert!((t.iter().sum::<f64>() - 1.0).abs() < 1e-15);
         assert!((t[5] / t[6] - (1.0f64 / 4.5).exp()).abs() < 1e-12);
     }
@@ -420,25 +455,13 @@ pub(crate) mod tests {
     #[test]
     fn mismatched_sizes_and_short_buffers_are_errors() {
         let p = vec![Vec3::ZERO; 6];
-        let a = ImageRef {
-            width: 3,
-            height: 2,
-            pixels: &p,
-        };
-        let b = ImageRef {
-            width: 2,
-            height: 3,
-            pixels: &p,
-        };
+        let a = ImageRef::float(3, 2, &p);
+        let b = ImageRef::float(2, 3, &p);
         assert!(matches!(
             Metrics::compute(&a, &b),
             Err(CompareError::SizeMismatch { .. })
         ));
-        let c = ImageRef {
-            width: 2,
-            height: 2,
-            pixels: &p,
-        };
+        let c = ImageRef::float(2, 2, &p);
         assert!(matches!(ssim(&c, &c), Err(CompareError::BadBuffer { .. })));
     }
 }

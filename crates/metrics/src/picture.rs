@@ -68,133 +68,189 @@ pub fn heat_scale(metrics: &Metrics) -> f64 {
     }
 }
 
-/// The side-by-side picture: A, B and the heatmap of their difference, each `width` x
+/// The side-by-side picture made a row at a time, so a picture of large images can be
+/// written as it is made: A, B and the heatmap of their difference, each `width` x
 /// `height`, over a caption band of [`band_height`] with the labels, the metrics and the
-/// colour scale (crate docs). `labels` name A and B.
+/// colour scale (crate docs).
+pub struct Composite<'a> {
+    a: ImageRef<'a>,
+    b: ImageRef<'a>,
+    /// The heatmap's top, [`heat_scale`].
+    top: f64,
+    /// The caption lines: where each starts (x, y in picture pixels), its right clip, its text.
+    captions: Vec<(u32, u32, u32, String)>,
+    /// Text scale.
+    s: u32,
+    width: u32,
+    height: u32,
+}
+
+impl<'a> Composite<'a> {
+    /// The picture of `a` and `b`; `labels` name them, `metrics` are theirs.
+    pub fn new(
+        a: &ImageRef<'a>,
+        b: &ImageRef<'a>,
+        labels: [&str; 2],
+        metrics: &Metrics,
+    ) -> Result<Composite<'a>, CompareError> {
+        check_pair(a, b)?;
+        let (w, h) = (a.width, a.height);
+        let too_large = CompareError::PictureTooLarge {
+            width: w,
+            height: h,
+        };
+        let (Some(width), Some(height)) = (w.checked_mul(3), h.checked_add(band_height(w))) else {
+            return Err(too_large);
+        };
+        let s = text_scale(w);
+        let line = |k: u32| h + 2 * s + k * 11 * s;
+        let psnr = if metrics.psnr_db.is_finite() {
+            format!("{:.2} dB", metrics.psnr_db)
+        } else {
+            "inf".to_string()
+        };
+        let top = heat_scale(metrics);
+        let max_label = format!("{top:.4}");
+        let max_left = (3 * w)
+            .saturating_sub(2 * s + text_width(&max_label, s))
+            .max(2 * w);
+        let captions = vec![
+            (0, w, line(0), format!("A: {}", labels[0])),
+            (w, 2 * w, line(0), format!("B: {}", labels[1])),
+            (2 * w, 3 * w, line(0), "difference max|A-B|".to_string()),
+            (
+                0,
+                w,
+                line(1),
+                format!("RMSE {:.5}  PSNR {psnr}", metrics.rmse),
+            ),
+            (
+                0,
+                w,
+                line(2),
+                format!("SSIM {:.5}  FLIP {:.5}", metrics.ssim, metrics.flip),
+            ),
+            (
+                w,
+                2 * w,
+                line(1),
+                format!(">1/255: {:.2}% of pixels", 100.0 * metrics.fraction_above_1),
+            ),
+            (
+                w,
+                2 * w,
+                line(2),
+                format!(">8/255: {:.2}% of pixels", 100.0 * metrics.fraction_above_8),
+            ),
+            (2 * w, 3 * w, line(2), "0".to_string()),
+            (max_left, 3 * w, line(2), max_label),
+        ];
+        Ok(Composite {
+            a: *a,
+            b: *b,
+            top,
+            captions,
+            s,
+            width,
+            height,
+        })
+    }
+
+    /// The picture's width: three panels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// The picture's height: the panels and the band.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Row `y` (0 at the top) into `out`, [`Composite::width`] display values.
+    ///
+    /// # Panics
+    /// If `y >= height` or `out` has another length.
+    pub fn row(&self, y: u32, out: &mut [Vec3]) {
+        assert!(
+            y < self.height && out.len() == self.width as usize,
+            "row {y} outside"
+        );
+        let (w, h, s) = (self.a.width, self.a.height, self.s);
+        let wu = w as usize;
+        if y < h {
+            let (panels, heatmap) = out.split_at_mut(2 * wu);
+            let (pa, pb) = panels.split_at_mut(wu);
+            self.a.row(y, 0, pa);
+            self.b.row(y, 0, pb);
+            for ((p, q), d) in pa.iter_mut().zip(pb.iter_mut()).zip(heatmap) {
+                *d = heat(difference(*p, *q), self.top);
+                *p = clamp_display(*p);
+                *q = clamp_display(*q);
+            }
+            return;
+        }
+        out.fill(BAND_BACKGROUND);
+        // The scale bar: 8 s high on caption line 1, from 2 s inside the heatmap panel's left
+        // edge to 2 s inside its right edge.
+        let bar_top = h + 2 * s + 11 * s;
+        let (x0, x1) = (2 * w + 2 * s, (3 * w).saturating_sub(2 * s));
+        if x1 > x0 + 1 && (bar_top..bar_top + 8 * s).contains(&y) {
+            for x in x0..x1 {
+                let t = f64::from(x - x0) / f64::from(x1 - 1 - x0);
+                out[x as usize] = heat(t * self.top, self.top);
+            }
+        }
+        // Each caption clipped to this one row.
+        for (left, right, top, text) in &self.captions {
+            draw_text(
+                out,
+                self.width,
+                text,
+                (i64::from(left + 2 * s), i64::from(*top) - i64::from(y)),
+                s,
+                TEXT,
+                i64::from(*left)..i64::from(*right),
+            );
+        }
+    }
+}
+
+/// The whole side-by-side picture of [`Composite`] in memory (for small images; a large
+/// one is written a row at a time instead).
 pub fn composite(
     a: &ImageRef<'_>,
     b: &ImageRef<'_>,
     labels: [&str; 2],
     metrics: &Metrics,
 ) -> Result<Picture, CompareError> {
-    check_pair(a, b)?;
-    let (w, h) = (a.width, a.height);
-    let band = band_height(w);
-    let too_large = CompareError::PictureTooLarge {
-        width: w,
-        height: h,
-    };
-    let (Some(total_w), Some(total_h)) = (w.checked_mul(3), h.checked_add(band)) else {
-        return Err(too_large);
-    };
-    let n = usize::try_from(u64::from(total_w) * u64::from(total_h)).map_err(|_| too_large)?;
+    let picture = Composite::new(a, b, labels, metrics)?;
+    let (w, h) = (picture.width(), picture.height());
+    let n = usize::try_from(u64::from(w) * u64::from(h)).map_err(|_| {
+        CompareError::PictureTooLarge {
+            width: a.width,
+            height: a.height,
+        }
+    })?;
     let mut pixels = Vec::new();
     pixels
         .try_reserve_exact(n)
         .map_err(|_| CompareError::PictureTooLarge {
-            width: w,
-            height: h,
+            width: a.width,
+            height: a.height,
         })?;
-    pixels.resize(n, BAND_BACKGROUND);
-    let mut pic = Picture {
-        width: total_w,
-        height: total_h,
+    pixels.resize(n, Vec3::ZERO);
+    for (y, row) in pixels.chunks_exact_mut(w as usize).enumerate() {
+        picture.row(y as u32, row);
+    }
+    Ok(Picture {
+        width: w,
+        height: h,
         pixels,
-    };
-    let (wu, tw) = (w as usize, total_w as usize);
-    let top = heat_scale(metrics);
-    for y in 0..h as usize {
-        for x in 0..wu {
-            let i = y * wu + x;
-            let (p, q) = (a.pixels[i], b.pixels[i]);
-            let row = y * tw;
-            pic.pixels[row + x] = clamp_display(p);
-            pic.pixels[row + wu + x] = clamp_display(q);
-            pic.pixels[row + 2 * wu + x] = heat(difference(p, q), top);
-        }
-    }
-    let s = text_scale(w);
-    let line = |k: u32| h + 2 * s + k * 11 * s;
-    let mut pen = Pen { pic: &mut pic, s };
-    pen.text(0, w, line(0), &format!("A: {}", labels[0]));
-    pen.text(w, 2 * w, line(0), &format!("B: {}", labels[1]));
-    pen.text(2 * w, 3 * w, line(0), "difference max|A-B|");
-    let psnr = if metrics.psnr_db.is_finite() {
-        format!("{:.2} dB", metrics.psnr_db)
-    } else {
-        "inf".to_string()
-    };
-    pen.text(
-        0,
-        w,
-        line(1),
-        &format!("RMSE {:.5}  PSNR {psnr}", metrics.rmse),
-    );
-    pen.text(
-        0,
-        w,
-        line(2),
-        &format!("SSIM {:.5}  FLIP {:.5}", metrics.ssim, metrics.flip),
-    );
-    pen.text(
-        w,
-        2 * w,
-        line(1),
-        &format!(">1/255: {:.2}% of pixels", 100.0 * metrics.fraction_above_1),
-    );
-    pen.text(
-        w,
-        2 * w,
-        line(2),
-        &format!(">8/255: {:.2}% of pixels", 100.0 * metrics.fraction_above_8),
-    );
-    // The scale bar: 8 s high on line 1, from 2 s inside the panel's left edge to 2 s inside
-    // its right edge; its end values on line 2.
-    let (x0, x1) = (2 * w + 2 * s, (3 * w).saturating_sub(2 * s));
-    if x1 > x0 + 1 {
-        for y in line(1)..(line(1) + 8 * s).min(h + band) {
-            for x in x0..x1 {
-                let t = f64::from(x - x0) / f64::from(x1 - 1 - x0);
-                pen.pic.pixels[y as usize * tw + x as usize] = heat(t * top, top);
-            }
-        }
-    }
-    pen.text(2 * w, 3 * w, line(2), "0");
-    let max_label = format!("{top:.4}");
-    let width_px = text_width(&max_label, s);
-    pen.text(
-        (3 * w).saturating_sub(2 * s + width_px).max(2 * w),
-        3 * w,
-        line(2),
-        &max_label,
-    );
-    Ok(pic)
+    })
 }
 
 fn clamp_display(p: Vec3) -> Vec3 {
     Vec3::new(unit(p.x) as f32, unit(p.y) as f32, unit(p.z) as f32)
-}
-
-/// Caption text at scale `s` in the picture.
-struct Pen<'a> {
-    pic: &'a mut Picture,
-    s: u32,
-}
-
-impl Pen<'_> {
-    /// Draws `text` starting 2 s right of `left`, clipped to `[left, right)` and the picture.
-    fn text(&mut self, left: u32, right: u32, top: u32, text: &str) {
-        let s = self.s;
-        draw_text(
-            &mut self.pic.pixels,
-            self.pic.width,
-            text,
-            (i64::from(left + 2 * s), i64::from(top)),
-            s,
-            TEXT,
-            i64::from(left)..i64::from(right),
-        );
-    }
 }
 
 #[cfg(test)]
@@ -206,12 +262,8 @@ mod tests {
     fn composite_puts_a_b_and_the_heatmap_side_by_side_over_the_band() {
         let p = img(40, 30, |x, _| Vec3::splat(x as f32 / 40.0));
         let q = img(40, 30, |x, _| Vec3::splat(x as f32 / 40.0 + 0.1));
-        let a = ImageRef {
-            width: 40,
-            height: 30,
-            pixels: &p,
-        };
-        let b = ImageRef { pixels: &q, ..a };
+        let a = ImageRef::float(40, 30, &p);
+        let b = ImageRef::float(40, 30, &q);
         let m = Metrics::compute(&a, &b).unwrap();
         let pic = composite(&a, &b, ["a", "b"], &m).unwrap();
         assert_eq!((pic.width, pic.height), (120, 30 + band_height(40)));

@@ -77,6 +77,16 @@ pub enum OutputError {
         /// The format's extension.
         format: &'static str,
     },
+    /// An 8-bit image was asked for in a float format, or with alpha in a format without it.
+    #[error("{}: {what} cannot be written as .{format}", path.display())]
+    EightBitFormat {
+        /// The file.
+        path: PathBuf,
+        /// What was to be written ("an 8-bit image", "an image with alpha").
+        what: &'static str,
+        /// The format's extension.
+        format: &'static str,
+    },
     /// An AOV was asked of a colour-only framebuffer ([`crate::Framebuffer::color_only`]).
     #[error("{}: the {aov} AOV was not kept by this render (a colour-only framebuffer)", path.display())]
     NoAovs {

@@ -2,10 +2,14 @@
 //!
 //! | format | extension | colour                          | AOVs | written by      |
 //! |--------|-----------|---------------------------------|------|-----------------|
-//! | PNG    | `.png`    | 8-bit RGB, linear or sRGB       | no   | `image` crate   |
+//! | PNG    | `.png`    | 8-bit RGB, linear or sRGB       | no   | `png` crate     |
 //! | PPM    | `.ppm`    | 8-bit RGB (binary `P6`)         | no   | by hand         |
 //! | PFM    | `.pfm`    | 32-bit float RGB (`PF`), linear | yes  | by hand         |
-//! | EXR    | `.exr`    | 32-bit float RGB, linear        | yes  | `image` crate   |
+//! | EXR    | `.exr`    | 32-bit float RGB, linear        | yes  | `exr` crate     |
+//! | JPEG   | `.jpg`    | 8-bit RGB, quality 95           | no   | `image` crate   |
+//!
+//! PNG and PPM are encoded a row at a time ([`write_8bit_rows`]) and EXR a block at a time,
+//! so writing adds no image-sized buffer; JPEG's encoder takes the whole 8-bit image.
 //!
 //! **8-bit encoding.** Each channel is clamped to [0, 1]; with [`Encoding::Srgb`] the sRGB
 //! OETF of IEC 61966-2-1 is applied (`12.92 v` up to 0.0031308, `1.055 v^(1/2.4) - 0.055`
@@ -170,42 +174,47 @@ pub fn quantize(v: f32, encoding: Encoding) -> u8 {
 /// Writes the colour buffer to `path`, in the format of its extension (see the module docs).
 /// `encoding` applies to PNG and PPM only; PFM and EXR hold linear values.
 pub fn write_color(path: &Path, fb: &Framebuffer, encoding: Encoding) -> Result<(), OutputError> {
+    stage_color(path, fb, encoding)?.commit()
+}
+
+/// [`write_color`], staged: the file is complete but not yet in place ([`Staged`]).
+pub fn stage_color(
+    path: &Path,
+    fb: &Framebuffer,
+    encoding: Encoding,
+) -> Result<Staged, OutputError> {
     let format = ImageFormat::from_path(path)?;
     check_framebuffer(path, fb)?;
     let (w, h) = (fb.width, fb.height);
     match format {
         ImageFormat::Png | ImageFormat::Ppm | ImageFormat::Jpeg => {
-            let bytes = encode_8bit(&fb.color, encoding);
-            write_atomic(path, |out| {
-                if format == ImageFormat::Png {
-                    image::codecs::png::PngEncoder::new(out).write_image(
-                        &bytes,
-                        w,
-                        h,
-                        image::ExtendedColorType::Rgb8,
-                    )?;
-                } else if format == ImageFormat::Jpeg {
-                    image::codecs::jpeg::JpegEncoder::new_with_quality(out, JPEG_QUALITY)
-                        .write_image(&bytes, w, h, image::ExtendedColorType::Rgb8)?;
-                } else {
-                    write!(out, "P6\n{w} {h}\n255\n")?;
-                    out.write_all(&bytes)?;
+            stage_8bit_rows(path, w, h, Channels::Rgb, |y, out| {
+                let row = &fb.color[y as usize * w as usize..][..w as usize];
+                for (o, c) in out.chunks_exact_mut(3).zip(row) {
+                    for (b, v) in o.iter_mut().zip(c.to_array()) {
+                        debug_assert!(v.is_finite(), "non-finite colour {v} written to an image");
+                        *b = quantize(v, encoding);
+                    }
                 }
-                Ok(())
             })
         }
-        ImageFormat::Pfm => write_atomic(path, |out| {
+        ImageFormat::Pfm => stage(path, |out| {
             write_pfm(out, w, h, 3, |i, dst| {
                 let c = fb.color[i];
                 dst[..3].copy_from_slice(&[c.x, c.y, c.z]);
             })
         }),
-        ImageFormat::Exr => write_atomic(path, |out| write_exr(out, w, h, |i| fb.color[i])),
+        ImageFormat::Exr => stage(path, |out| write_exr(out, w, h, |i| fb.color[i])),
     }
 }
 
 /// Writes one AOV to `path`, which must be `.pfm` or `.exr` (see the module docs for layout).
 pub fn write_aov(path: &Path, fb: &Framebuffer, aov: Aov) -> Result<(), OutputError> {
+    stage_aov(path, fb, aov)?.commit()
+}
+
+/// [`write_aov`], staged ([`Staged`]).
+pub fn stage_aov(path: &Path, fb: &Framebuffer, aov: Aov) -> Result<Staged, OutputError> {
     let format = ImageFormat::from_path(path)?;
     if !format.is_float() {
         return Err(OutputError::AovFormat {
@@ -223,19 +232,19 @@ pub fn write_aov(path: &Path, fb: &Framebuffer, aov: Aov) -> Result<(), OutputEr
     }
     let (w, h) = (fb.width, fb.height);
     match (format, aov) {
-        (ImageFormat::Pfm, Aov::Depth) => write_atomic(path, |out| {
+        (ImageFormat::Pfm, Aov::Depth) => stage(path, |out| {
             write_pfm(out, w, h, 1, |i, dst| dst[0] = fb.depth[i])
         }),
-        (ImageFormat::Pfm, Aov::Normal) => write_atomic(path, |out| {
+        (ImageFormat::Pfm, Aov::Normal) => stage(path, |out| {
             write_pfm(out, w, h, 3, |i, dst| {
                 let n = fb.normal[i];
                 dst[..3].copy_from_slice(&[n.x, n.y, n.z]);
             })
         }),
-        (_, Aov::Depth) => write_atomic(path, |out| {
+        (_, Aov::Depth) => stage(path, |out| {
             write_exr(out, w, h, |i| Vec3::splat(fb.depth[i]))
         }),
-        (_, Aov::Normal) => write_atomic(path, |out| write_exr(out, w, h, |i| fb.normal[i])),
+        (_, Aov::Normal) => stage(path, |out| write_exr(out, w, h, |i| fb.normal[i])),
     }
 }
 
@@ -243,7 +252,132 @@ pub fn write_aov(path: &Path, fb: &Framebuffer, aov: Aov) -> Result<(), OutputEr
 /// file in `path`'s directory, flushed, synced and renamed over `path`. On any error the
 /// temporary file is removed and an existing `path` is left as it was.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    write_atomic(path, |out| Ok(out.write_all(bytes)?))
+    stage_bytes(path, bytes)?.commit()
+}
+
+/// [`write_bytes_atomic`], staged ([`Staged`]).
+pub fn stage_bytes(path: &Path, bytes: &[u8]) -> Result<Staged, OutputError> {
+    stage(path, |out| Ok(out.write_all(bytes)?))
+}
+
+/// The channels of an 8-bit image written by [`write_8bit_rows`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Channels {
+    /// R, G, B.
+    Rgb,
+    /// R, G, B and alpha (PNG only).
+    Rgba,
+}
+
+impl Channels {
+    /// Bytes per pixel.
+    pub fn count(self) -> usize {
+        match self {
+            Channels::Rgb => 3,
+            Channels::Rgba => 4,
+        }
+    }
+}
+
+/// Writes an 8-bit image (PNG, PPM or JPEG by `path`'s extension) atomically, asking `row`
+/// for each row's bytes (`width * channels`, row 0 at the top) as it goes: PNG and PPM are
+/// encoded a row at a time, so no image-sized buffer exists; JPEG's encoder takes the whole
+/// image, which is gathered first. [`Channels::Rgba`] needs a PNG.
+pub fn write_8bit_rows(
+    path: &Path,
+    width: u32,
+    height: u32,
+    channels: Channels,
+    row: impl FnMut(u32, &mut [u8]),
+) -> Result<(), OutputError> {
+    stage_8bit_rows(path, width, height, channels, row)?.commit()
+}
+
+/// [`write_8bit_rows`], staged ([`Staged`]).
+pub fn stage_8bit_rows(
+    path: &Path,
+    width: u32,
+    height: u32,
+    channels: Channels,
+    mut row: impl FnMut(u32, &mut [u8]),
+) -> Result<Staged, OutputError> {
+    let format = ImageFormat::from_path(path)?;
+    if width == 0 || height == 0 {
+        return Err(OutputError::BadFramebuffer {
+            path: path.to_path_buf(),
+            width,
+            height,
+        });
+    }
+    let bad_format = || OutputError::EightBitFormat {
+        path: path.to_path_buf(),
+        what: match (format.is_float(), channels) {
+            (false, Channels::Rgba) => "an image with alpha (PNG only)",
+            _ => "an 8-bit image",
+        },
+        format: format.extension(),
+    };
+    let line = width as usize * channels.count();
+    let mut buffer = vec![0u8; line];
+    match format {
+        ImageFormat::Png => stage(path, |out| {
+            let mut encoder = png::Encoder::new(out, width, height);
+            encoder.set_color(match channels {
+                Channels::Rgb => png::ColorType::Rgb,
+                Channels::Rgba => png::ColorType::Rgba,
+            });
+            encoder.set_depth(png::BitDepth::Eight);
+            encoder.set_compression(png::Compression::Balanced);
+            let mut writer = encoder.write_header().map_err(png_error)?;
+            let mut stream = writer.stream_writer().map_err(png_error)?;
+            for y in 0..height {
+                row(y, &mut buffer);
+                stream.write_all(&buffer)?;
+            }
+            stream.finish().map_err(png_error)?;
+            Ok(())
+        }),
+        ImageFormat::Ppm if channels == Channels::Rgb => stage(path, |out| {
+            write!(out, "P6\n{width} {height}\n255\n")?;
+            for y in 0..height {
+                row(y, &mut buffer);
+                out.write_all(&buffer)?;
+            }
+            Ok(())
+        }),
+        ImageFormat::Jpeg if channels == Channels::Rgb => {
+            let mut bytes = Vec::new();
+            bytes
+                .try_reserve_exact(line * height as usize)
+                .map_err(|_| OutputError::BadFramebuffer {
+                    path: path.to_path_buf(),
+                    width,
+                    height,
+                })?;
+            for y in 0..height {
+                row(y, &mut buffer);
+                bytes.extend_from_slice(&buffer);
+            }
+            stage(path, |out| {
+                image::codecs::jpeg::JpegEncoder::new_with_quality(out, JPEG_QUALITY).write_image(
+                    &bytes,
+                    width,
+                    height,
+                    image::ExtendedColorType::Rgb8,
+                )?;
+                Ok(())
+            })
+        }
+        _ => Err(bad_format()),
+    }
+}
+
+/// The png crate's error as an I/O error, so a full disk reads as the system's own message.
+fn png_error(e: png::EncodingError) -> Fail {
+    match e {
+        png::EncodingError::IoError(e) => Fail::Io(e),
+        other => Fail::Io(io::Error::other(other)),
+    }
 }
 
 /// Reads an image back as linear-as-stored floats: `(width, height, pixels)`, row-major with
@@ -251,6 +385,46 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> 
 /// without undoing any sRGB curve; PFM (parsed by hand, either endianness, `Pf` expanded to
 /// grey) and EXR (via the `image` crate) come back as stored.
 pub fn read_image(path: &Path) -> Result<(u32, u32, Vec<Vec3>), OutputError> {
+    let image = read_stored_image(path)?;
+    let pixels = match image.pixels {
+        StoredPixels::Float(p) => p,
+        StoredPixels::Rgb8(p) => p
+            .chunks_exact(3)
+            .map(|c| Vec3::new(c[0].into(), c[1].into(), c[2].into()) / 255.0)
+            .collect(),
+        StoredPixels::Rgb16(p) => p
+            .chunks_exact(3)
+            .map(|c| Vec3::new(c[0].into(), c[1].into(), c[2].into()) / 65535.0)
+            .collect(),
+    };
+    Ok((image.width, image.height, pixels))
+}
+
+/// An image as its file stores it: what [`read_stored_image`] returns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StoredImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// The pixels, row-major, row 0 at the top.
+    pub pixels: StoredPixels,
+}
+
+/// The pixels of a [`StoredImage`], kept at the file's precision: an 8-bit image takes 3
+/// bytes a pixel, not the 12 of floats.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StoredPixels {
+    /// Float files (PFM, EXR): the values as stored.
+    Float(Vec<Vec3>),
+    /// 8-bit files: R, G, B bytes (grey expanded, alpha dropped).
+    Rgb8(Vec<u8>),
+    /// 16-bit files: R, G, B words.
+    Rgb16(Vec<u16>),
+}
+
+/// Reads an image at its file's precision ([`read_image`] widens it to floats).
+pub fn read_stored_image(path: &Path) -> Result<StoredImage, OutputError> {
     let format = ImageFormat::from_path(path)?;
     // A FIFO, a device or a huge file is refused before it is opened.
     let unreadable = |e: whitted_scene::input::InputError| OutputError::Malformed {
@@ -259,9 +433,15 @@ pub fn read_image(path: &Path) -> Result<(u32, u32, Vec<Vec3>), OutputError> {
     };
     if format == ImageFormat::Pfm {
         let bytes = whitted_scene::input::read_input(path).map_err(unreadable)?;
-        return parse_pfm(&bytes).map_err(|reason| OutputError::Malformed {
-            path: path.to_path_buf(),
-            reason,
+        let (width, height, pixels) =
+            parse_pfm(&bytes).map_err(|reason| OutputError::Malformed {
+                path: path.to_path_buf(),
+                reason,
+            })?;
+        return Ok(StoredImage {
+            width,
+            height,
+            pixels: StoredPixels::Float(pixels),
         });
     }
     let image_err = |source| OutputError::Image {
@@ -276,25 +456,25 @@ pub fn read_image(path: &Path) -> Result<(u32, u32, Vec<Vec3>), OutputError> {
         })?
         .decode()
         .map_err(image_err)?;
-    let (w, h) = (img.width(), img.height());
+    let (width, height) = (img.width(), img.height());
     let pixels = match format {
-        ImageFormat::Exr => img
-            .to_rgb32f()
-            .pixels()
-            .map(|p| Vec3::from_array(p.0))
-            .collect(),
-        _ if img.color().bytes_per_pixel() / img.color().channel_count() > 1 => img
-            .to_rgb16()
-            .pixels()
-            .map(|p| Vec3::from_array(p.0.map(|c| f32::from(c) / 65535.0)))
-            .collect(),
-        _ => img
-            .to_rgb8()
-            .pixels()
-            .map(|p| Vec3::from_array(p.0.map(|c| f32::from(c) / 255.0)))
-            .collect(),
+        ImageFormat::Exr => StoredPixels::Float(
+            img.into_rgb32f()
+                .into_raw()
+                .chunks_exact(3)
+                .map(Vec3::from_slice)
+                .collect(),
+        ),
+        _ if img.color().bytes_per_pixel() / img.color().channel_count() > 1 => {
+            StoredPixels::Rgb16(img.into_rgb16().into_raw())
+        }
+        _ => StoredPixels::Rgb8(img.into_rgb8().into_raw()),
     };
-    Ok((w, h, pixels))
+    Ok(StoredImage {
+        width,
+        height,
+        pixels,
+    })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -330,13 +510,58 @@ fn check_framebuffer(path: &Path, fb: &Framebuffer) -> Result<(), OutputError> {
     Ok(())
 }
 
-/// Runs `body` on a temporary file next to `path`, then renames it over `path`.
+/// A complete output without its name yet: written, flushed and synced beside its target.
+/// [`Staged::commit`] renames it over the target; dropping it discards it, leaving nothing
+/// behind. Staging every output of a run before committing any makes the run all or
+/// nothing: a write that fails (a full disk) leaves every target as it was.
 ///
-/// On Linux the file is made unnamed (`O_TMPFILE`) and given a name only once complete, just
-/// before the rename: a process killed mid-write (SIGKILL, power loss) leaves nothing behind.
-/// Elsewhere, or where the file system has no `O_TMPFILE`, it is a named temporary file that
-/// every handled path removes.
-fn write_atomic<F>(path: &Path, body: F) -> Result<(), OutputError>
+/// On Linux the file is unnamed (`O_TMPFILE`) until the commit links it, so a process killed
+/// mid-write (SIGKILL, power loss) leaves nothing behind. Elsewhere, or where the file
+/// system has no `O_TMPFILE`, it is a named temporary file (`.whitted-*.tmp`) that every
+/// handled path removes.
+#[derive(Debug)]
+pub struct Staged {
+    target: std::path::PathBuf,
+    file: Pending,
+}
+
+#[derive(Debug)]
+enum Pending {
+    #[cfg(target_os = "linux")]
+    Unnamed {
+        file: File,
+        dir: std::path::PathBuf,
+    },
+    Named(tempfile::NamedTempFile),
+}
+
+impl Staged {
+    /// Gives the file its name: renames it over the target.
+    pub fn commit(self) -> Result<(), OutputError> {
+        let io_err = |source| OutputError::Io {
+            path: self.target.clone(),
+            source,
+        };
+        match self.file {
+            #[cfg(target_os = "linux")]
+            Pending::Unnamed { ref file, ref dir } => {
+                unnamed::persist(file, dir, &self.target).map_err(io_err)
+            }
+            Pending::Named(tmp) => tmp
+                .persist(&self.target)
+                .map(drop)
+                .map_err(|e| io_err(e.error)),
+        }
+    }
+}
+
+/// Commits every staged output, in order (see [`Staged`]).
+pub fn commit_all(staged: Vec<Staged>) -> Result<(), OutputError> {
+    staged.into_iter().try_for_each(Staged::commit)
+}
+
+/// Runs `body` on a temporary file next to `path` and returns it staged ([`Staged`]).
+fn stage<F>(path: &Path, body: F) -> Result<Staged, OutputError>
 where
     F: FnOnce(&mut Out<'_>) -> Result<(), Fail>,
 {
@@ -370,7 +595,13 @@ where
     #[cfg(target_os = "linux")]
     if let Ok(mut file) = unnamed::create_in(dir) {
         fill(&mut file)?;
-        return unnamed::persist(&file, dir, path).map_err(io_err);
+        return Ok(Staged {
+            target: path.to_path_buf(),
+            file: Pending::Unnamed {
+                file,
+                dir: dir.to_path_buf(),
+            },
+        });
     }
     // Dropping `tmp` on any early return deletes the temporary file.
     let mut tmp = tempfile::Builder::new()
@@ -379,8 +610,10 @@ where
         .tempfile_in(dir)
         .map_err(io_err)?;
     fill(tmp.as_file_mut())?;
-    tmp.persist(path).map_err(|e| io_err(e.error))?;
-    Ok(())
+    Ok(Staged {
+        target: path.to_path_buf(),
+        file: Pending::Named(tmp),
+    })
 }
 
 /// Unnamed temporary files (Linux `O_TMPFILE`), linked into the directory only when complete.
@@ -444,18 +677,6 @@ mod unnamed {
     }
 }
 
-/// 8-bit RGB bytes of `color`, top row first.
-fn encode_8bit(color: &[Vec3], encoding: Encoding) -> Vec<u8> {
-    let mut bytes = Vec::with_capacity(color.len() * 3);
-    for c in color {
-        for v in c.to_array() {
-            debug_assert!(v.is_finite(), "non-finite colour {v} written to an image");
-            bytes.push(quantize(v, encoding));
-        }
-    }
-    bytes
-}
-
 /// A value for a float file: non-finite becomes 0.
 fn finite(v: f32) -> f32 {
     debug_assert!(v.is_finite(), "non-finite value {v} written to an image");
@@ -490,15 +711,29 @@ fn write_pfm(
 }
 
 /// Writes a 32-bit float RGB OpenEXR through the `image` crate.
-fn write_exr(out: &mut Out<'_>, w: u32, h: u32, get: impl Fn(usize) -> Vec3) -> Result<(), Fail> {
-    let n = w as usize * h as usize;
-    let mut data = Vec::with_capacity(n * 3);
-    for i in 0..n {
-        data.extend(get(i).to_array().map(finite));
-    }
-    let buf = image::Rgb32FImage::from_raw(w, h, data).expect("buffer sized to the image");
-    image::DynamicImage::ImageRgb32F(buf).write_to(out, image::ImageFormat::OpenExr)?;
-    Ok(())
+fn write_exr(
+    out: &mut Out<'_>,
+    w: u32,
+    h: u32,
+    get: impl Fn(usize) -> Vec3 + Sync,
+) -> Result<(), Fail> {
+    use exr::prelude::{Image, SpecificChannels, Vec2, WritableImage};
+    // Through the exr crate itself: its channels are read pixel by pixel from `get` (no
+    // image-sized copy), and its I/O errors stay I/O errors (a full disk says so).
+    let width = w as usize;
+    Image::from_channels(
+        (width, h as usize),
+        SpecificChannels::rgb(|p: Vec2<usize>| {
+            let c = get(p.y() * width + p.x()).to_array().map(finite);
+            (c[0], c[1], c[2])
+        }),
+    )
+    .write()
+    .to_buffered(out)
+    .map_err(|e| match e {
+        exr::error::Error::Io(e) => Fail::Io(e),
+        other => Fail::Io(io::Error::other(other)),
+    })
 }
 
 /// Parses a PFM (`PF` or `Pf`, either endianness) into top-row-first RGB.
@@ -597,21 +832,29 @@ mod tests {
         let target = dir.path().join("out.bin");
         std::fs::write(&target, b"old").unwrap();
         let before = names(dir.path());
-        write_atomic(&target, |out| {
+        let staged = stage(&target, |out| {
             out.write_all(b"new contents")?;
             out.flush()?;
             assert_eq!(names(dir.path()), before, "a name appeared mid-write");
             Ok(())
         })
         .unwrap();
+        // Staged, complete, and still without a name: the old file is untouched.
+        assert_eq!(names(dir.path()), before);
+        assert_eq!(std::fs::read(&target).unwrap(), b"old");
+        staged.commit().unwrap();
         assert_eq!(names(dir.path()), before);
         assert_eq!(std::fs::read(&target).unwrap(), b"new contents");
         // A failing body leaves the old file and nothing else.
-        let failed = write_atomic(&target, |out| {
+        let failed = stage(&target, |out| {
             out.write_all(b"partial")?;
             Err(Fail::Io(io::Error::other("disk full")))
         });
         assert!(failed.is_err());
+        assert_eq!(names(dir.path()), before);
+        assert_eq!(std::fs::read(&target).unwrap(), b"new contents");
+        // A staged file dropped uncommitted leaves nothing either.
+        drop(stage(&target, |out| Ok(out.write_all(b"dropped")?)).unwrap());
         assert_eq!(names(dir.path()), before);
         assert_eq!(std::fs::read(&target).unwrap(), b"new contents");
     }
