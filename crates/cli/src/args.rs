@@ -78,6 +78,10 @@ pub struct RenderArgs {
     /// Extra output: depth=FILE or normal=FILE (.pfm or .exr). Repeatable.
     #[arg(long, value_name = "NAME=FILE")]
     pub aov: Vec<String>,
+    /// Write the PNG with alpha: the fraction of each pixel's eye rays that hit something,
+    /// the colour un-premultiplied from the background.
+    #[arg(long)]
+    pub alpha: bool,
     /// Write ray counts and timings as JSON (`-`: to stdout).
     #[arg(long, value_name = "FILE")]
     pub stats_json: Option<PathBuf>,

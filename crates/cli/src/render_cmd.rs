@@ -32,7 +32,13 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let scene = prepared.scene();
     crate::console::show_warnings(&scene.warnings)?;
     // Check every output path before the (possibly long) render, so a typo costs nothing.
-    ImageFormat::from_path(&args.output).bad_input()?;
+    let format = ImageFormat::from_path(&args.output).bad_input()?;
+    if args.alpha && format != ImageFormat::Png {
+        return Err(bad_input(format!(
+            "{}: --alpha needs a .png output",
+            args.output.display()
+        )));
+    }
     let aovs = parse_aovs(&args.aov)?;
     let mut outputs: Vec<&Path> = vec![&args.output];
     outputs.extend(aovs.iter().map(|(_, p)| p.as_path()));
@@ -59,6 +65,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         Framebuffer::new(width, height)
     }
     .failed()?;
+    if args.alpha {
+        framebuffer.keep_coverage().failed()?;
+    }
     let render_start = Instant::now();
     let rendered = render_into(
         &tracer,
@@ -82,8 +91,17 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
 
     // Every file is staged before any is committed: a write that fails (a full disk) leaves
     // all the targets as they were.
-    let mut staged =
-        vec![output::stage_color(&args.output, &framebuffer, scene.image.encoding).failed()?];
+    let color = if args.alpha {
+        output::stage_color_with_alpha(
+            &args.output,
+            &framebuffer,
+            scene.image.encoding,
+            scene.image.background,
+        )
+    } else {
+        output::stage_color(&args.output, &framebuffer, scene.image.encoding)
+    };
+    let mut staged = vec![color.failed()?];
     for (aov, path) in &aovs {
         staged.push(output::stage_aov(path, &framebuffer, *aov).failed()?);
     }

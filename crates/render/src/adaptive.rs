@@ -193,12 +193,17 @@ fn render_into<F: Fn(u64, u64) + Sync>(
                     stats: RayStats::default(),
                 };
                 for x in 0..cw {
-                    strip.cells[x * side] = (stamp, top[x].color);
-                    strip.cells[side * strip_width + x * side] = (stamp, bottom[x].color);
+                    strip.cells[x * side] = (mark(stamp, &top[x]), top[x].color);
+                    strip.cells[side * strip_width + x * side] =
+                        (mark(stamp, &bottom[x]), bottom[x].color);
                 }
                 for (x, corner) in top.iter().take(w).enumerate() {
-                    row.color[x] = strip.square(x * side, 0, side);
+                    let (color, coverage) = strip.square(x * side, 0, side);
+                    row.color[x] = color;
                     row.set_aovs(x, corner.depth, corner.normal);
+                    if let Some(c) = &mut row.coverage {
+                        c[x] = coverage;
+                    }
                 }
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 Ok(strip.stats)
@@ -212,6 +217,19 @@ fn render_into<F: Fn(u64, u64) + Sync>(
     Ok(stats)
 }
 
+/// The mark bit of a cell whose eye ray hit something.
+const HIT: u32 = 1 << 31;
+
+/// A cell's mark: the row's stamp (below 2^31, as heights are), with [`HIT`] where `sample`
+/// hit something, so coverage needs no table of its own.
+fn mark(stamp: u32, sample: &Sample) -> u32 {
+    if sample.depth > 0.0 {
+        stamp | HIT
+    } else {
+        stamp
+    }
+}
+
 /// One pixel row being refined: its sample positions at the finest spacing, traced on demand.
 struct Strip<'a, 's> {
     tracer: &'a Tracer<'s>,
@@ -223,7 +241,8 @@ struct Strip<'a, 's> {
     /// Positions per strip row: `2^levels W + 1`.
     width: usize,
     /// This row's mark (`y + 1`): an entry of `cells` holds a colour of this row only when its
-    /// mark equals it, so a worker's table is reused across rows without clearing.
+    /// mark, [`HIT`] aside, equals it, so a worker's table is reused across rows without
+    /// clearing.
     stamp: u32,
     /// `(2^levels + 1)` rows of `width` (mark, colour) entries.
     cells: &'a mut Vec<(u32, Vec3)>,
@@ -232,37 +251,44 @@ struct Strip<'a, 's> {
 }
 
 impl Strip<'_, '_> {
-    /// The colour at strip position `(ix, iy)`, tracing it the first time.
-    fn at(&mut self, ix: usize, iy: usize) -> Vec3 {
+    /// The colour at strip position `(ix, iy)` and 1 where its ray hit something (else 0),
+    /// tracing it the first time.
+    fn at(&mut self, ix: usize, iy: usize) -> (Vec3, f32) {
         let slot = iy * self.width + ix;
-        let (mark, c) = self.cells[slot];
-        if mark == self.stamp {
-            return c;
+        let (m, c) = self.cells[slot];
+        let hit = |m: u32| if m & HIT != 0 { 1.0 } else { 0.0 };
+        if m & !HIT == self.stamp {
+            return (c, hit(m));
         }
         let ray = self
             .camera
             .ray(ix as f32 * self.scale, self.y + iy as f32 * self.scale);
-        let c = self.tracer.trace_primary(&ray, &mut self.stats).color;
-        self.cells[slot] = (self.stamp, c);
-        c
+        let sample = self.tracer.trace_primary(&ray, &mut self.stats);
+        let m = mark(self.stamp, &sample);
+        self.cells[slot] = (m, sample.color);
+        (sample.color, hit(m))
     }
 
     /// The mean colour of the square of side `size` (in strip positions) whose top-left corner
     /// is `(ix, iy)`, split while its corners' contrast exceeds the threshold.
-    fn square(&mut self, ix: usize, iy: usize, size: usize) -> Vec3 {
-        let a = self.at(ix, iy);
-        let b = self.at(ix + size, iy);
-        let c = self.at(ix, iy + size);
-        let d = self.at(ix + size, iy + size);
+    /// Its coverage is averaged the same way.
+    fn square(&mut self, ix: usize, iy: usize, size: usize) -> (Vec3, f32) {
+        let (a, ha) = self.at(ix, iy);
+        let (b, hb) = self.at(ix + size, iy);
+        let (c, hc) = self.at(ix, iy + size);
+        let (d, hd) = self.at(ix + size, iy + size);
         if size > 1 && contrast(a, b, c, d) > self.threshold {
             let half = size / 2;
             let q0 = self.square(ix, iy, half);
             let q1 = self.square(ix + half, iy, half);
             let q2 = self.square(ix, iy + half, half);
             let q3 = self.square(ix + half, iy + half, half);
-            return (q0 + q1 + q2 + q3) * 0.25;
+            return (
+                (q0.0 + q1.0 + q2.0 + q3.0) * 0.25,
+                (q0.1 + q1.1 + q2.1 + q3.1) * 0.25,
+            );
         }
-        (a + b + c + d) * 0.25
+        ((a + b + c + d) * 0.25, (ha + hb + hc + hd) * 0.25)
     }
 }
 

@@ -24,6 +24,9 @@ pub struct Framebuffer {
     /// World-space shading normal at the primary hit; zero where the eye ray missed. Empty
     /// in a colour-only framebuffer.
     pub normal: Vec<Vec3>,
+    /// Coverage: the fraction of the pixel's eye rays that hit something, in [0, 1] (what
+    /// `--alpha` writes). Empty unless asked for ([`Framebuffer::keep_coverage`]).
+    pub coverage: Vec<f32>,
 }
 
 /// One row of a framebuffer, as the render loops fill it.
@@ -32,6 +35,8 @@ pub(crate) struct RowMut<'a> {
     pub color: &'a mut [Vec3],
     /// The row's depths and normals; `None` in a colour-only framebuffer.
     pub aovs: Option<(&'a mut [f32], &'a mut [Vec3])>,
+    /// The row's coverage, where the framebuffer keeps it.
+    pub coverage: Option<&'a mut [f32]>,
 }
 
 impl RowMut<'_> {
@@ -67,6 +72,26 @@ impl Framebuffer {
         !self.depth.is_empty()
     }
 
+    /// Makes the framebuffer keep coverage too (4 bytes a pixel, zero to start): the render
+    /// then counts, per pixel, the eye rays that hit something.
+    pub fn keep_coverage(&mut self) -> Result<(), RenderError> {
+        let n = self.len();
+        self.coverage
+            .try_reserve_exact(n.saturating_sub(self.coverage.len()))
+            .map_err(|_| RenderError::TooLarge {
+                width: self.width,
+                height: self.height,
+                bytes: 4 * n as u64,
+            })?;
+        self.coverage.resize(n, 0.0);
+        Ok(())
+    }
+
+    /// Whether the framebuffer keeps coverage.
+    pub fn has_coverage(&self) -> bool {
+        !self.coverage.is_empty()
+    }
+
     fn allocate(width: u32, height: u32, aovs: bool) -> Result<Self, RenderError> {
         if width == 0 || height == 0 {
             return Err(RenderError::EmptyImage { width, height });
@@ -100,6 +125,7 @@ impl Framebuffer {
             color,
             depth,
             normal,
+            coverage: Vec::new(),
         })
     }
 
@@ -142,33 +168,42 @@ impl Framebuffer {
     pub fn is_consistent(&self) -> bool {
         let n = self.len();
         let aovs = (self.depth.len(), self.normal.len());
-        self.color.len() == n && (aovs == (n, n) || aovs == (0, 0))
+        self.color.len() == n
+            && (aovs == (n, n) || aovs == (0, 0))
+            && (self.coverage.len() == n || self.coverage.is_empty())
     }
 
-    /// The image's rows in parallel, each with its AOVs where the framebuffer keeps them.
+    /// The image's rows in parallel, each with its AOVs and coverage where the framebuffer
+    /// keeps them.
     /// Only for a consistent framebuffer ([`Framebuffer::is_consistent`]). Chunks of the
     /// buffers, not a vector of rows: rendering from a `Vec` of rows measured slower in
     /// `whitted bench` (`docs/performance.md`).
     pub(crate) fn par_rows_mut(&mut self) -> impl IndexedParallelIterator<Item = RowMut<'_>> {
-        let w = self.width as usize;
-        if self.depth.is_empty() {
-            Either::Left(
-                self.color
-                    .par_chunks_mut(w)
-                    .map(|color| RowMut { color, aovs: None }),
-            )
+        let (w, h) = (self.width as usize, self.height as usize);
+        let aovs = if self.depth.is_empty() {
+            Either::Left((0..h).into_par_iter().map(|_| None))
         } else {
             Either::Right(
-                self.color
+                self.depth
                     .par_chunks_mut(w)
-                    .zip(self.depth.par_chunks_mut(w))
                     .zip(self.normal.par_chunks_mut(w))
-                    .map(|((color, depth), normal)| RowMut {
-                        color,
-                        aovs: Some((depth, normal)),
-                    }),
+                    .map(Some),
             )
-        }
+        };
+        let coverage = if self.coverage.is_empty() {
+            Either::Left((0..h).into_par_iter().map(|_| None))
+        } else {
+            Either::Right(self.coverage.par_chunks_mut(w).map(Some))
+        };
+        self.color
+            .par_chunks_mut(w)
+            .zip(aovs)
+            .zip(coverage)
+            .map(|((color, aovs), coverage)| RowMut {
+                color,
+                aovs,
+                coverage,
+            })
     }
 }
 

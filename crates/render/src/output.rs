@@ -208,6 +208,44 @@ pub fn stage_color(
     }
 }
 
+/// [`stage_color`] as an RGBA PNG whose alpha is the framebuffer's coverage (which it must
+/// keep, [`Framebuffer::keep_coverage`]). PNG's alpha is straight, so each colour is
+/// un-premultiplied: the eye rays that missed brought the background, so the colour of what
+/// was hit is `(c - (1 - a) background) / a`, clamped to [0, 1] (black where `a = 0`), then
+/// encoded; alpha is `round(255 a)`, linear as PNG defines it.
+pub fn stage_color_with_alpha(
+    path: &Path,
+    fb: &Framebuffer,
+    encoding: Encoding,
+    background: Vec3,
+) -> Result<Staged, OutputError> {
+    check_framebuffer(path, fb)?;
+    if !fb.has_coverage() {
+        return Err(OutputError::BadFramebuffer {
+            path: path.to_path_buf(),
+            width: fb.width,
+            height: fb.height,
+        });
+    }
+    let w = fb.width as usize;
+    stage_8bit_rows(path, fb.width, fb.height, Channels::Rgba, |y, out| {
+        let start = y as usize * w;
+        let row = fb.color[start..start + w].iter().zip(&fb.coverage[start..]);
+        for (o, (c, &a)) in out.chunks_exact_mut(4).zip(row) {
+            let a = if a.is_nan() { 0.0 } else { a.clamp(0.0, 1.0) };
+            let straight = if a > 0.0 {
+                (*c - (1.0 - a) * background) / a
+            } else {
+                Vec3::ZERO
+            };
+            for (b, v) in o.iter_mut().zip(straight.to_array()) {
+                *b = quantize(v, encoding);
+            }
+            o[3] = quantize(a, Encoding::Linear);
+        }
+    })
+}
+
 /// Writes one AOV to `path`, which must be `.pfm` or `.exr` (see the module docs for layout).
 pub fn write_aov(path: &Path, fb: &Framebuffer, aov: Aov) -> Result<(), OutputError> {
     stage_aov(path, fb, aov)?.commit()

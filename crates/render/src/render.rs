@@ -141,6 +141,17 @@ pub fn render_into<F: Fn(u64, u64) + Sync>(
     }
 }
 
+/// 1 where an eye ray hit something, 0 where it missed (its depth is 0 only then): what
+/// coverage averages.
+#[inline]
+pub(crate) fn hit(sample: &whitted_shade::Sample) -> f32 {
+    if sample.depth > 0.0 {
+        1.0
+    } else {
+        0.0
+    }
+}
+
 /// Eye rays a worker traces at a time: when pixels have several samples the row's rays are
 /// also made this many at a time, so memory does not grow with the sample count; between two
 /// chunks the worker looks at the cancel flag.
@@ -202,6 +213,11 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
                 Some((depth, normal)) => (depth, normal, true),
                 None => (&mut [], &mut [], false),
             };
+            // Coverage is counted the same way: a branch fixed for the whole row.
+            let (coverage, cover): (&mut [f32], bool) = match row.coverage {
+                Some(c) => (c, true),
+                None => (&mut [], false),
+            };
             let mut stats = RayStats::default();
             let yf = y as f32;
             rays.clear();
@@ -222,6 +238,9 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
                         color[x] = Vec3::ZERO + s.color;
                         if keep {
                             (depth[x], normal[x]) = (s.depth, s.normal);
+                        }
+                        if cover {
+                            coverage[x] = hit(&s);
                         }
                     });
                 }
@@ -255,12 +274,21 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
                         if keep {
                             (depth[x], normal[x]) = (s.depth, s.normal);
                         }
+                        if cover {
+                            coverage[x] = 0.0;
+                        }
                     }
                     // Summed in sample order from zero, then divided once: the mean.
                     color[x] += s.color;
+                    if cover {
+                        coverage[x] += hit(&s);
+                    }
                     k += 1;
                     if k == spp {
                         color[x] /= n;
+                        if cover {
+                            coverage[x] /= n;
+                        }
                         (x, k) = (x + 1, 0);
                     }
                 });
@@ -327,6 +355,11 @@ fn render_corners<F: Fn(u64, u64) + Sync>(
             let sum = top[x].color + top[x + 1].color + bottom[x].color + bottom[x + 1].color;
             row.color[x] = sum * 0.25;
             row.set_aovs(x, top[x].depth, top[x].normal);
+            if let Some(coverage) = &mut row.coverage {
+                coverage[x] =
+                    (hit(&top[x]) + hit(&top[x + 1]) + hit(&bottom[x]) + hit(&bottom[x + 1]))
+                        * 0.25;
+            }
         }
     });
     Ok(stats)
