@@ -91,8 +91,12 @@ pub struct RenderArgs {
 }
 
 /// The camera flags every subcommand that renders a scene takes.
-#[derive(Clone, Copy, Debug, Default, Args)]
+#[derive(Clone, Debug, Default, Args)]
 pub struct CameraArgs {
+    /// Look through this camera of a glTF scene (its camera or node name; default the
+    /// first).
+    #[arg(long, value_name = "NAME")]
+    pub camera: Option<String>,
     /// Camera position.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub eye: Option<[f64; 3]>,
@@ -120,6 +124,7 @@ impl CameraArgs {
             up: self.up.map(|v| DVec3::from(v).as_vec3()),
             fov_y: self.fov,
             view: self.view,
+            camera: self.camera.clone(),
             ..Overrides::default()
         }
     }

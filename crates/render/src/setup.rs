@@ -34,9 +34,15 @@ pub enum SetupError {
 /// Loads `path` with its positions stored relative to the final eye (`--eye` where given, else
 /// the file's), so they are rounded to f32 once, where the camera looks, and prepares it.
 pub fn open(path: &Path, overrides: &Overrides) -> Result<Prepared, SetupError> {
-    let scene = whitted_scene::load_with(path, overrides.anchor())?;
+    let scene =
+        whitted_scene::load_with_camera(path, overrides.anchor(), overrides.camera.as_deref())?;
+    // The camera was chosen as the file was read.
+    let overrides = Overrides {
+        camera: None,
+        ..overrides.clone()
+    };
     // What the file becomes under the overrides is still about the file: name it.
-    prepare(scene, overrides).map_err(|error| match error {
+    prepare(scene, &overrides).map_err(|error| match error {
         SetupError::Scene(e) => SetupError::Scene(e),
         other => SetupError::Scene(SceneError::new(path, other.to_string())),
     })

@@ -95,11 +95,27 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 /// [`load`], storing positions relative to `anchor` ([`Scene::origin`]): read in f64 and
 /// rounded to f32 once, relative to it.
 pub fn load_with(path: &Path, anchor: Anchor) -> Result<Scene, SceneError> {
+    load_with_camera(path, anchor, None)
+}
+
+/// [`load_with`], looking through the glTF camera whose camera or node name is `camera`
+/// (`--camera`); naming a camera is an error for every other format.
+pub fn load_with_camera(
+    path: &Path,
+    anchor: Anchor,
+    camera: Option<&str>,
+) -> Result<Scene, SceneError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
         .unwrap_or_default();
+    if camera.is_some() && !matches!(ext.as_str(), "gltf" | "glb") {
+        return Err(SceneError::new(
+            path,
+            "--camera names a glTF camera: this is not a .gltf or .glb file",
+        ));
+    }
     match ext.as_str() {
         "toml" => {
             let text = input::read_input_text(path)
@@ -108,7 +124,7 @@ pub fn load_with(path: &Path, anchor: Anchor) -> Result<Scene, SceneError> {
         }
         "obj" => obj::load_obj_scene_with(path, anchor),
         "ply" => ply::load_ply_scene_with(path, anchor),
-        "gltf" | "glb" => gltf::load_gltf_scene_with(path, anchor, None),
+        "gltf" | "glb" => gltf::load_gltf_scene_with(path, anchor, camera),
         "nff" => nff::load_nff_with(path, anchor),
         "" => Err(SceneError::new(
             path,

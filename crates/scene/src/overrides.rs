@@ -42,6 +42,10 @@ pub struct Overrides {
     pub view: Option<View>,
     /// The SPD testing procedure ([`Spd`]); applied after every other override.
     pub spd: Option<Spd>,
+    /// The glTF camera to look through, by its camera or node name: chosen as the file is
+    /// loaded ([`crate::load_with_camera`]), so a scene that has it already applied, or any
+    /// other format, is [`OverrideError::Camera`] here.
+    pub camera: Option<String>,
 }
 
 /// The SPD testing procedure (Haines, SPD Readme): 512 x 512 pixels from 513 x 513 eye rays at
@@ -84,6 +88,12 @@ impl Scene {
     /// Applies `overrides`, then checks the camera, and makes the headlight again from the
     /// final camera when the scene's light is its headlight ([`Scene::headlight`]).
     pub fn apply_overrides(&mut self, overrides: &Overrides) -> Result<(), OverrideError> {
+        if let Some(name) = &overrides.camera {
+            return Err(OverrideError::Camera(format!(
+                "--camera {:?}: only a glTF file names its cameras",
+                crate::error::quote(name)
+            )));
+        }
         if let Some((w, h)) = overrides.size {
             if w == 0 || h == 0 {
                 return Err(OverrideError::EmptyImage);
