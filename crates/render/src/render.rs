@@ -152,6 +152,35 @@ pub(crate) fn hit(sample: &whitted_shade::Sample) -> f32 {
     }
 }
 
+/// The planes of one framebuffer row: colour, depth, normal, coverage.
+type Planes<'a> = (&'a mut [Vec3], &'a mut [f32], &'a mut [Vec3], &'a mut [f32]);
+
+/// Traces one sample per pixel for the pixels `base..` of a row and stores them. Coverage is
+/// a const parameter, so the loop without it is the one it was before coverage existed (a
+/// run-time branch per sample measured 2% more instructions); `keep` (the depth and normal
+/// AOVs) stays a branch fixed for the row, measured free.
+#[inline(always)]
+fn trace_one_sample<const COVER: bool>(
+    tracer: &Tracer,
+    rays: &[Ray],
+    base: usize,
+    keep: bool,
+    (color, depth, normal, coverage): Planes<'_>,
+    stats: &mut RayStats,
+) {
+    tracer.trace_primaries(rays, stats, |i, s| {
+        let x = base + i;
+        // `ZERO +`: the one-sample mean, summed from zero as below.
+        color[x] = Vec3::ZERO + s.color;
+        if keep {
+            (depth[x], normal[x]) = (s.depth, s.normal);
+        }
+        if COVER {
+            coverage[x] = hit(&s);
+        }
+    });
+}
+
 /// Eye rays a worker traces at a time: when pixels have several samples the row's rays are
 /// also made this many at a time, so memory does not grow with the sample count; between two
 /// chunks the worker looks at the cancel flag.
@@ -232,17 +261,12 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
                         return Err(RenderError::Cancelled);
                     }
                     let base = chunk * CHUNK_RAYS;
-                    tracer.trace_primaries(part, &mut stats, |i, s| {
-                        let x = base + i;
-                        // `ZERO +`: the one-sample mean, summed from zero as below.
-                        color[x] = Vec3::ZERO + s.color;
-                        if keep {
-                            (depth[x], normal[x]) = (s.depth, s.normal);
-                        }
-                        if cover {
-                            coverage[x] = hit(&s);
-                        }
-                    });
+                    let planes = (&mut *color, &mut *depth, &mut *normal, &mut *coverage);
+                    if cover {
+                        trace_one_sample::<true>(tracer, part, base, keep, planes, &mut stats);
+                    } else {
+                        trace_one_sample::<false>(tracer, part, base, keep, planes, &mut stats);
+                    }
                 }
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 return Ok(stats);
