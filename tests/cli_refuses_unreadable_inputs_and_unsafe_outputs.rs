@@ -6,7 +6,7 @@
 #[path = "common/cli.rs"]
 mod cli;
 
-use cli::{assert_bad_input, stderr, whitted};
+use cli::{assert_bad_input, limited_command, stderr, whitted};
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -331,30 +331,6 @@ fn tiny_scales_and_far_cameras_render() {
     }
 }
 
-/// `whitted ARGS` in `dir` allowed to write files of at most `bytes` (`RLIMIT_FSIZE`, with
-/// SIGXFSZ ignored so the write fails with EFBIG instead of killing the process): a disk that
-/// fills up in the middle of a write.
-fn run_with_file_limit(dir: &Path, args: &[&str], bytes: u64) -> std::process::Output {
-    use std::os::unix::process::CommandExt;
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_whitted"));
-    cmd.args(args).current_dir(dir).stdin(Stdio::null());
-    // SAFETY: only async-signal-safe calls (setrlimit, signal) between fork and exec.
-    unsafe {
-        cmd.pre_exec(move || {
-            let limit = libc::rlimit {
-                rlim_cur: bytes as libc::rlim_t,
-                rlim_max: bytes as libc::rlim_t,
-            };
-            if libc::setrlimit(libc::RLIMIT_FSIZE, &limit) != 0 {
-                return Err(std::io::Error::last_os_error());
-            }
-            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
-            Ok(())
-        });
-    }
-    cmd.output().unwrap()
-}
-
 fn names(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
@@ -416,7 +392,7 @@ fn a_write_that_fails_midway_leaves_every_output_as_it_was() {
             "c.png",
         ),
     ] {
-        let out = run_with_file_limit(d, &args, limit);
+        let out = limited_command(d, &args, Some(limit)).output().unwrap();
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
         assert_eq!(err.lines().count(), 1, "{args:?}: {err}");

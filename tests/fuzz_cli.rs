@@ -17,6 +17,8 @@
 //! `random`: drawn and printed) and `WHITTED_CLI_FUZZ_CASES` change them; `.ci/run` runs an
 //! extra pass with a random seed.
 
+#[path = "common/cli.rs"]
+mod cli;
 #[path = "common/rng.rs"]
 mod rng;
 use rng::Rng;
@@ -30,38 +32,11 @@ use std::time::Duration;
 const FIXED_SEED: u64 = 0x5eed_c11f;
 const DEFAULT_CASES: usize = 160;
 
-/// One case's limits: address space, CPU seconds, and optionally the largest file it may write.
+/// One case under [`cli::limited_command`]'s limits, optionally with a file-size limit.
 fn run(dir: &Path, args: &[String], file_limit: Option<u64>) -> (Option<i32>, String) {
-    use std::os::unix::process::CommandExt;
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_whitted"));
-    cmd.args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped());
-    // SAFETY: only async-signal-safe calls (setrlimit, signal) between fork and exec.
-    unsafe {
-        cmd.pre_exec(move || {
-            let set = |what, value: u64| {
-                let limit = libc::rlimit {
-                    rlim_cur: value as libc::rlim_t,
-                    rlim_max: value as libc::rlim_t,
-                };
-                if libc::setrlimit(what, &limit) == 0 {
-                    Ok(())
-                } else {
-                    Err(std::io::Error::last_os_error())
-                }
-            };
-            set(libc::RLIMIT_AS, 4 << 30)?;
-            set(libc::RLIMIT_CPU, 20)?;
-            if let Some(bytes) = file_limit {
-                set(libc::RLIMIT_FSIZE, bytes)?;
-                libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
-            }
-            Ok(())
-        });
-    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let mut cmd = cli::limited_command(dir, &args, file_limit);
+    cmd.stdout(Stdio::null()).stderr(Stdio::piped());
     let mut child = cmd.spawn().unwrap();
     let mut stderr = child.stderr.take().unwrap();
     // Read stderr on the side so a chatty child never blocks on a full pipe.

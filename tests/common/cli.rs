@@ -21,17 +21,19 @@ pub const LIMIT_BYTES: u64 = 4 << 30;
 /// The CPU seconds a hostile-input case may take (a regression that loops is killed).
 pub const LIMIT_CPU_SECONDS: u64 = 20;
 
-/// [`whitted`] under `setrlimit`: at most [`LIMIT_BYTES`] of address space and
-/// [`LIMIT_CPU_SECONDS`] of CPU time.
-pub fn whitted_limited(dir: &Path, args: &[&str]) -> Output {
+/// `whitted ARGS...` in `dir` with stdin closed, to run under `setrlimit`: at most
+/// [`LIMIT_BYTES`] of address space and [`LIMIT_CPU_SECONDS`] of CPU time, and, with
+/// `file_bytes`, files of at most that size (SIGXFSZ ignored, so a write past it fails with
+/// EFBIG as on a full disk instead of killing the process).
+pub fn limited_command(dir: &Path, args: &[&str], file_bytes: Option<u64>) -> Command {
     use std::os::unix::process::CommandExt;
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_whitted"));
     cmd.args(args)
         .current_dir(dir)
         .stdin(std::process::Stdio::null());
-    // SAFETY: only async-signal-safe setrlimit calls between fork and exec.
+    // SAFETY: only async-signal-safe calls (setrlimit, signal) between fork and exec.
     unsafe {
-        cmd.pre_exec(|| {
+        cmd.pre_exec(move || {
             let set = |what, value: u64| {
                 let limit = libc::rlimit {
                     rlim_cur: value as libc::rlim_t,
@@ -44,10 +46,22 @@ pub fn whitted_limited(dir: &Path, args: &[&str]) -> Output {
                 }
             };
             set(libc::RLIMIT_AS, LIMIT_BYTES)?;
-            set(libc::RLIMIT_CPU, LIMIT_CPU_SECONDS)
+            set(libc::RLIMIT_CPU, LIMIT_CPU_SECONDS)?;
+            if let Some(bytes) = file_bytes {
+                set(libc::RLIMIT_FSIZE, bytes)?;
+                libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            }
+            Ok(())
         });
     }
-    cmd.output().expect("the whitted binary runs")
+    cmd
+}
+
+/// [`whitted`] under [`limited_command`]'s address-space and CPU limits.
+pub fn whitted_limited(dir: &Path, args: &[&str]) -> Output {
+    limited_command(dir, args, None)
+        .output()
+        .expect("the whitted binary runs")
 }
 
 /// Runs `whitted ARGS` in `dir` under [`whitted_limited`]'s limits and checks that it is bad
