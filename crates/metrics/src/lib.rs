@@ -35,15 +35,15 @@
 //!   widely the images differ. A pixel counts only when `255 d > k + 1e-3`, so values read back
 //!   from 8-bit files (`byte / 255` in f32) that differ by exactly k levels are not counted.
 //!
-//! # The picture ([`composite`])
+//! # The picture ([`Composite`])
 //!
 //! Three panels of the image's size side by side, at the top: A, B and the heatmap of `d`
 //! (colour map Inferno, black = no difference, scaled so the brightest colour is
 //! `max_difference`). Below them a caption band: the labels, the metrics, and under the heatmap
 //! a colour scale bar with its end values. Text is drawn with [`text::draw_text`] (the
 //! public-domain 8x8 bitmap font of the `font8x8` crate), at 1x below 640 pixels of panel
-//! width, 2x below 1280, and so on. The picture is a [`Picture`] of display values, to be
-//! written unchanged (linear encoding).
+//! width, 2x below 1280, and so on. The picture is made a row at a time, as display values
+//! to be written unchanged (linear encoding), so it never exists whole.
 
 #![warn(missing_docs)]
 
@@ -53,7 +53,7 @@ mod ssim;
 pub mod text;
 
 pub use flip::flip;
-pub use picture::{band_height, composite, heat, heat_scale, text_scale, Composite, Picture};
+pub use picture::{band_height, heat, heat_scale, text_scale, Composite};
 
 use glam::Vec3;
 
@@ -84,8 +84,8 @@ pub enum CompareError {
         /// The buffer's length.
         got: usize,
     },
-    /// The side-by-side picture of images this size cannot be allocated.
-    #[error("a comparison picture of {width}x{height} images is too large to allocate")]
+    /// The side-by-side picture of images this size exceeds an image's 2^32 - 1 pixels a side.
+    #[error("a comparison picture of {width}x{height} images would be wider or taller than an image can be")]
     PictureTooLarge {
         /// Width of each image.
         width: u32,

@@ -9,32 +9,6 @@ use crate::{check_pair, difference, unit, CompareError, ImageRef, Metrics};
 const BAND_BACKGROUND: Vec3 = Vec3::splat(0.1);
 const TEXT: Vec3 = Vec3::splat(0.95);
 
-/// A picture of display values, row 0 at the top: to be written unchanged (linear
-/// encoding), since the values are already what an 8-bit file holds over 255.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Picture {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// `width * height` pixels, row-major.
-    pub pixels: Vec<Vec3>,
-}
-
-impl Picture {
-    /// The colour of pixel `(x, y)`, row 0 at the top.
-    ///
-    /// # Panics
-    /// If `x >= width` or `y >= height`.
-    pub fn pixel(&self, x: u32, y: u32) -> Vec3 {
-        assert!(
-            x < self.width && y < self.height,
-            "pixel ({x}, {y}) outside"
-        );
-        self.pixels[y as usize * self.width as usize + x as usize]
-    }
-}
-
 /// The text scale of the caption band for panels `width` pixels wide: 1 below 640, 2 below
 /// 1280, and so on, at most 4.
 pub fn text_scale(width: u32) -> u32 {
@@ -215,40 +189,6 @@ impl<'a> Composite<'a> {
     }
 }
 
-/// The whole side-by-side picture of [`Composite`] in memory (for small images; a large
-/// one is written a row at a time instead).
-pub fn composite(
-    a: &ImageRef<'_>,
-    b: &ImageRef<'_>,
-    labels: [&str; 2],
-    metrics: &Metrics,
-) -> Result<Picture, CompareError> {
-    let picture = Composite::new(a, b, labels, metrics)?;
-    let (w, h) = (picture.width(), picture.height());
-    let n = usize::try_from(u64::from(w) * u64::from(h)).map_err(|_| {
-        CompareError::PictureTooLarge {
-            width: a.width,
-            height: a.height,
-        }
-    })?;
-    let mut pixels = Vec::new();
-    pixels
-        .try_reserve_exact(n)
-        .map_err(|_| CompareError::PictureTooLarge {
-            width: a.width,
-            height: a.height,
-        })?;
-    pixels.resize(n, Vec3::ZERO);
-    for (y, row) in pixels.chunks_exact_mut(w as usize).enumerate() {
-        picture.row(y as u32, row);
-    }
-    Ok(Picture {
-        width: w,
-        height: h,
-        pixels,
-    })
-}
-
 fn clamp_display(p: Vec3) -> Vec3 {
     Vec3::new(unit(p.x) as f32, unit(p.y) as f32, unit(p.z) as f32)
 }
@@ -265,17 +205,21 @@ mod tests {
         let a = ImageRef::float(40, 30, &p);
         let b = ImageRef::float(40, 30, &q);
         let m = Metrics::compute(&a, &b).unwrap();
-        let pic = composite(&a, &b, ["a", "b"], &m).unwrap();
-        assert_eq!((pic.width, pic.height), (120, 30 + band_height(40)));
-        assert_eq!(pic.pixels.len(), 120 * (30 + band_height(40)) as usize);
-        assert_eq!(pic.pixel(3, 4), p[4 * 40 + 3]);
-        assert_eq!(pic.pixel(43, 4), q[4 * 40 + 3]);
+        let pic = Composite::new(&a, &b, ["a", "b"], &m).unwrap();
+        assert_eq!((pic.width(), pic.height()), (120, 30 + band_height(40)));
+        let mut pixels = vec![Vec3::ZERO; 120 * pic.height() as usize];
+        for (y, row) in pixels.chunks_exact_mut(120).enumerate() {
+            pic.row(y as u32, row);
+        }
+        let pixel = |x: usize, y: usize| pixels[y * 120 + x];
+        assert_eq!(pixel(3, 4), p[4 * 40 + 3]);
+        assert_eq!(pixel(43, 4), q[4 * 40 + 3]);
         assert_eq!(
-            pic.pixel(83, 4),
+            pixel(83, 4),
             heat(difference(p[163], q[163]), m.max_difference)
         );
         // The band: its background, and caption text somewhere in it.
-        assert_eq!(pic.pixel(119, pic.height - 1), BAND_BACKGROUND);
-        assert!(pic.pixels[30 * 120..].contains(&TEXT));
+        assert_eq!(pixel(119, pic.height() as usize - 1), BAND_BACKGROUND);
+        assert!(pixels[30 * 120..].contains(&TEXT));
     }
 }
