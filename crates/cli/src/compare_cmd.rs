@@ -87,11 +87,7 @@ pub fn run(args: &CompareArgs) -> Result<(), Failure> {
         Channels::Rgb,
         |y, bytes| {
             picture.row(y, &mut row);
-            for (o, c) in bytes.chunks_exact_mut(3).zip(&row) {
-                for (b, v) in o.iter_mut().zip(c.to_array()) {
-                    *b = output::quantize(v, Encoding::Linear);
-                }
-            }
+            output::quantize_row(&row, Encoding::Linear, bytes);
         },
     )
     .failed()?;

@@ -223,7 +223,7 @@ const HIT: u32 = 1 << 31;
 /// A cell's mark: the row's stamp (below 2^31, as heights are), with [`HIT`] where `sample`
 /// hit something, so coverage needs no table of its own.
 fn mark(stamp: u32, sample: &Sample) -> u32 {
-    if sample.depth > 0.0 {
+    if crate::render::hit(sample) > 0.0 {
         stamp | HIT
     } else {
         stamp

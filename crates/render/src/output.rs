@@ -171,6 +171,16 @@ pub fn quantize(v: f32, encoding: Encoding) -> u8 {
     (e * 255.0).round().clamp(0.0, 255.0) as u8
 }
 
+/// A row of colours as 8-bit RGB bytes ([`quantize`] per channel) into `out`, 3 bytes a pixel.
+pub fn quantize_row(row: &[Vec3], encoding: Encoding, out: &mut [u8]) {
+    for (o, c) in out.chunks_exact_mut(3).zip(row) {
+        for (b, v) in o.iter_mut().zip(c.to_array()) {
+            debug_assert!(v.is_finite(), "non-finite colour {v} written to an image");
+            *b = quantize(v, encoding);
+        }
+    }
+}
+
 /// Writes the colour buffer to `path`, in the format of its extension (see the module docs).
 /// `encoding` applies to PNG and PPM only; PFM and EXR hold linear values.
 pub fn write_color(path: &Path, fb: &Framebuffer, encoding: Encoding) -> Result<(), OutputError> {
@@ -189,13 +199,11 @@ pub fn stage_color(
     match format {
         ImageFormat::Png | ImageFormat::Ppm | ImageFormat::Jpeg => {
             stage_8bit_rows(path, w, h, Channels::Rgb, |y, out| {
-                let row = &fb.color[y as usize * w as usize..][..w as usize];
-                for (o, c) in out.chunks_exact_mut(3).zip(row) {
-                    for (b, v) in o.iter_mut().zip(c.to_array()) {
-                        debug_assert!(v.is_finite(), "non-finite colour {v} written to an image");
-                        *b = quantize(v, encoding);
-                    }
-                }
+                quantize_row(
+                    &fb.color[y as usize * w as usize..][..w as usize],
+                    encoding,
+                    out,
+                );
             })
         }
         ImageFormat::Pfm => stage(path, |out| {
