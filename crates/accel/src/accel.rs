@@ -3,8 +3,9 @@
 use glam::Vec3;
 
 use crate::{
-    bvh::{Bvh, CONE, SPHERE},
+    bvh::{Bvh, CONE, INSTANCE, SPHERE},
     cone::Cone,
+    instance::Instance,
     ray::PreparedRay,
     sphere::Sphere,
     triangle::{Triangle4, TriangleHit},
@@ -34,6 +35,9 @@ pub struct BvhStats {
     pub bytes: usize,
     /// The node layout the traversal uses (never [`Layout::Auto`]).
     pub layout: Layout,
+    /// Instances in this level (their bottom levels' bytes are not in `bytes`: they are
+    /// shared, see [`Accel::bottom_levels`]).
+    pub instances: usize,
     /// 8-wide layout: the most entries its traversal stack can ever hold for this tree, the
     /// largest sum of `children - 1` over a path from the root (the layout is used only
     /// where that fits the stack's 224). 0 for the 4-wide layout.
@@ -52,6 +56,7 @@ pub(crate) struct Primitives {
     pub sphere_geom: Vec<GeomId>,
     pub cones: Vec<Cone>,
     pub cone_geom: Vec<GeomId>,
+    pub instances: Vec<Instance>,
 }
 
 /// A BVH over triangles, spheres and open cones, answering closest-hit and occlusion queries.
@@ -67,6 +72,7 @@ pub struct Accel {
     sphere_geom: Vec<GeomId>,
     cones: Vec<Cone>,
     cone_geom: Vec<GeomId>,
+    instances: Vec<Instance>,
 }
 
 #[derive(Clone, Copy)]
@@ -75,6 +81,8 @@ enum Best {
     Triangle(usize, f32, f32),
     Sphere(usize),
     Cone(usize),
+    /// The instance and its bottom level's hit (normal in object space).
+    Instance(usize, Hit),
 }
 
 impl Accel {
@@ -88,6 +96,7 @@ impl Accel {
             sphere_geom: p.sphere_geom,
             cones: p.cones,
             cone_geom: p.cone_geom,
+            instances: p.instances,
         }
     }
 
@@ -140,6 +149,8 @@ impl Accel {
                         best = Best::Cone(first + i);
                     }
                 }
+            } else if kind == INSTANCE {
+                self.nearest_instances(range, &r, tmax, &mut best);
             } else {
                 let packets = first..first + node.prim_count().div_ceil(4);
                 for (k, packet) in self.triangles[packets].iter().enumerate() {
@@ -196,6 +207,7 @@ impl Accel {
                 v: 0.0,
                 ng: self.spheres[i].normal_at(r.origin, r.dir, best_t),
             }),
+            Best::Instance(i, hit) => Some(self.instances[i].to_world(hit)),
             Best::Cone(i) => {
                 let (u, v, ng) = self.cones[i].surface_at(r.origin, r.dir, best_t);
                 Some(Hit {
@@ -206,6 +218,25 @@ impl Accel {
                     v,
                     ng,
                 })
+            }
+        }
+    }
+
+    /// The instances of one leaf, nearest hit first come: out of line, so the triangle
+    /// loop of a scene without instances keeps its code as it was.
+    #[inline(never)]
+    fn nearest_instances(
+        &self,
+        range: std::ops::Range<usize>,
+        r: &PreparedRay,
+        tmax: &mut f32,
+        best: &mut Best,
+    ) {
+        let first = range.start;
+        for (i, instance) in self.instances[range].iter().enumerate() {
+            if let Some(h) = instance.nearest(r, *tmax) {
+                *tmax = h.t;
+                *best = Best::Instance(first + i, h);
             }
         }
     }
@@ -228,6 +259,8 @@ impl Accel {
                 self.cones[range]
                     .iter()
                     .any(|c| c.intersect(&r, *tmax).is_some())
+            } else if kind == INSTANCE {
+                self.instances[range].iter().any(|i| i.occluded(&r, *tmax))
             } else {
                 let packets = first..first + node.prim_count().div_ceil(4);
                 self.triangles[packets].iter().any(|packet| {
@@ -253,8 +286,30 @@ impl Accel {
                 + self.bvh.wide8.len() * size_of::<crate::bvh8::Node8>()
                 + self.triangles.len() * size_of::<Triangle4>()
                 + self.spheres.len() * (size_of::<Sphere>() + size_of::<GeomId>())
-                + self.cones.len() * (size_of::<Cone>() + size_of::<GeomId>()),
+                + self.cones.len() * (size_of::<Cone>() + size_of::<GeomId>())
+                + self.instances.len() * size_of::<Instance>(),
+            instances: self.instances.len(),
         }
+    }
+
+    /// Number of instances in this (top) level.
+    pub fn instance_count(&self) -> usize {
+        self.instances.len()
+    }
+
+    /// The distinct bottom levels this level's instances place, each once, in the order of
+    /// their first instance in the leaves.
+    pub fn bottom_levels(&self) -> Vec<&Accel> {
+        let mut seen: Vec<*const Accel> = Vec::new();
+        let mut out = Vec::new();
+        for instance in &self.instances {
+            let p = std::sync::Arc::as_ptr(&instance.bottom);
+            if !seen.contains(&p) {
+                seen.push(p);
+                out.push(&*instance.bottom);
+            }
+        }
+        out
     }
 
     /// World-space bounds `(min, max)` of all primitives, `None` if there are none.

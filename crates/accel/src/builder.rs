@@ -2,7 +2,9 @@
 
 use std::str::FromStr;
 
-use glam::Vec3;
+use std::sync::Arc;
+
+use glam::{Affine3A, Vec3};
 use obvhs::{aabb::Aabb, BvhBuildParams};
 
 use crate::{
@@ -10,6 +12,7 @@ use crate::{
     bvh,
     cone::Cone,
     error::AccelError,
+    instance::{self, Instance},
     sphere::Sphere,
     triangle::{Triangle, Triangle4},
     GeomId,
@@ -173,7 +176,8 @@ pub struct BuildOptions {
     pub layout: Layout,
 }
 
-/// Collects triangle meshes, spheres and open cones, then builds an [`Accel`].
+/// Collects triangle meshes, spheres, open cones and instances of built structures, then
+/// builds an [`Accel`].
 ///
 /// Each `add_*` call returns the next [`GeomId`] (0, 1, 2, ... in call order).
 #[derive(Clone, Debug, Default)]
@@ -184,6 +188,9 @@ pub struct AccelBuilder {
     sphere_geom: Vec<GeomId>,
     cones: Vec<Cone>,
     cone_geom: Vec<GeomId>,
+    instances: Vec<Instance>,
+    /// Each instance's world box, in the order of `instances`.
+    instance_bounds: Vec<Aabb>,
     geom_count: u32,
     force_fallback: bool,
     /// Entries of the 8-wide traversal stack the tree must fit, where a test hook lowers
@@ -212,7 +219,9 @@ impl AccelBuilder {
     }
 
     fn check_room(&self, more: usize) -> Result<(), AccelError> {
-        if self.triangles.len() + self.spheres.len() + self.cones.len() + more > MAX_PRIMITIVES {
+        let stored =
+            self.triangles.len() + self.spheres.len() + self.cones.len() + self.instances.len();
+        if stored + more > MAX_PRIMITIVES {
             return Err(AccelError::TooManyPrimitives {
                 max: MAX_PRIMITIVES,
             });
@@ -318,6 +327,40 @@ impl AccelBuilder {
         Ok(geom)
     }
 
+    /// Adds an instance: `bottom` (a built structure without instances of its own) placed
+    /// by `to_world`. Every instance of one bottom level shares it; rays are taken into its
+    /// coordinates by the inverse transform, and its hits come back with this call's
+    /// [`GeomId`], the bottom level's triangle index as [`Hit::prim`](crate::Hit), its
+    /// barycentrics, and the unit normal taken to world space by the inverse transpose.
+    ///
+    /// Errors (nothing is added): [`AccelError::InvalidTransform`] for a transform that is
+    /// not finite or not invertible with a finite inverse; [`AccelError::NestedInstance`]
+    /// for a bottom level that holds instances. An empty bottom level adds an instance that
+    /// is never hit.
+    pub fn add_instance(
+        &mut self,
+        bottom: &Arc<Accel>,
+        to_world: Affine3A,
+    ) -> Result<GeomId, AccelError> {
+        if bottom.instance_count() > 0 {
+            return Err(AccelError::NestedInstance);
+        }
+        let to_object = instance::inverse_of(&to_world)?;
+        self.check_room(1)?;
+        let geom = self.next_geom()?;
+        if let Some(bounds) = bottom.bounds() {
+            self.instance_bounds
+                .push(instance::world_bounds(bounds, &to_world));
+            self.instances.push(Instance {
+                to_object,
+                normal_to_world: to_object.matrix3.transpose(),
+                bottom: Arc::clone(bottom),
+                geom,
+            });
+        }
+        Ok(geom)
+    }
+
     /// Test hook: always use the median-split fallback builder.
     #[cfg(test)]
     pub(crate) fn force_fallback(mut self) -> Self {
@@ -336,13 +379,14 @@ impl AccelBuilder {
     pub fn build(self, options: &BuildOptions) -> Accel {
         let layout = options.layout.resolve();
         let to_aabb = |(min, max): (Vec3, Vec3)| Aabb::new(min.into(), max.into());
-        let others = self.spheres.len() + self.cones.len();
+        let others = self.spheres.len() + self.cones.len() + self.instances.len();
         let (mut aabbs, owner) = crate::presplit::references(&self.triangles, others);
         aabbs.extend(self.spheres.iter().map(|s| to_aabb(s.bounds())));
         aabbs.extend(self.cones.iter().map(|c| to_aabb(c.bounds())));
+        aabbs.extend(self.instance_bounds.iter().copied());
         let mut built = bvh::build(
             aabbs,
-            [owner.len(), self.spheres.len()],
+            [owner.len(), self.spheres.len(), self.cones.len()],
             options.preset.params(),
             self.force_fallback,
             (layout == Layout::Wide8)
@@ -355,11 +399,11 @@ impl AccelBuilder {
         } else {
             Layout::Wide4
         };
-        fn pick<T: Copy>(order: &[u32], items: &[T]) -> Vec<T> {
-            order.iter().map(|&i| items[i as usize]).collect()
+        fn pick<T: Clone>(order: &[u32], items: &[T]) -> Vec<T> {
+            order.iter().map(|&i| items[i as usize].clone()).collect()
         }
         let lanes = built.bvh.pack_triangle_leaves();
-        let [tri, sph, cone] = &built.order;
+        let [tri, sph, cone, inst] = &built.order;
         let source = |lane: &Option<u32>| lane.map(|k| owner[tri[k as usize] as usize] as usize);
         let triangles =
             crate::huge::collect(lanes.chunks_exact(4).map(|packet| {
@@ -377,6 +421,7 @@ impl AccelBuilder {
                 sphere_geom: pick(sph, &self.sphere_geom),
                 cones: pick(cone, &self.cones),
                 cone_geom: pick(cone, &self.cone_geom),
+                instances: pick(inst, &self.instances),
             },
         )
     }

@@ -3,11 +3,10 @@
 //!
 //! Node layout (32 bytes, one half cache line): bounds plus two words. Inner node: `meta == 0`
 //! and its children are `nodes[index]` and `nodes[index + 1]`. Leaf: `meta` holds the
-//! primitive count in its low 30 bits and the primitive kind (triangle, sphere, cone) in its
-//! top two, and `index` the first primitive in the triangle, sphere or cone array, which are
-//! stored in leaf order (no index indirection). obvhs leaves holding several kinds become
-//! one inner node over two single-kind leaves, or for three kinds an inner node over a
-//! triangle leaf and an inner node over a sphere leaf and a cone leaf.
+//! primitive count in its low 30 bits and the primitive kind (triangle, sphere, cone,
+//! instance) in its top two, and `index` the first primitive in that kind's array, which
+//! are stored in leaf order (no index indirection). An obvhs leaf holding several kinds
+//! becomes a chain of inner nodes, each over one single-kind leaf and the rest of the chain.
 //!
 //! Children always come after their parent in the array, which makes the depth and the
 //! bounds refit simple forward/backward passes.
@@ -39,6 +38,10 @@ const COUNT_MASK: u32 = (1 << KIND_SHIFT) - 1;
 pub(crate) const TRIANGLE: u32 = 0;
 pub(crate) const SPHERE: u32 = 1;
 pub(crate) const CONE: u32 = 2;
+/// An instance: a bottom-level [`crate::Accel`] placed by an affine transform.
+pub(crate) const INSTANCE: u32 = 3;
+/// Number of primitive kinds.
+pub(crate) const KINDS: usize = 4;
 /// Most primitives of one leaf or of the whole structure (the count field of `meta`).
 pub(crate) const MAX_PRIMITIVES: usize = COUNT_MASK as usize;
 
@@ -128,14 +131,15 @@ pub(crate) struct Bvh {
 }
 
 /// Result of [`build`]: the tree and, for each kind (indexed by [`TRIANGLE`], [`SPHERE`],
-/// [`CONE`]), the index within that kind of the primitive in each slot, in leaf order.
+/// [`CONE`], [`INSTANCE`]), the index within that kind of the primitive in each slot, in
+/// leaf order.
 pub(crate) struct Built {
     pub bvh: Bvh,
-    pub order: [Vec<u32>; 3],
+    pub order: [Vec<u32>; KINDS],
 }
 
 /// Builds over `aabbs`: the first `counts[TRIANGLE]` entries are triangles, then
-/// `counts[SPHERE]` spheres, then the cones. `stack8`: the 8-wide layout, for a traversal
+/// `counts[SPHERE]` spheres, then `counts[CONE]` cones, then the instances. `stack8`: the 8-wide layout, for a traversal
 /// stack of that many entries (a tree that could need more gets the 4-wide layout); `None`
 /// for the 4-wide layout.
 ///
@@ -143,7 +147,7 @@ pub(crate) struct Built {
 /// are made, before the collapse allocates its tables.
 pub(crate) fn build(
     aabbs: Vec<Aabb>,
-    counts: [usize; 2],
+    counts: [usize; KINDS - 1],
     params: BvhBuildParams,
     force_fallback: bool,
     stack8: Option<usize>,
@@ -173,7 +177,7 @@ pub(crate) fn build(
 /// The binary tree in our node layout, before the collapse.
 struct Binary {
     nodes: Vec<Node>,
-    order: [Vec<u32>; 3],
+    order: [Vec<u32>; KINDS],
     depth: usize,
 }
 
@@ -235,22 +239,22 @@ fn union_of(aabbs: &[Aabb], prims: impl Iterator<Item = u32>) -> Aabb {
 
 /// Converts an obvhs `Bvh2` into our node array, splitting mixed leaves and refitting every
 /// box from the primitive bounds (so containment never depends on the builder).
-fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; 2]) -> Binary {
-    let starts = [0, counts[0] as u32, (counts[0] + counts[1]) as u32];
+fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1]) -> Binary {
+    let mut starts = [0u32; KINDS];
+    for k in 1..KINDS {
+        starts[k] = starts[k - 1] + counts[k - 1] as u32;
+    }
     let kind_of = |p: u32| {
-        if p >= starts[CONE as usize] {
-            CONE
-        } else if p >= starts[SPHERE as usize] {
-            SPHERE
-        } else {
-            TRIANGLE
-        }
+        (1..KINDS as u32)
+            .rev()
+            .find(|&k| p >= starts[k as usize])
+            .unwrap_or(TRIANGLE)
     };
     let mut nodes = vec![Node::default()];
-    let mut order: [Vec<u32>; 3] = Default::default();
+    let mut order: [Vec<u32>; KINDS] = Default::default();
     let mut work = vec![(0usize, 0usize)];
     // A leaf of `prims`, all of kind `kind`.
-    let leaf = |prims: &[u32], kind: u32, order: &mut [Vec<u32>; 3]| {
+    let leaf = |prims: &[u32], kind: u32, order: &mut [Vec<u32>; KINDS]| {
         let o = &mut order[kind as usize];
         let first = o.len() as u32;
         o.extend(prims.iter().map(|&p| p - starts[kind as usize]));
@@ -261,11 +265,13 @@ fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; 2]) -> Binary {
         let n: &Bvh2Node = &bvh2.nodes[src];
         if n.is_leaf() {
             let range = n.first_index as usize..(n.first_index + n.prim_count) as usize;
-            let mut groups: [Vec<u32>; 3] = Default::default();
+            let mut groups: [Vec<u32>; KINDS] = Default::default();
             for &p in &bvh2.primitive_indices[range] {
                 groups[kind_of(p) as usize].push(p);
             }
-            let kinds: Vec<u32> = (0..3).filter(|&k| !groups[k as usize].is_empty()).collect();
+            let kinds: Vec<u32> = (0..KINDS as u32)
+                .filter(|&k| !groups[k as usize].is_empty())
+                .collect();
             // Single-kind leaves for each kind present, joined by inner nodes.
             let mut slot = dst;
             for (i, &k) in kinds.iter().enumerate() {
@@ -508,7 +514,7 @@ mod tests {
         let aabbs = vec![boxed(Vec3A::ZERO, 1.0); 50_000];
         let built = build(
             aabbs,
-            [50_000, 0],
+            [50_000, 0, 0],
             BvhBuildParams::medium_build(),
             false,
             None,
@@ -536,7 +542,7 @@ pub(crate) struct LeafRef {
 }
 
 impl LeafRef {
-    /// The primitive kind: [`TRIANGLE`], [`SPHERE`] or [`CONE`].
+    /// The primitive kind: [`TRIANGLE`], [`SPHERE`], [`CONE`] or [`INSTANCE`].
     #[inline(always)]
     pub fn kind(&self) -> u32 {
         self.meta >> KIND_SHIFT

@@ -14,7 +14,7 @@
 //! conversion emits leaves depth first, left before right, so each subtree's primitives of
 //! one kind are consecutive.
 
-use crate::bvh::{Node, KIND_SHIFT, TRIANGLE};
+use crate::bvh::{Node, INSTANCE, KIND_SHIFT, TRIANGLE};
 
 /// Cost of one wide-node test, the unit of the costs below.
 const COST_NODE: f32 = 1.0;
@@ -26,6 +26,10 @@ const COST_NODE: f32 = 1.0;
 const COST_PACKET: f32 = 0.25;
 /// Cost of one sphere or cone test.
 const COST_OTHER: f32 = 1.0;
+/// Cost of entering one instance: transforming the ray and traversing the bottom level's
+/// root and first levels, so the top level keeps instances in leaves of their own unless
+/// their boxes coincide.
+const COST_INSTANCE: f32 = 8.0;
 /// Most primitives in a leaf the programme forms (obvhs's own leaves are at most 8, and it
 /// builds down to single primitives, so every size up to this is available). With cheap
 /// packets the programme wants larger leaves than 8; 24 was the best limit on the large
@@ -224,6 +228,8 @@ impl<const N: usize> Plan<N> {
 fn leaf_cost(kind: u32, count: u32) -> f32 {
     if kind == TRIANGLE {
         COST_PACKET * count.div_ceil(4) as f32
+    } else if kind == INSTANCE {
+        COST_INSTANCE * count as f32
     } else {
         COST_OTHER * count as f32
     }

@@ -59,6 +59,16 @@ pub enum AccelError {
         /// The rejected apex centre.
         apex: Vec3,
     },
+    /// An instance transform that is not finite or not invertible in f32 (its inverse, which
+    /// rays are transformed by, would not be finite).
+    #[error("instance transform must be finite and invertible, got {matrix:?}")]
+    InvalidTransform {
+        /// The rejected transform's 3x4 matrix, column by column (the last is the translation).
+        matrix: [f32; 12],
+    },
+    /// An instance of a structure that has instances itself: the tree has two levels.
+    #[error("an instance's bottom level must not hold instances itself")]
+    NestedInstance,
     /// More primitives (or geometries) than the 32-bit indices of the BVH can address.
     #[error("too many primitives or geometries: at most {max} are supported")]
     TooManyPrimitives {

@@ -112,6 +112,7 @@ mod collapse;
 mod cone;
 mod error;
 mod huge;
+mod instance;
 mod presplit;
 mod ray;
 mod sphere;
