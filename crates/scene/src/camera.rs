@@ -182,6 +182,13 @@ pub fn scene_bounds(scene: &Scene) -> Option<(Vec3, Vec3)> {
                     any = true;
                 }
             }
+            Shape::Instance(instance) => {
+                if let Some((lo, hi)) = instance.bounds() {
+                    min = min.min(lo);
+                    max = max.max(hi);
+                    any = true;
+                }
+            }
             Shape::Sphere(s) => {
                 min = min.min(s.center - Vec3::splat(s.radius));
                 max = max.max(s.center + Vec3::splat(s.radius));

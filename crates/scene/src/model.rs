@@ -1,13 +1,14 @@
 //! The scene model: what every loader produces and every renderer consumes.
 //!
 //! Geometry is baked: loaders apply object transforms once, at load time, so the renderer
-//! never sees a transform. Positions are f32 relative to [`Scene::origin`], each read in f64
+//! never sees a transform, except for the one a mesh placed several times keeps
+//! ([`Shape::Instance`]: one copy of the mesh, one transform per placement). Positions are f32 relative to [`Scene::origin`], each read in f64
 //! and rounded once ([`crate::Anchor`]). Every value here has been validated by the loader that made
 //! it (finite numbers, positive sizes, indices in range), so consumers need not re-check.
 
 use std::sync::Arc;
 
-use glam::{DVec3, Vec2, Vec3, Vec4};
+use glam::{Affine3A, DVec3, Vec2, Vec3, Vec4};
 
 use crate::texture::{Maps, Texture};
 
@@ -549,11 +550,53 @@ pub struct Cone {
     pub inside: bool,
 }
 
+/// A mesh placed by an affine transform. Every instance of one mesh shares it (and the
+/// renderer builds one bottom-level BVH for it); only the transform is per instance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Instance {
+    /// The mesh in its own (object) coordinates: positions as its file gives them, normals in
+    /// the same frame, triangles counter-clockwise from the front.
+    pub mesh: Arc<Mesh>,
+    /// Object to scene coordinates (relative to [`Scene::origin`]): finite and invertible,
+    /// with a finite inverse. Positions go by it, normals by its inverse transpose; a
+    /// mirroring transform keeps the front faces in front, as the loaders' reversal of the
+    /// winding does for a baked mesh.
+    pub to_scene: Affine3A,
+}
+
+impl Instance {
+    /// The scene-space box of the placed mesh: its object box's corners transformed (in f32,
+    /// for framing; the BVH bounds its own boxes conservatively). `None` for an empty mesh.
+    pub fn bounds(&self) -> Option<(Vec3, Vec3)> {
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for &p in &self.mesh.positions {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        if self.mesh.positions.is_empty() {
+            return None;
+        }
+        let mut min = Vec3::splat(f32::INFINITY);
+        let mut max = Vec3::splat(f32::NEG_INFINITY);
+        for corner in 0..8 {
+            let pick = |axis: usize| if corner >> axis & 1 == 0 { lo } else { hi };
+            let c = Vec3::new(pick(0).x, pick(1).y, pick(2).z);
+            let w = self.to_scene.transform_point3(c);
+            min = min.min(w);
+            max = max.max(w);
+        }
+        Some((min, max))
+    }
+}
+
 /// The geometry of one object.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
-    /// A triangle mesh.
+    /// A triangle mesh, in scene coordinates.
     Mesh(Mesh),
+    /// A shared mesh placed by a transform.
+    Instance(Instance),
     /// An analytic sphere.
     Sphere(Sphere),
     /// An open cone or cylinder.
@@ -563,7 +606,7 @@ pub enum Shape {
 /// One shape with one material.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Object {
-    /// The geometry, in world space.
+    /// The geometry, in scene coordinates (an instance's through its transform).
     pub shape: Shape,
     /// Its material.
     pub material: MaterialId,
@@ -594,6 +637,9 @@ impl Scene {
         for object in &mut self.objects {
             match &mut object.shape {
                 Shape::Mesh(mesh) => mesh.positions.iter_mut().for_each(|p| *p += offset),
+                Shape::Instance(instance) => {
+                    instance.to_scene.translation += glam::Vec3A::from(offset)
+                }
                 Shape::Sphere(sphere) => sphere.center += offset,
                 Shape::Cone(cone) => {
                     cone.base += offset;

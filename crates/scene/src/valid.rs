@@ -186,54 +186,17 @@ impl Scene {
             ));
         }
         match &object.shape {
-            Shape::Mesh(mesh) => {
-                let n = mesh.positions.len();
-                if mesh.normals.len() != n {
+            Shape::Mesh(mesh) => check_mesh(path, mesh)?,
+            Shape::Instance(instance) => {
+                let m = &instance.to_scene;
+                let det = m.matrix3.determinant();
+                if !m.is_finite() || det == 0.0 || !det.is_finite() || !m.inverse().is_finite() {
                     return Err(invalid(
-                        format!("{path}.mesh.normals"),
-                        format!("{} normals for {n} vertices", mesh.normals.len()),
+                        format!("{path}.transform"),
+                        format!("must be finite and invertible, got {m:?}"),
                     ));
                 }
-                if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
-                    return Err(invalid(format!("{path}.mesh.positions[{i}]"), "not finite"));
-                }
-                if !mesh.colors.is_empty() && mesh.colors.len() != n {
-                    return Err(invalid(
-                        format!("{path}.mesh.colors"),
-                        format!("{} colours for {n} vertices", mesh.colors.len()),
-                    ));
-                }
-                let in_range =
-                    |c: &Vec3| c.is_finite() && c.min_element() >= 0.0 && c.max_element() <= 1.0;
-                if let Some(i) = mesh.colors.iter().position(|c| !in_range(c)) {
-                    return Err(invalid(
-                        format!("{path}.mesh.colors[{i}]"),
-                        format!("must be in [0, 1], got {}", mesh.colors[i]),
-                    ));
-                }
-                if !mesh.uvs.is_empty() && mesh.uvs.len() != n {
-                    return Err(invalid(
-                        format!("{path}.mesh.uvs"),
-                        format!("{} texture coordinates for {n} vertices", mesh.uvs.len()),
-                    ));
-                }
-                if let Some(i) = mesh.uvs.iter().position(|uv| !uv.is_finite()) {
-                    return Err(invalid(format!("{path}.mesh.uvs[{i}]"), "not finite"));
-                }
-                // The path is spelt out only for the one that fails: this runs per vertex.
-                if let Some(i) = mesh.normals.iter().position(|&n| !is_unit(n)) {
-                    unit(&format!("{path}.mesh.normals[{i}]"), mesh.normals[i])?;
-                }
-                if let Some(i) = mesh
-                    .indices
-                    .iter()
-                    .position(|t| t.iter().any(|&v| v as usize >= n))
-                {
-                    return Err(invalid(
-                        format!("{path}.mesh.indices[{i}]"),
-                        format!("index out of range ({n} vertices)"),
-                    ));
-                }
+                check_mesh(path, &instance.mesh)?;
             }
             Shape::Sphere(s) => {
                 if !(s.center.is_finite() && s.radius.is_finite() && s.radius > 0.0) {
@@ -264,6 +227,58 @@ impl Scene {
         }
         Ok(())
     }
+}
+
+/// A mesh's rules: one unit normal per vertex, finite positions and texture coordinates,
+/// colours in [0, 1], indices in range.
+fn check_mesh(path: &str, mesh: &crate::model::Mesh) -> Result<(), Invalid> {
+    let n = mesh.positions.len();
+    if mesh.normals.len() != n {
+        return Err(invalid(
+            format!("{path}.mesh.normals"),
+            format!("{} normals for {n} vertices", mesh.normals.len()),
+        ));
+    }
+    if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
+        return Err(invalid(format!("{path}.mesh.positions[{i}]"), "not finite"));
+    }
+    if !mesh.colors.is_empty() && mesh.colors.len() != n {
+        return Err(invalid(
+            format!("{path}.mesh.colors"),
+            format!("{} colours for {n} vertices", mesh.colors.len()),
+        ));
+    }
+    let in_range = |c: &Vec3| c.is_finite() && c.min_element() >= 0.0 && c.max_element() <= 1.0;
+    if let Some(i) = mesh.colors.iter().position(|c| !in_range(c)) {
+        return Err(invalid(
+            format!("{path}.mesh.colors[{i}]"),
+            format!("must be in [0, 1], got {}", mesh.colors[i]),
+        ));
+    }
+    if !mesh.uvs.is_empty() && mesh.uvs.len() != n {
+        return Err(invalid(
+            format!("{path}.mesh.uvs"),
+            format!("{} texture coordinates for {n} vertices", mesh.uvs.len()),
+        ));
+    }
+    if let Some(i) = mesh.uvs.iter().position(|uv| !uv.is_finite()) {
+        return Err(invalid(format!("{path}.mesh.uvs[{i}]"), "not finite"));
+    }
+    // The path is spelt out only for the one that fails: this runs per vertex.
+    if let Some(i) = mesh.normals.iter().position(|&n| !is_unit(n)) {
+        unit(&format!("{path}.mesh.normals[{i}]"), mesh.normals[i])?;
+    }
+    if let Some(i) = mesh
+        .indices
+        .iter()
+        .position(|t| t.iter().any(|&v| v as usize >= n))
+    {
+        return Err(invalid(
+            format!("{path}.mesh.indices[{i}]"),
+            format!("index out of range ({n} vertices)"),
+        ));
+    }
+    Ok(())
 }
 
 fn check_light(path: &str, light: &Light) -> Result<(), Invalid> {
