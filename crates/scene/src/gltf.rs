@@ -105,6 +105,7 @@ use std::collections::hash_map::{Entry, HashMap};
 use std::ffi::OsString;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use ::gltf::json;
 use base64::Engine;
@@ -118,9 +119,9 @@ use crate::error::{quote, show_number, SceneError};
 use crate::loading::Loading;
 use crate::model::{Camera, ColorMaterial, Light, Material, Mesh, Scene};
 use crate::normals::compute_vertex_normals;
-use crate::obj::{Origin, Part, Placed};
+use crate::obj::{Origin, Piece, Pieces, SharedFile, SharedPart, Use};
 use crate::texture::{Filter, Texture, TextureId, TextureMap, Wrap};
-use crate::transform::Transform;
+use crate::transform::{to_scene, Transform, INSTANCE_MIN_USES};
 
 /// The most vertices one glTF file may place, over every mesh instance: far above any model
 /// whitted is measured on, and it bounds what a small file naming a mesh many times can cost.
@@ -168,12 +169,13 @@ pub fn load_gltf_scene_with(
         (Anchor::Eye, None) => Origin::FramingEye,
         (other, _) => Origin::At(other.resolve(None)),
     };
-    let (parts, origin, framed) = file.parts(&walk, &Transform::default(), origin, &mut loading)?;
+    let (pieces, origin, framed) =
+        file.parts(&walk, &Transform::default(), origin, &mut loading)?;
     let mut lights = Vec::with_capacity(walk.lights.len());
     for &(node, light, world) in &walk.lights {
         lights.push(file.light(light, node, &world, origin, &mut loading)?);
     }
-    let mut scene = crate::obj::mesh_scene(parts, origin, framed, loading);
+    let mut scene = crate::obj::mesh_scene(pieces, origin, framed, loading);
     if let Some(c) = chosen {
         scene.camera = Camera {
             eye: local(c.eye, origin),
@@ -197,16 +199,69 @@ pub fn load_gltf_scene_with(
 
 /// The meshes and materials of a glTF or GLB file, each position placed by `transform` (on top
 /// of the file's node transforms) relative to `origin`, in f64, and rounded to f32 once: what a
-/// TOML scene's `mesh = "x.glb"` reads (its cameras and lights are not).
+/// TOML scene's `mesh = "x.glb"` reads (its cameras and lights are not). A mesh two or more
+/// nodes draw is instanced: one shared mesh per primitive, placed by `transform * world`.
 pub(crate) fn load_gltf_placed(
     path: &Path,
     transform: &Transform,
-    origin: Origin,
+    origin: DVec3,
     loading: &mut Loading,
-) -> Result<Placed, SceneError> {
+) -> Result<Pieces, SceneError> {
     let file = Gltf::open(path, loading)?;
     let walk = file.walk(loading)?;
-    file.parts(&walk, transform, origin, loading)
+    let (pieces, ..) = file.parts(&walk, transform, Origin::At(origin), loading)?;
+    Ok(pieces)
+}
+
+/// Every mesh of a glTF or GLB file in its own coordinates, each primitive one shared mesh,
+/// and every node drawing one placed by its world matrix: what a TOML scene naming the file
+/// [`INSTANCE_MIN_USES`] or more times reads once, composing each object's transform with the
+/// node's.
+pub(crate) fn load_gltf_shared(
+    path: &Path,
+    loading: &mut Loading,
+) -> Result<SharedFile, SceneError> {
+    let file = Gltf::open(path, loading)?;
+    let walk = file.walk(loading)?;
+    let (shared, gathered) = file.gather(&walk, DMat4::IDENTITY, true, loading)?;
+    let uses = gathered
+        .into_iter()
+        .filter_map(|g| match g {
+            Gathered::Use { part, world, node } => Some(Use {
+                part,
+                matrix: world,
+                node: Some(node),
+            }),
+            Gathered::Baked(_) => None,
+        })
+        .collect();
+    Ok(SharedFile {
+        parts: file.shared_meshes(shared)?,
+        uses,
+    })
+}
+
+/// The warning for a node whose instance transform f32 cannot invert.
+pub(crate) fn not_invertible(node: usize) -> String {
+    format!(
+        "nodes[{node}]: a transform f32 cannot invert (a scale too small or too large): its mesh is not drawn"
+    )
+}
+
+/// What [`Gltf::parts`] returns: the pieces, the origin used, and for [`Origin::FramingEye`]
+/// the f64 bounds it framed.
+type PlacedPieces = (Pieces, DVec3, Option<(DVec3, DVec3)>);
+
+/// What [`Gltf::gather`] makes of one node's primitive.
+enum Gathered {
+    /// Placed by the node's world matrix, positions in f64 (boxed: it holds a material).
+    Baked(Box<WorldPart>),
+    /// The shared primitive of this index, drawn by `node` with its world matrix.
+    Use {
+        part: usize,
+        world: DMat4,
+        node: usize,
+    },
 }
 
 /// A glTF file read: its JSON and its buffers, each cut to its `byteLength`.
@@ -1512,17 +1567,33 @@ impl Gltf {
         Ok(Some(TextureMap { texture: id, ..map }))
     }
 
-    /// Every primitive of every mesh instance, placed (see [`load_gltf_placed`]).
-    fn parts(
+    /// Every primitive of every node's mesh: baked by the node's world matrix (on top of
+    /// `outer`), or, for a mesh [`INSTANCE_MIN_USES`] or more nodes draw (every mesh when
+    /// `share_all`), read once in the mesh's own coordinates and placed per node. The shared
+    /// primitives come first, then the pieces in node order; nodes with a singular transform
+    /// are skipped with a warning.
+    fn gather(
         &self,
         walk: &Walk,
-        transform: &Transform,
-        origin: Origin,
+        outer: DMat4,
+        share_all: bool,
         loading: &mut Loading,
-    ) -> Result<Placed, SceneError> {
-        let outer = transform.matrix();
+    ) -> Result<(Vec<WorldPart>, Vec<Gathered>), SceneError> {
+        let drawable = |world: &DMat4| {
+            let det = DMat3::from_mat4(*world).determinant();
+            (det.is_finite() && det != 0.0).then_some(det)
+        };
+        // How many nodes draw each mesh: the line between baked and instanced.
+        let mut uses = vec![0usize; self.root.meshes.len()];
+        for &(_, mesh_index, world) in &walk.meshes {
+            if let (Some(count), Some(_)) = (uses.get_mut(mesh_index), drawable(&(outer * world))) {
+                *count += 1;
+            }
+        }
         let mut materials: HashMap<usize, Converted> = HashMap::new();
-        let mut placed: Vec<WorldPart> = Vec::new();
+        let mut shared: Vec<WorldPart> = Vec::new();
+        let mut shared_of: HashMap<usize, Vec<usize>> = HashMap::new();
+        let mut gathered: Vec<Gathered> = Vec::new();
         let mut budget = (MAX_GLTF_VERTICES, MAX_GLTF_TRIANGLES);
         for &(node, mesh_index, world) in &walk.meshes {
             let world = outer * world;
@@ -1533,12 +1604,28 @@ impl Gltf {
                     format!("mesh {mesh_index} does not exist"),
                 )
             })?;
-            let linear = DMat3::from_mat4(world);
-            let det = linear.determinant();
-            if !(det.is_finite() && det != 0.0) {
+            let Some(det) = drawable(&world) else {
                 self.warn(loading, format!("nodes[{node}]: a singular transform (a zero scale) flattens {mkey}: not drawn"));
                 continue;
+            };
+            let share = share_all || uses[mesh_index] >= INSTANCE_MIN_USES;
+            if share {
+                if let Some(parts) = shared_of.get(&mesh_index) {
+                    gathered.extend(
+                        parts
+                            .iter()
+                            .map(|&part| Gathered::Use { part, world, node }),
+                    );
+                    continue;
+                }
             }
+            // Read once in the mesh's own coordinates when shared, else placed by `world`.
+            let (placing, placing_det) = if share {
+                (DMat4::IDENTITY, 1.0)
+            } else {
+                (world, det)
+            };
+            let mut parts = Vec::new();
             for (p, prim) in mesh.primitives.iter().enumerate() {
                 let key = format!("{mkey}.primitives[{p}]");
                 let converted = match prim.material {
@@ -1554,34 +1641,115 @@ impl Gltf {
                 if converted.as_ref().is_some_and(|c| c.invisible) {
                     continue;
                 }
-                if let Some(part) =
-                    self.primitive(prim, &key, &world, det, converted, &mut budget, loading)?
-                {
-                    placed.push(part);
+                let part = self.primitive(
+                    prim,
+                    &key,
+                    &placing,
+                    placing_det,
+                    converted,
+                    &mut budget,
+                    loading,
+                )?;
+                let Some(part) = part else { continue };
+                if share {
+                    shared.push(part);
+                    parts.push(shared.len() - 1);
+                    gathered.push(Gathered::Use {
+                        part: shared.len() - 1,
+                        world,
+                        node,
+                    });
+                } else {
+                    gathered.push(Gathered::Baked(Box::new(part)));
                 }
             }
+            if share {
+                shared_of.insert(mesh_index, parts);
+            }
         }
-        if placed.is_empty() {
+        if gathered.is_empty() {
             return Err(SceneError::new(
                 &self.path,
                 "the glTF scene has no triangles",
             ));
         }
-        let points = placed.iter().flat_map(|p| p.positions.iter().copied());
+        Ok((shared, gathered))
+    }
+
+    /// The shared primitives as meshes in their own coordinates: the file's f32 numbers.
+    fn shared_meshes(&self, shared: Vec<WorldPart>) -> Result<Vec<SharedPart>, SceneError> {
+        shared
+            .into_iter()
+            .map(|part| {
+                let mut mesh = part.mesh;
+                mesh.positions = part.positions.iter().map(|p| p.as_vec3()).collect();
+                if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
+                    return Err(SceneError::new(
+                        &self.path,
+                        format!("vertex {i} of a mesh lies too far from the origin for f32"),
+                    ));
+                }
+                Ok((Arc::new(mesh), part.material))
+            })
+            .collect()
+    }
+
+    /// Every primitive of every mesh a node draws, placed by `transform` on top of the node
+    /// transforms relative to `origin` (see [`load_gltf_placed`]): baked, or instanced where
+    /// two or more nodes draw one mesh.
+    fn parts(
+        &self,
+        walk: &Walk,
+        transform: &Transform,
+        origin: Origin,
+        loading: &mut Loading,
+    ) -> Result<PlacedPieces, SceneError> {
+        let (shared, gathered) = self.gather(walk, transform.matrix(), false, loading)?;
+        // An instance's bounds are its mesh's box, placed: its corners, so the time they take
+        // grows with the nodes, not with the nodes times the vertices.
+        let boxes: Vec<[DVec3; 8]> = shared
+            .iter()
+            .map(|p| crate::obj::box_corners(crate::obj::bounds(p.positions.iter().copied())))
+            .collect();
+        let points = gathered
+            .iter()
+            .flat_map(|g| -> Box<dyn Iterator<Item = DVec3> + '_> {
+                match g {
+                    Gathered::Baked(part) => Box::new(part.positions.iter().copied()),
+                    Gathered::Use { part, world, .. } => {
+                        Box::new(boxes[*part].iter().map(move |&p| world.transform_point3(p)))
+                    }
+                }
+            });
         let (origin, framed) = crate::obj::resolve_origin(origin, &Transform::default(), points);
-        let mut parts: Vec<Part> = Vec::with_capacity(placed.len());
-        for part in placed {
-            let mut mesh = part.mesh;
-            mesh.positions = part.positions.iter().map(|&p| local(p, origin)).collect();
-            if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
-                return Err(SceneError::new(
-                    &self.path,
-                    format!("vertex {i} of a mesh lies too far from the origin for f32"),
-                ));
+        let mut pieces = Vec::with_capacity(gathered.len());
+        for g in gathered {
+            match g {
+                Gathered::Baked(part) => {
+                    let mut mesh = part.mesh;
+                    mesh.positions = part.positions.iter().map(|&p| local(p, origin)).collect();
+                    if let Some(i) = mesh.positions.iter().position(|p| !p.is_finite()) {
+                        return Err(SceneError::new(
+                            &self.path,
+                            format!("vertex {i} of a mesh lies too far from the origin for f32"),
+                        ));
+                    }
+                    pieces.push(Piece::Baked(Box::new((mesh, part.material))));
+                }
+                Gathered::Use { part, world, node } => match to_scene(&world, origin) {
+                    Some(to_scene) => pieces.push(Piece::Instance(part, to_scene)),
+                    None => self.warn(loading, not_invertible(node)),
+                },
             }
-            parts.push((mesh, part.material));
         }
-        Ok((parts, origin, framed))
+        if pieces.is_empty() {
+            return Err(SceneError::new(
+                &self.path,
+                "the glTF scene has no triangles",
+            ));
+        }
+        let shared = self.shared_meshes(shared)?;
+        Ok((Pieces { shared, pieces }, origin, framed))
     }
 
     /// One primitive placed by `world` (determinant `det`), or `None` when it draws no

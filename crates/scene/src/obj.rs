@@ -60,14 +60,15 @@ use std::cell::RefCell;
 use std::io::Cursor;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
-use glam::{DVec2, DVec3, Vec2, Vec3};
+use glam::{Affine3A, DMat4, DVec2, DVec3, Vec2, Vec3};
 
 use crate::anchor::{local, Anchor};
 use crate::camera::{frame_box, headlight};
 use crate::error::{quote, show_number, SceneError};
 use crate::loading::Loading;
-use crate::model::{Lighting, Material, MaterialId, Mesh, Object, Scene, Shape};
+use crate::model::{Instance, Lighting, Material, MaterialId, Mesh, Object, Scene, Shape};
 use crate::normals::compute_vertex_normals;
 use crate::polygon::{newell_normal, triangulate_polygon};
 use crate::smoothing::{group_normals, with_normal, GroupNormals, GroupedFace};
@@ -127,7 +128,7 @@ pub(crate) fn load_obj_placed(
 }
 
 /// The bounds of `points`, or the box from -1 to 1 when there are none.
-fn bounds(points: impl Iterator<Item = DVec3>) -> (DVec3, DVec3) {
+pub(crate) fn bounds(points: impl Iterator<Item = DVec3>) -> (DVec3, DVec3) {
     let (lo, hi) = points.fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| {
         (lo.min(p), hi.max(p))
     });
@@ -136,6 +137,18 @@ fn bounds(points: impl Iterator<Item = DVec3>) -> (DVec3, DVec3) {
     } else {
         (DVec3::NEG_ONE, DVec3::ONE)
     }
+}
+
+/// The eight corners of the box from `lo` to `hi`.
+pub(crate) fn box_corners((lo, hi): (DVec3, DVec3)) -> [DVec3; 8] {
+    std::array::from_fn(|c| {
+        let pick = |axis: usize, l: f64, h: f64| if c >> axis & 1 == 0 { l } else { h };
+        DVec3::new(
+            pick(0, lo.x, hi.x),
+            pick(1, lo.y, hi.y),
+            pick(2, lo.z, hi.z),
+        )
+    })
 }
 
 /// The vertical field of view of a bare OBJ's automatic camera, in degrees.
@@ -170,15 +183,99 @@ pub(crate) fn load_mesh_scene(
     };
     let mut loading = Loading::default();
     let (parts, origin, framed) = load(path, &Transform::default(), origin, &mut loading)?;
-    Ok(mesh_scene(parts, origin, framed, loading))
+    Ok(mesh_scene(Pieces::baked(parts), origin, framed, loading))
+}
+
+/// One object a mesh file makes: a part baked into scene coordinates, or one placement of a
+/// part shared by several ([`Shape::Instance`]).
+pub(crate) enum Piece {
+    /// A mesh in scene coordinates and its material (boxed: a material is large, and an
+    /// instance is a few words).
+    Baked(Box<Part>),
+    /// The shared part of this index ([`Pieces::shared`]) placed by this transform (object to
+    /// scene coordinates, relative to the origin).
+    Instance(usize, Affine3A),
+}
+
+/// A mesh part every instance of it shares: the mesh in its own (object) coordinates, and
+/// its material.
+pub(crate) type SharedPart = (Arc<Mesh>, Option<Material>);
+
+/// A mesh file's objects, ready for a scene: the shared parts, and the pieces in file order.
+pub(crate) struct Pieces {
+    /// The parts several pieces place.
+    pub(crate) shared: Vec<SharedPart>,
+    /// Every object, in the file's order.
+    pub(crate) pieces: Vec<Piece>,
+}
+
+/// A mesh file read once, in its own coordinates, for every object that names it: its parts,
+/// and where the file itself places each.
+pub(crate) struct SharedFile {
+    /// The parts, each mesh in the file's coordinates.
+    pub(crate) parts: Vec<SharedPart>,
+    /// The file's placements of its parts, in file order: an OBJ's or PLY's each part once,
+    /// untransformed; a glTF's once per node drawing it, by the node's world matrix.
+    pub(crate) uses: Vec<Use>,
+}
+
+/// One placement of a [`SharedFile`]'s part.
+pub(crate) struct Use {
+    /// The index of the part in [`SharedFile::parts`].
+    pub(crate) part: usize,
+    /// The file's own placement of it (the identity for OBJ and PLY).
+    pub(crate) matrix: DMat4,
+    /// The glTF node drawing it.
+    pub(crate) node: Option<usize>,
+}
+
+/// An OBJ or PLY file read by `load` as a [`SharedFile`]: its parts in the file's coordinates
+/// (f32 positions relative to the world's origin: the file's numbers), each used once.
+pub(crate) fn load_shared(
+    path: &Path,
+    load: PlacedLoader,
+    loading: &mut Loading,
+) -> Result<SharedFile, SceneError> {
+    let (parts, ..) = load(
+        path,
+        &Transform::default(),
+        Origin::At(DVec3::ZERO),
+        loading,
+    )?;
+    let uses = (0..parts.len())
+        .map(|part| Use {
+            part,
+            matrix: DMat4::IDENTITY,
+            node: None,
+        })
+        .collect();
+    let parts = parts
+        .into_iter()
+        .map(|(mesh, material)| (Arc::new(mesh), material))
+        .collect();
+    Ok(SharedFile { parts, uses })
+}
+
+impl Pieces {
+    /// Every part baked, none shared (OBJ and PLY alone, and the parts of a file named once).
+    pub(crate) fn baked(parts: Vec<Part>) -> Pieces {
+        Pieces {
+            shared: Vec::new(),
+            pieces: parts
+                .into_iter()
+                .map(|p| Piece::Baked(Box::new(p)))
+                .collect(),
+        }
+    }
 }
 
 /// The scene of a bare mesh file's placed parts, as [`load_obj_scene`] describes it: each part
-/// with its material (or the default material, pushed once), the automatic camera framing them
-/// (their f64 bounds `framed` when the loader read them), the headlight, a 512x512 image. A
-/// format with cameras and lights of its own (glTF) replaces them afterwards.
+/// with its material (or the default material, pushed once; a shared part's material pushed
+/// once for all its instances), the automatic camera framing them (their f64 bounds `framed`
+/// when the loader read them), the headlight, a 512x512 image. A format with cameras and
+/// lights of its own (glTF) replaces them afterwards.
 pub(crate) fn mesh_scene(
-    parts: Vec<Part>,
+    pieces: Pieces,
     origin: DVec3,
     framed: Option<(DVec3, DVec3)>,
     loading: Loading,
@@ -187,23 +284,45 @@ pub(crate) fn mesh_scene(
     let mut objects = Vec::new();
     let mut default_id = None;
     let mut box_ = framed.unwrap_or((DVec3::INFINITY, DVec3::NEG_INFINITY));
-    for (mesh, material) in parts {
-        let id = match material {
-            Some(m) => {
-                materials.push(m);
-                MaterialId((materials.len() - 1) as u32)
-            }
-            None => *default_id.get_or_insert_with(|| {
-                materials.push(Material::default());
-                MaterialId((materials.len() - 1) as u32)
-            }),
-        };
-        if framed.is_none() {
-            let (lo, hi) = bounds(mesh.positions.iter().map(|p| p.as_dvec3() + origin));
-            box_ = (box_.0.min(lo), box_.1.max(hi));
+    let mut push = |material: Option<Material>, materials: &mut Vec<Material>| match material {
+        Some(m) => {
+            materials.push(m);
+            MaterialId((materials.len() - 1) as u32)
         }
+        None => *default_id.get_or_insert_with(|| {
+            materials.push(Material::default());
+            MaterialId((materials.len() - 1) as u32)
+        }),
+    };
+    let Pieces { shared, pieces } = pieces;
+    let mut shared_ids: Vec<Option<MaterialId>> = vec![None; shared.len()];
+    for piece in pieces {
+        let (shape, id) = match piece {
+            Piece::Baked(part) => {
+                let (mesh, material) = *part;
+                if framed.is_none() {
+                    let (lo, hi) = bounds(mesh.positions.iter().map(|p| p.as_dvec3() + origin));
+                    box_ = (box_.0.min(lo), box_.1.max(hi));
+                }
+                (Shape::Mesh(mesh), push(material, &mut materials))
+            }
+            Piece::Instance(i, to_scene) => {
+                let (mesh, material) = &shared[i];
+                let instance = Instance {
+                    mesh: Arc::clone(mesh),
+                    to_scene,
+                };
+                if let (None, Some((lo, hi))) = (framed, instance.bounds()) {
+                    let at = |p: Vec3| p.as_dvec3() + origin;
+                    box_ = (box_.0.min(at(lo)), box_.1.max(at(hi)));
+                }
+                let id =
+                    *shared_ids[i].get_or_insert_with(|| push(material.clone(), &mut materials));
+                (Shape::Instance(instance), id)
+            }
+        };
         objects.push(Object {
-            shape: Shape::Mesh(mesh),
+            shape,
             material: id,
         });
     }

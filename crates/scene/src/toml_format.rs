@@ -50,9 +50,11 @@
 //!   met, then the default material if used.
 //! - Shininess may be any value >= 0 (OpenGL itself stops at 128).
 
+use std::collections::hash_map::{Entry, HashMap};
 use std::fmt;
 use std::ops::Range;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::{DVec3, Vec2, Vec3, Vec4};
 use serde::de::{self, Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
@@ -64,12 +66,13 @@ use crate::error::{line_of, show_number, SceneError};
 use crate::loading::Loading;
 use crate::model::{
     Camera, ColorControl, ColorMaterial, Encoding, FaceMaterial, FresnelModel, ImageSettings,
-    Light, Lighting, Material, MaterialId, Object, Scene, ShadingMode, Shape, SpecularModel,
-    Sphere,
+    Instance, Light, Lighting, Material, MaterialId, Object, Scene, ShadingMode, Shape,
+    SpecularModel, Sphere,
 };
 use crate::model::{MAX_DEPTH, MAX_SAMPLES};
+use crate::obj::{Piece, Pieces, SharedFile};
 use crate::texture::{Filter, TextureId, TextureMap, TextureSet, Wrap};
-use crate::transform::Transform;
+use crate::transform::{to_scene, Transform, INSTANCE_MIN_USES};
 
 /// The largest width or height accepted.
 pub const MAX_IMAGE_SIDE: i64 = 65535;
@@ -731,6 +734,8 @@ impl Doc<'_> {
         };
         let toml_materials = scene.materials.len();
         let mut default_id = None;
+        let dir = self.file.parent().unwrap_or(Path::new(""));
+        let mut shares = Shares::count(&raw.objects, dir);
         for (i, o) in raw.objects.iter().enumerate() {
             self.object(
                 o,
@@ -740,6 +745,7 @@ impl Doc<'_> {
                 &mut scene,
                 origin,
                 &mut loading,
+                &mut shares,
             )?;
         }
         scene.textures = loading.textures.into_textures();
@@ -1162,6 +1168,7 @@ impl Doc<'_> {
         scene: &mut Scene,
         origin: DVec3,
         loading: &mut Loading,
+        shares: &mut Shares,
     ) -> Result<(), SceneError> {
         match (&o.mesh, &o.sphere) {
             (Some(_), Some(_)) => {
@@ -1246,15 +1253,15 @@ impl Doc<'_> {
                     return Err(self.err(&mp, format!("mesh file not found: {}", file.display())));
                 }
                 let ext = file.extension().and_then(|e| e.to_str());
-                let load: crate::obj::PlacedLoader =
-                    match ext.map(str::to_ascii_lowercase).as_deref() {
-                        Some("ply") => crate::ply::load_ply_placed,
-                        Some("gltf" | "glb") => crate::gltf::load_gltf_placed,
-                        _ => crate::obj::load_obj_placed,
-                    };
-                let (parts, ..) = load(&file, &transform, crate::obj::Origin::At(origin), loading)?;
-                for (part, mtl) in parts {
-                    let id = match (material, mtl) {
+                let ext = ext.map(str::to_ascii_lowercase);
+                let gltf = matches!(ext.as_deref(), Some("gltf" | "glb"));
+                let load: crate::obj::PlacedLoader = match ext.as_deref() {
+                    Some("ply") => crate::ply::load_ply_placed,
+                    _ => crate::obj::load_obj_placed,
+                };
+                // The part's own material (pushed when first used), unless the object names one.
+                let mut material_of =
+                    |mtl: Option<Material>, scene: &mut Scene| match (material, mtl) {
                         (Some(id), _) => id,
                         (None, Some(m)) => {
                             scene.materials.push(m);
@@ -1262,13 +1269,122 @@ impl Doc<'_> {
                         }
                         (None, None) => default_material(scene),
                     };
+                let canonical = file.canonicalize().ok();
+                let shared = canonical.filter(|c| shares.named(c) >= INSTANCE_MIN_USES);
+                let Some(key) = shared else {
+                    // Named once: baked into scene coordinates.
+                    let pieces = if gltf {
+                        crate::gltf::load_gltf_placed(&file, &transform, origin, loading)?
+                    } else {
+                        let (parts, ..) =
+                            load(&file, &transform, crate::obj::Origin::At(origin), loading)?;
+                        Pieces::baked(parts)
+                    };
+                    let mut ids: Vec<Option<MaterialId>> = vec![None; pieces.shared.len()];
+                    for piece in pieces.pieces {
+                        let (shape, id) = match piece {
+                            Piece::Baked(part) => {
+                                let (part, mtl) = *part;
+                                (Shape::Mesh(part), material_of(mtl, scene))
+                            }
+                            Piece::Instance(i, to_scene) => {
+                                let (mesh, mtl) = &pieces.shared[i];
+                                let id = match ids[i] {
+                                    Some(id) => id,
+                                    None => *ids[i].insert(material_of(mtl.clone(), scene)),
+                                };
+                                let mesh = Arc::clone(mesh);
+                                (Shape::Instance(Instance { mesh, to_scene }), id)
+                            }
+                        };
+                        scene.objects.push(Object {
+                            shape,
+                            material: id,
+                        });
+                    }
+                    return Ok(());
+                };
+                // Named by several objects: read once, in the file's coordinates, and placed
+                // by each object's transform.
+                let outer = transform.matrix();
+                if to_scene(&outer, origin).is_none() {
+                    let key = if o.scale.is_some() {
+                        "scale"
+                    } else {
+                        "translate"
+                    };
+                    return Err(self.err(
+                        &path.key(key),
+                        format!(
+                            "{} is named by several objects, so each places it by an f32 transform, and f32 cannot invert this one (scale {})",
+                            file.display(),
+                            transform.scale
+                        ),
+                    ));
+                }
+                let (read, ids) = match shares.files.entry(key) {
+                    Entry::Occupied(e) => e.into_mut(),
+                    Entry::Vacant(e) => {
+                        let read = if gltf {
+                            crate::gltf::load_gltf_shared(&file, loading)?
+                        } else {
+                            crate::obj::load_shared(&file, load, loading)?
+                        };
+                        let ids = vec![None; read.parts.len()];
+                        e.insert((read, ids))
+                    }
+                };
+                for u in &read.uses {
+                    let Some(to_scene) = to_scene(&(outer * u.matrix), origin) else {
+                        let node = u.node.unwrap_or(0);
+                        let message = crate::gltf::not_invertible(node);
+                        loading.warnings.push(&file, None, message);
+                        continue;
+                    };
+                    let (mesh, mtl) = &read.parts[u.part];
+                    // The object's own material, else the part's, pushed once for the file.
+                    let id = match (material, ids[u.part]) {
+                        (Some(id), _) | (None, Some(id)) => id,
+                        (None, None) => *ids[u.part].insert(material_of(mtl.clone(), scene)),
+                    };
+                    let mesh = Arc::clone(mesh);
                     scene.objects.push(Object {
-                        shape: Shape::Mesh(part),
+                        shape: Shape::Instance(Instance { mesh, to_scene }),
                         material: id,
                     });
                 }
                 Ok(())
             }
         }
+    }
+}
+
+/// The mesh files the objects name, and those named [`INSTANCE_MIN_USES`] or more times, each
+/// read once with the material each of its parts took.
+#[derive(Default)]
+struct Shares {
+    /// How many objects name each file (by canonical path).
+    counts: HashMap<PathBuf, usize>,
+    /// The shared files read so far, and each part's own material once an object used it.
+    files: HashMap<PathBuf, (SharedFile, Vec<Option<MaterialId>>)>,
+}
+
+impl Shares {
+    /// Counts the mesh files the objects name, relative to `dir`.
+    fn count(objects: &[RawObject], dir: &Path) -> Shares {
+        let mut shares = Shares::default();
+        for o in objects {
+            if let (Some(mesh), None) = (&o.mesh, &o.sphere) {
+                if let Ok(file) = dir.join(mesh).canonicalize() {
+                    *shares.counts.entry(file).or_default() += 1;
+                }
+            }
+        }
+        shares
+    }
+
+    /// How many objects name the file at canonical path `file`.
+    fn named(&self, file: &Path) -> usize {
+        self.counts.get(file).copied().unwrap_or(0)
     }
 }

@@ -17,10 +17,26 @@
 //! would turn triangles inside out, so the winding of every triangle is reversed to keep the
 //! front faces in front. A sphere accepts only a uniform scale: its centre is transformed by `M`
 //! and its radius multiplied by `|s|`.
+//!
+//! A mesh file several objects name is not baked but instanced ([`Instance`]): its mesh stays
+//! in the file's coordinates and each object keeps `M` (relative to the scene's origin) as an
+//! f32 affine transform, [`to_scene`]. Its winding is never reversed: the renderer's
+//! inverse-transpose normals keep the front faces in front under a mirror.
+//!
+//! [`Instance`]: crate::model::Instance
 
-use glam::{DMat3, DMat4, DVec3, Vec3};
+use glam::{Affine3A, DMat3, DMat4, DVec3, Mat3A, Vec3, Vec3A};
 
 use crate::model::Mesh;
+
+/// The fewest placements of one mesh that make it shared rather than baked: TOML objects
+/// naming the same mesh file (the same canonicalised path), or nodes of a glTF file drawing
+/// the same mesh. Below it (a file named once, a mesh one node draws) the mesh is baked into
+/// scene coordinates as it always was; from it on the mesh is read once, in its own
+/// coordinates, and each placement is a [`crate::model::Shape::Instance`] of it, so memory
+/// grows with the placements' count, not with it times the mesh's size. Two is the least
+/// count at which a copy is saved, and a mesh placed once gains nothing from a transform.
+pub const INSTANCE_MIN_USES: usize = 2;
 
 /// A load-time object transform, `M = T * Rz * Ry * Rx * S` (see the module documentation).
 /// It is evaluated in f64: a translation far from the origin is applied exactly before the
@@ -58,6 +74,11 @@ impl Transform {
     /// The matrix `T * Rz * Ry * Rx * S`.
     pub fn matrix(&self) -> DMat4 {
         DMat4::from_translation(self.translate) * DMat4::from_mat3(self.linear())
+    }
+
+    /// `M` relative to `origin` as an instance's f32 transform ([`to_scene`]).
+    pub fn to_scene(&self, origin: DVec3) -> Option<Affine3A> {
+        to_scene(&self.matrix(), origin)
     }
 
     /// True when this is the identity (nothing to do).
@@ -100,4 +121,25 @@ impl Transform {
             }
         }
     }
+}
+
+/// The f32 transform of an instance placed by the f64 affine matrix `m`, relative to `origin`:
+/// the linear part rounded to f32 once, the translation `m`'s minus `origin` in f64, then
+/// rounded once. `None` when the result is not what [`crate::Scene::validate`] accepts for an
+/// instance (finite, invertible, with a finite inverse, all in f32): a scale so small or large
+/// that f32 cannot invert it.
+pub fn to_scene(m: &DMat4, origin: DVec3) -> Option<Affine3A> {
+    let linear = DMat3::from_mat4(*m);
+    let translation = m.w_axis.truncate() - origin;
+    let affine = Affine3A {
+        matrix3: Mat3A::from_cols(
+            Vec3A::from(linear.x_axis.as_vec3()),
+            Vec3A::from(linear.y_axis.as_vec3()),
+            Vec3A::from(linear.z_axis.as_vec3()),
+        ),
+        translation: Vec3A::from(translation.as_vec3()),
+    };
+    let det = affine.matrix3.determinant();
+    let ok = affine.is_finite() && det != 0.0 && det.is_finite() && affine.inverse().is_finite();
+    ok.then_some(affine)
 }

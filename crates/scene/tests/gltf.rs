@@ -120,6 +120,33 @@ fn meshes(scene: &Scene) -> Vec<&Mesh> {
         .collect()
 }
 
+/// A mesh or an instance as scene-space geometry: an instance's positions through its
+/// transform, its normals through the inverse transpose.
+fn placed(shape: &Shape) -> Mesh {
+    match shape {
+        Shape::Mesh(m) => m.clone(),
+        Shape::Instance(i) => {
+            let normal = i.to_scene.matrix3.inverse().transpose();
+            Mesh {
+                positions: i
+                    .mesh
+                    .positions
+                    .iter()
+                    .map(|&p| i.to_scene.transform_point3(p))
+                    .collect(),
+                normals: i
+                    .mesh
+                    .normals
+                    .iter()
+                    .map(|&n| (normal * n).normalize())
+                    .collect(),
+                ..(*i.mesh).clone()
+            }
+        }
+        other => panic!("not a mesh: {other:?}"),
+    }
+}
+
 fn close(a: Vec3, b: Vec3, tol: f32) -> bool {
     (a - b).abs().max_element() <= tol
 }
@@ -174,7 +201,8 @@ fn a_node_hierarchy_of_trs_and_matrix_places_vertices_where_composed_by_hand() {
     );
     let (_d, path) = write("h.gltf", text.as_bytes());
     let scene = load_gltf_scene(&path).unwrap();
-    let m = meshes(&scene);
+    // Two nodes draw mesh 0, so each is an instance of it: compared here as placed geometry.
+    let m: Vec<Mesh> = scene.objects.iter().map(|o| placed(&o.shape)).collect();
     assert_eq!(m.len(), 2);
     let expected = [
         Vec3::new(10.0, 0.0, 10.0),

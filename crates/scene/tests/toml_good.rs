@@ -212,17 +212,14 @@ fn every_documented_key_parses_to_the_value_written() {
     assert_eq!(s.objects[1].material, MaterialId(2));
     assert_eq!(s.objects[2].material, MaterialId(1));
     assert_eq!(s.objects[3].material, MaterialId(2));
-    let Shape::Mesh(m) = &s.objects[2].shape else {
-        panic!("not a mesh")
-    };
+    // tri.obj is named three times, so each object is an instance of one shared mesh.
+    let m = &placed(&s.objects[2].shape);
     assert_eq!(m.indices, vec![[0, 1, 2]]);
     assert_eq!(m.normals, vec![Vec3::Z; 3]);
 
     // scale, then rotate 90 degrees about z, then translate: (x, y, z) -> (1 - 3y, 2x, 4z).
     assert_eq!(s.objects[4].material, MaterialId(1));
-    let Shape::Mesh(m) = &s.objects[4].shape else {
-        panic!("not a mesh")
-    };
+    let m = &placed(&s.objects[4].shape);
     let expected = [
         Vec3::new(1.0, 0.0, 0.0),
         Vec3::new(1.0, 2.0, 0.0),
@@ -234,6 +231,33 @@ fn every_documented_key_parses_to_the_value_written() {
     assert_eq!(m.positions.len(), 3);
     for n in &m.normals {
         assert!((*n - Vec3::Z).length() < 1e-6, "{n}");
+    }
+}
+
+/// A mesh or an instance as scene-space geometry: an instance's positions through its
+/// transform, its normals through the inverse transpose.
+fn placed(shape: &Shape) -> Mesh {
+    match shape {
+        Shape::Mesh(m) => m.clone(),
+        Shape::Instance(i) => {
+            let normal = i.to_scene.matrix3.inverse().transpose();
+            Mesh {
+                positions: i
+                    .mesh
+                    .positions
+                    .iter()
+                    .map(|&p| i.to_scene.transform_point3(p))
+                    .collect(),
+                normals: i
+                    .mesh
+                    .normals
+                    .iter()
+                    .map(|&n| (normal * n).normalize())
+                    .collect(),
+                ..(*i.mesh).clone()
+            }
+        }
+        other => panic!("not a mesh: {other:?}"),
     }
 }
 
