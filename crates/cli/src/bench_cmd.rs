@@ -242,10 +242,12 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
     let mut build_times = Vec::with_capacity(args.repeat);
     let mut accel = None;
     for _ in 0..args.repeat {
-        let builder = accel_builder(scene).bad_input()?;
         drop(accel.take());
+        let options = BuildOptions { preset, layout };
+        // Instances' bottom levels are built by `accel_builder`: timed with the rest.
         let start = Instant::now();
-        let built = builder.build(&BuildOptions { preset, layout });
+        let builder = accel_builder(scene, &options).bad_input()?;
+        let built = builder.build(&options);
         build_times.push(start.elapsed().as_secs_f64());
         accel = Some(built);
     }

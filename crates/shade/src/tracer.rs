@@ -6,6 +6,8 @@ use crate::stats::RayStats;
 use crate::texture::Differential;
 use crate::ShadeError;
 use glam::Vec3;
+use std::collections::HashMap;
+use std::sync::Arc;
 use whitted_accel::{Accel, AccelBuilder, BuildOptions, Hit, Ray};
 use whitted_scene::{FaceMaterial, Material, Object, Scene, Shape, ValidScene};
 
@@ -13,6 +15,7 @@ mod batch;
 mod caches;
 mod lanes;
 mod local;
+mod placement;
 mod recursion;
 mod surface;
 mod texturing;
@@ -42,6 +45,8 @@ pub struct Tracer<'s> {
     lights: Vec<PreparedLight>,
     params: ModelParams,
     caches: Vec<ColorCache>,
+    /// Per object, its instance transform; empty when the scene has no instances.
+    placements: Vec<Option<placement::Placement>>,
     /// Per material, the reflectances of a front face and of a two-sided back face, made
     /// once: read in place, not copied out of the material at every hit (where the copy's
     /// piecewise stores stalled the model's vector loads).
@@ -77,23 +82,58 @@ const MAX_SHADOW_CROSSINGS: u32 = 64;
 /// The BVH builder loaded with every object of `scene`, one `add_*` per object so that a
 /// [`whitted_accel::GeomId`] is the object's index: what [`Tracer::new`] builds over, and what
 /// a benchmark times the build of.
-pub fn accel_builder(scene: &Scene) -> Result<AccelBuilder, ShadeError> {
+///
+/// Instances of one mesh share one bottom-level BVH, built here (with `options`) the first
+/// time the mesh is met, so the time of this call holds the bottom levels' builds.
+pub fn accel_builder(scene: &Scene, options: &BuildOptions) -> Result<AccelBuilder, ShadeError> {
     let mut builder = AccelBuilder::new();
+    let mut bottoms: HashMap<*const whitted_scene::Mesh, Arc<Accel>> = HashMap::new();
     for (index, object) in scene.objects.iter().enumerate() {
+        let geometry = |source| ShadeError::Geometry {
+            object: index,
+            source,
+        };
         let added = match &object.shape {
             Shape::Mesh(mesh) => builder.add_triangles(&mesh.positions, &mesh.indices),
+            Shape::Instance(instance) => {
+                let key = Arc::as_ptr(&instance.mesh);
+                let bottom = match bottoms.get(&key) {
+                    Some(bottom) => bottom,
+                    None => {
+                        let mut one = AccelBuilder::new();
+                        let mesh = &instance.mesh;
+                        one.add_triangles(&mesh.positions, &mesh.indices)
+                            .map_err(geometry)?;
+                        bottoms.entry(key).or_insert(Arc::new(one.build(options)))
+                    }
+                };
+                builder.add_instance(bottom, instance.to_scene)
+            }
             Shape::Sphere(sphere) => builder.add_sphere(sphere.center, sphere.radius),
             Shape::Cone(cone) => {
                 builder.add_cone(cone.base, cone.base_radius, cone.apex, cone.apex_radius)
             }
         };
-        let id = added.map_err(|source| ShadeError::Geometry {
-            object: index,
-            source,
-        })?;
+        let id = added.map_err(geometry)?;
         debug_assert_eq!(id.0 as usize, index);
     }
     Ok(builder)
+}
+
+/// The bytes of vertex data the scene's meshes hold, each shared mesh counted once.
+fn mesh_bytes(scene: &Scene) -> usize {
+    let bytes =
+        |m: &whitted_scene::Mesh| 12 * (m.positions.len() + m.normals.len() + m.indices.len());
+    let mut shared = std::collections::HashSet::new();
+    let mut total = 0;
+    for object in &scene.objects {
+        match &object.shape {
+            Shape::Mesh(m) => total += bytes(m),
+            Shape::Instance(i) if shared.insert(Arc::as_ptr(&i.mesh)) => total += bytes(&i.mesh),
+            _ => {}
+        }
+    }
+    total
 }
 
 /// How an eye ray of `scene`'s camera changes from one pixel to the next: its direction by
@@ -122,7 +162,20 @@ impl<'s> Tracer<'s> {
         build_options: &BuildOptions,
     ) -> Result<Tracer<'s>, ShadeError> {
         let scene: &'s Scene = scene;
-        let accel = accel_builder(scene)?.build(build_options);
+        let accel = accel_builder(scene, build_options)?.build(build_options);
+        let any_instance = scene
+            .objects
+            .iter()
+            .any(|o| matches!(o.shape, Shape::Instance(_)));
+        let placements = if any_instance {
+            let place = |o: &Object| match &o.shape {
+                Shape::Instance(i) => Some(placement::Placement::new(i.to_scene)),
+                _ => None,
+            };
+            scene.objects.iter().map(place).collect()
+        } else {
+            Vec::new()
+        };
         let camera = &scene.camera;
         let mut tracer = Tracer {
             scene,
@@ -133,6 +186,7 @@ impl<'s> Tracer<'s> {
                 specular: scene.lighting.specular,
             },
             caches: Vec::new(),
+            placements,
             faces: scene
                 .materials
                 .iter()
@@ -146,7 +200,7 @@ impl<'s> Tracer<'s> {
             any_pass_through: scene.objects.iter().any(|o| match &o.shape {
                 Shape::Sphere(sphere) => sphere.inside,
                 Shape::Cone(cone) => cone.inside,
-                Shape::Mesh(_) => false,
+                Shape::Mesh(_) | Shape::Instance(_) => false,
             }) || scene.materials.iter().any(|m| m.maps.alpha.is_some()),
             local_only: false,
             any_relief: scene
@@ -159,15 +213,7 @@ impl<'s> Tracer<'s> {
                 .iter()
                 .any(texturing::needs_differentials)
                 .then(|| eye_differential(scene)),
-            large_meshes: scene
-                .objects
-                .iter()
-                .map(|o| match &o.shape {
-                    Shape::Mesh(m) => 12 * (m.positions.len() + m.normals.len() + m.indices.len()),
-                    _ => 0,
-                })
-                .sum::<usize>()
-                > LARGE_MESH_BYTES,
+            large_meshes: mesh_bytes(scene) > LARGE_MESH_BYTES,
         };
         tracer.local_only = !scene.lighting.shadows
             && !tracer.any_pass_through
@@ -180,7 +226,8 @@ impl<'s> Tracer<'s> {
         tracer.caches = scene
             .objects
             .iter()
-            .map(|object| tracer.build_cache(object, &mut stats))
+            .enumerate()
+            .map(|(geom, object)| tracer.build_cache(geom, object, &mut stats))
             .collect();
         tracer.setup_stats = stats;
         // After the caches: which objects the lanes take depends on them.
@@ -276,9 +323,7 @@ impl<'s> Tracer<'s> {
     /// The object's vertex colours and the terms they replace, where it has both.
     fn vertex_colors(&self, object: &'s Object) -> Option<(&'s [Vec3], [bool; 4])> {
         // Asked per hit by the per-hit path: the common answer (no colours) reads one length.
-        let Shape::Mesh(mesh) = &object.shape else {
-            return None;
-        };
+        let mesh = Self::mesh_of(object)?;
         if mesh.colors.is_empty() {
             return None;
         }

@@ -4,7 +4,7 @@ use super::{Sample, Tracer};
 use crate::reflection::clamp_color;
 use crate::stats::RayStats;
 use whitted_accel::{Hit, Ray};
-use whitted_scene::{Mesh, Shape};
+use whitted_scene::Mesh;
 
 /// Eye rays traced before any of them is shaded, in [`Tracer::trace_primaries`]: enough for
 /// the hits' memory loads to overlap and for the traversal loop to run long between shading
@@ -145,10 +145,8 @@ impl<'s> Tracer<'s> {
     /// shapes (and, for the prefetches' sake, never a panic).
     #[inline]
     pub(super) fn mesh_triangle(&self, geom: u32, prim: u32) -> Option<(&'s Mesh, &'s [u32; 3])> {
-        match &self.scene.objects.get(geom as usize)?.shape {
-            Shape::Mesh(mesh) => Some((mesh, mesh.indices.get(prim as usize)?)),
-            _ => None,
-        }
+        let mesh = Self::mesh_of(self.scene.objects.get(geom as usize)?)?;
+        Some((mesh, mesh.indices.get(prim as usize)?))
     }
 
     /// Starts loading the positions and normals of a mesh hit's vertices (a hint, like

@@ -6,7 +6,7 @@ use crate::offset::gamma;
 use crate::reflection::{clamp_color, Reflectances};
 use crate::stats::RayStats;
 use glam::Vec3;
-use whitted_scene::{Object, ShadingMode, Shape};
+use whitted_scene::{Object, ShadingMode};
 
 /// Colours cached per vertex (Gouraud) or per face (flat), so those modes evaluate the model once
 /// per vertex or face, not per pixel.
@@ -48,19 +48,51 @@ impl CachedColors {
 }
 
 impl<'s> Tracer<'s> {
-    pub(super) fn build_cache(&self, object: &Object, stats: &mut RayStats) -> ColorCache {
-        let Shape::Mesh(mesh) = &object.shape else {
+    pub(super) fn build_cache(
+        &self,
+        geom: usize,
+        object: &'s Object,
+        stats: &mut RayStats,
+    ) -> ColorCache {
+        if self.scene.lighting.shading == ShadingMode::Phong {
             return ColorCache::PerHit;
+        }
+        let Some(mesh) = Self::mesh_of(object) else {
+            return ColorCache::PerHit;
+        };
+        let place = self.placement(geom);
+        // Scene-space positions and normals, an instance's placed once per vertex here.
+        let position = |i: u32| {
+            let p = mesh.positions[i as usize];
+            place.map_or(p, |t| t.point(p))
+        };
+        let normal = |i: u32| {
+            let n = mesh.normals[i as usize];
+            place.map_or(n, |t| t.normal(n))
+        };
+        // The facet normal from the object-space corners, taken over like any normal (so a
+        // mirroring instance keeps its fronts).
+        let facet = |tri: [u32; 3]| {
+            let n = facet_normal(tri.map(|i| mesh.positions[i as usize]));
+            place.map_or(n, |t| t.normal(n))
         };
         let material = self.material(object);
         let two_sided = self.two_sided(object);
         // A vertex is exact, but the triangles around it pass through it: shadow rays from it
-        // leave by the error bound of a point interpolated anywhere on this mesh.
+        // leave by the error bound of a point interpolated anywhere on this mesh (and, for an
+        // instance, by its transform's share at any of them).
         let extent = mesh
             .positions
             .iter()
             .fold(Vec3::ZERO, |m, p| m.max(p.abs()));
-        let error = gamma(7) * extent;
+        let error = match place {
+            None => gamma(7) * extent,
+            Some(t) => {
+                let reach = (0..mesh.positions.len() as u32)
+                    .fold(Vec3::ZERO, |m, i| m.max(position(i).abs()));
+                gamma(7) * reach + t.error_within(extent, reach)
+            }
+        };
         // One colour per vertex (Gouraud) or per face (flat), for the front and, with two-sided
         // lighting, for the back (the back material, the negated normal).
         let vertex_colors = self.vertex_colors(object);
@@ -78,35 +110,24 @@ impl<'s> Tracer<'s> {
             };
             let colors: Vec<[Vec3; 2]> = match self.scene.lighting.shading {
                 ShadingMode::Gouraud | ShadingMode::Phong => (0..mesh.positions.len() as u32)
-                    .map(|i| {
-                        let (p, n) = (mesh.positions[i as usize], mesh.normals[i as usize]);
-                        lit(p, sign * n, &at(i), stats)
-                    })
+                    .map(|i| lit(position(i), sign * normal(i), &at(i), stats))
                     .collect(),
                 // GL's provoking vertex (the third) gives a flat face its colour.
                 ShadingMode::Flat => mesh
                     .indices
                     .iter()
-                    .map(|&tri| {
-                        let third = mesh.positions[tri[2] as usize];
-                        let n = sign * facet_normal(mesh, tri);
-                        lit(third, n, &at(tri[2]), stats)
-                    })
+                    .map(|&tri| lit(position(tri[2]), sign * facet(tri), &at(tri[2]), stats))
                     .collect(),
                 ShadingMode::FlatProvoking => mesh
                     .indices
                     .iter()
                     .map(|&[_, _, third]| {
-                        let (p, n) = (mesh.positions[third as usize], mesh.normals[third as usize]);
-                        lit(p, sign * n, &at(third), stats)
+                        lit(position(third), sign * normal(third), &at(third), stats)
                     })
                     .collect(),
             };
             CachedColors::collect(colors.into_iter(), separate)
         };
-        if self.scene.lighting.shading == ShadingMode::Phong {
-            return ColorCache::PerHit;
-        }
         ColorCache::Cached {
             front: colors(false, stats),
             back: two_sided.then(|| colors(true, stats)),

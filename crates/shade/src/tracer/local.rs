@@ -10,7 +10,7 @@ use crate::stats::RayStats;
 use crate::texture::Differential;
 use glam::Vec3;
 use whitted_accel::{Hit, Ray};
-use whitted_scene::{ShadingMode, Shape};
+use whitted_scene::ShadingMode;
 
 impl<'s> Tracer<'s> {
     /// The local colour at a hit, unclamped, from the cache or the model; `diff` is the ray's
@@ -31,7 +31,7 @@ impl<'s> Tracer<'s> {
                     Some(back) if surface.back_lit => back,
                     _ => front,
                 };
-                let Shape::Mesh(mesh) = &object.shape else {
+                let Some(mesh) = Self::mesh_of(object) else {
                     unreachable!("colour caches exist only for meshes")
                 };
                 let at = |colors: &[Vec3]| match self.scene.lighting.shading {
@@ -69,7 +69,7 @@ impl<'s> Tracer<'s> {
                 let face = &self.faces[object.material.0 as usize][usize::from(surface.back_lit)];
                 let mut material = Reflectances::splat(face);
                 if let Some((colors, terms)) = self.vertex_colors(object) {
-                    let Shape::Mesh(mesh) = &object.shape else {
+                    let Some(mesh) = Self::mesh_of(object) else {
                         unreachable!("vertex colours exist only on meshes")
                     };
                     let corners =

@@ -6,7 +6,7 @@ use crate::offset::gamma;
 use glam::Vec3;
 use glam::Vec3A;
 use whitted_accel::{Hit, Ray};
-use whitted_scene::{Mesh, ShadingMode, Shape};
+use whitted_scene::{ShadingMode, Shape};
 
 /// A point on a surface, ready to shade.
 #[derive(Clone, Copy, Debug)]
@@ -227,17 +227,24 @@ impl<'s> Tracer<'s> {
         let switches = self.switches();
         let dir = Vec3A::from(ray.dir);
         let lanes = match &object.shape {
-            Shape::Mesh(mesh) => {
-                let [i0, i1, i2] = mesh.indices[hit.prim as usize];
-                let corner = |q: &[Vec3], i: u32| Vec3A::from(q[i as usize]);
+            Shape::Mesh(_) | Shape::Instance(_) => {
+                let mesh = Self::mesh_of(object).expect("a mesh shape");
+                let tri = self.corners(hit.geom.0 as usize, mesh, mesh.indices[hit.prim as usize]);
                 let corners = Corners::<f32> {
                     u: hit.u,
                     v: hit.v,
-                    p: [i0, i1, i2].map(|i| corner(&mesh.positions, i)),
-                    n: [i0, i1, i2].map(|i| corner(&mesh.normals, i)),
+                    p: tri.p.map(Vec3A::from),
+                    n: tri.n.map(Vec3A::from),
                     ng: hit.ng.into(),
                 };
-                mesh_surface::<f32, SPAWNS>(&corners, dir, two_sided, switches)
+                let mut lanes = mesh_surface::<f32, SPAWNS>(&corners, dir, two_sided, switches);
+                // An instance's point also carries its transform's rounding.
+                if let (true, Some((place, object))) = (SPAWNS, tri.placed) {
+                    let w = [1.0 - hit.u - hit.v, hit.u, hit.v];
+                    let point = Vec3::from(lanes.point);
+                    lanes.error += Vec3A::from(place.error(&object, w, point));
+                }
+                lanes
             }
             Shape::Sphere(sphere) => {
                 let along = ray.origin + hit.t * ray.dir - sphere.center;
@@ -263,10 +270,10 @@ impl<'s> Tracer<'s> {
     }
 }
 
-/// The unit facet normal of a triangle (counter-clockwise front), +z for a degenerate one.
-pub(super) fn facet_normal(mesh: &Mesh, [a, b, c]: [u32; 3]) -> Vec3 {
-    let p = |i: u32| mesh.positions[i as usize];
-    (p(b) - p(a)).cross(p(c) - p(a)).normalize_or(Vec3::Z)
+/// The unit facet normal of a triangle's scene-space corners (counter-clockwise front), +z
+/// for a degenerate one.
+pub(super) fn facet_normal([a, b, c]: [Vec3; 3]) -> Vec3 {
+    (b - a).cross(c - a).normalize_or(Vec3::Z)
 }
 
 /// Hanika, "Hacking the Shadow Terminator", Ray Tracing Gems II ch. 4 (2021): lift a point of a

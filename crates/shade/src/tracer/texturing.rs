@@ -106,18 +106,18 @@ impl<'s> Tracer<'s> {
         hit: &Hit,
         diff: Option<&Differential>,
     ) -> (Vec2, Option<UvFootprint>) {
-        let Shape::Mesh(mesh) = &object.shape else {
+        let Some(mesh) = Self::mesh_of(object) else {
             return (Vec2::ZERO, None);
         };
         if mesh.uvs.is_empty() {
             return (Vec2::ZERO, None);
         }
-        let [i0, i1, i2] = mesh.indices[hit.prim as usize];
-        let uv = [i0, i1, i2].map(|i| mesh.uvs[i as usize]);
+        let tri = mesh.indices[hit.prim as usize];
+        let uv = tri.map(|i| mesh.uvs[i as usize]);
         let (u, v) = (hit.u, hit.v);
         let at = uv[0] * (1.0 - u - v) + uv[1] * u + uv[2] * v;
         let footprint = diff.map(|d| {
-            let p = [i0, i1, i2].map(|i| mesh.positions[i as usize]);
+            let p = self.corners(hit.geom.0 as usize, mesh, tri).p;
             let dp = d.transfer(ray.dir, hit.t, hit.ng);
             dp.map(|dp| {
                 let [b1, b2] = barycentric_change(p, dp);
@@ -140,10 +140,12 @@ impl<'s> Tracer<'s> {
         let dp = diff.transfer(ray.dir, hit.t, hit.ng);
         let n = surface.incident;
         let dn = match &object.shape {
-            Shape::Mesh(mesh) if self.scene.lighting.shading == ShadingMode::Phong => {
-                let [i0, i1, i2] = mesh.indices[hit.prim as usize];
-                let p = [i0, i1, i2].map(|i| mesh.positions[i as usize]);
-                let normals = [i0, i1, i2].map(|i| mesh.normals[i as usize]);
+            Shape::Mesh(_) | Shape::Instance(_)
+                if self.scene.lighting.shading == ShadingMode::Phong =>
+            {
+                let mesh = Self::mesh_of(object).expect("a mesh shape");
+                let tri = self.corners(hit.geom.0 as usize, mesh, mesh.indices[hit.prim as usize]);
+                let (p, normals) = (tri.p, tri.n);
                 let w = [1.0 - hit.u - hit.v, hit.u, hit.v];
                 let blended = normals[0] * w[0] + normals[1] * w[1] + normals[2] * w[2];
                 let length = blended.length();
@@ -188,15 +190,15 @@ impl<'s> Tracer<'s> {
         if maps.bump.is_none() && maps.normal.is_none() {
             return;
         }
-        let Shape::Mesh(mesh) = &object.shape else {
+        let Some(mesh) = Self::mesh_of(object) else {
             return;
         };
         if mesh.uvs.is_empty() {
             return;
         }
-        let [i0, i1, i2] = mesh.indices[hit.prim as usize];
-        let p = [i0, i1, i2].map(|i| mesh.positions[i as usize]);
-        let uv = [i0, i1, i2].map(|i| mesh.uvs[i as usize]);
+        let tri = mesh.indices[hit.prim as usize];
+        let p = self.corners(hit.geom.0 as usize, mesh, tri).p;
+        let uv = tri.map(|i| mesh.uvs[i as usize]);
         let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
         let (d1, d2) = (uv[1] - uv[0], uv[2] - uv[0]);
         let det = d1.x * d2.y - d1.y * d2.x;

@@ -76,7 +76,7 @@ impl<'s> Tracer<'s> {
         let inside_only = match &self.object(hit).shape {
             Shape::Sphere(sphere) => sphere.inside,
             Shape::Cone(cone) => cone.inside,
-            Shape::Mesh(_) => false,
+            Shape::Mesh(_) | Shape::Instance(_) => false,
         };
         (inside_only && ray.dir.dot(hit.ng) <= 0.0) || self.cut_out(ray, hit)
     }
