@@ -6,10 +6,17 @@
 //!
 //! - **Geometry**: the node trees of the default scene (`scene`, else `scenes[0]`, else every
 //!   node that is no other node's child), each node's `matrix` or `translation` / `rotation` /
-//!   `scale` (T * R * S) composed in f64. Every primitive of every mesh a node names becomes one
+//!   `scale` (T * R * S) composed in f64. Every primitive of a mesh one node draws becomes one
 //!   [`Mesh`] in world space, its positions rounded to f32 once, relative to the scene's origin.
 //!   Normals are transformed by the inverse transpose; a transform with a negative determinant
-//!   reverses the winding (glTF 3.7.4). Modes TRIANGLES, TRIANGLE_STRIP and TRIANGLE_FAN are
+//!   reverses the winding (glTF 3.7.4). A mesh [`INSTANCE_MIN_USES`] (two) or more nodes draw
+//!   is instanced instead: each primitive one shared [`Mesh`] in the mesh's own coordinates
+//!   (its normals computed there, its winding as written), and each node drawing it a
+//!   [`crate::Shape::Instance`] of it, placed by the node's world matrix (composed in f64, its
+//!   translation made relative to the origin, then rounded to f32 once); a node whose
+//!   transform f32 cannot invert is skipped with a warning. In a TOML scene the object's
+//!   transform composes on the left of every node's; a TOML scene naming the file several
+//!   times instances every mesh of it (see [`crate::toml_format`]). Modes TRIANGLES, TRIANGLE_STRIP and TRIANGLE_FAN are
 //!   drawn, indexed or not; their triangles are written in OpenGL's vertex order (strip: `k, k+1,
 //!   k+2` for even `k`, `k+1, k, k+2` for odd; fan: `0, k+1, k+2`), which keeps each triangle's
 //!   last vertex the one GL_FLAT takes. Triangles with a repeated index (a strip's restarts) are
@@ -98,8 +105,8 @@
 //! place at most [`MAX_GLTF_VERTICES`] vertices and [`MAX_GLTF_TRIANGLES`] triangles, counted
 //! before each mesh is made; an accessor without a bufferView (zeros with sparse
 //! substitutions) holds at most [`VIEWLESS_ELEMENTS`] elements or 16 per substitution. So no
-//! file asks for an allocation that its size does not bound (a mesh instanced by many nodes
-//! is flattened, up to those totals).
+//! file asks for an allocation that its size does not bound (a mesh several nodes draw is
+//! read once, so it counts once toward those totals).
 
 use std::collections::hash_map::{Entry, HashMap};
 use std::ffi::OsString;

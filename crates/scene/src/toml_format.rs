@@ -49,6 +49,14 @@
 //!   Materials are listed TOML materials first (in file order), then MTL materials, in the order
 //!   met, then the default material if used.
 //! - Shininess may be any value >= 0 (OpenGL itself stops at 128).
+//! - Objects naming one mesh file (the same canonicalised path) [`INSTANCE_MIN_USES`] (two) or
+//!   more times share it: the file is read once, in its own coordinates, and each object adds,
+//!   per part, a [`Shape::Instance`] of the shared mesh placed by its transform (relative to
+//!   the origin, rounded to f32 once). The file's materials are pushed once for all of them;
+//!   an object's `material` still overrides. A file named once is baked, as before. A glTF
+//!   named so places every node's mesh by the object's transform times the node's. A
+//!   transform f32 cannot invert (a uniform scale below about 1.4e-13 or above about 7e12:
+//!   its f32 determinant underflows or overflows) is an error at its key.
 
 use std::collections::hash_map::{Entry, HashMap};
 use std::fmt;
