@@ -1344,8 +1344,12 @@ impl Doc<'_> {
                 };
                 for u in &read.uses {
                     let Some(to_scene) = to_scene(&(outer * u.matrix), origin) else {
-                        let node = u.node.unwrap_or(0);
-                        let message = crate::gltf::not_invertible(node);
+                        // A glTF node's scale on top of the object's (an OBJ's or PLY's
+                        // placement is the object's own, checked above).
+                        let message = match u.node {
+                            Some(node) => crate::gltf::not_invertible(node),
+                            None => String::from("a placement f32 cannot invert: not drawn"),
+                        };
                         loading.warnings.push(&file, None, message);
                         continue;
                     };

@@ -439,6 +439,16 @@ fn a_gltf_mesh_two_nodes_draw_is_two_instances_of_one_mesh_one_mirrored() {
     assert_eq!(scene.materials.len(), 2);
     assert_eq!(scene.materials[0].name, "paint");
     scene.validate().unwrap();
+
+    // Anchored at the automatic camera's eye, which frames the instances too: the same
+    // placements relative to that origin.
+    let eyed = load_gltf_scene_with(&path, Anchor::Eye, None).unwrap();
+    assert_ne!(eyed.origin, DVec3::ZERO);
+    assert_eq!(eyed.camera.eye, Vec3::ZERO);
+    for (o, world) in eyed.objects.iter().zip(node_worlds()) {
+        assert_placed(instance(o), &TRIANGLE, &world, eyed.origin, GLTF_SLACK);
+    }
+    eyed.validate().unwrap();
 }
 
 #[test]
