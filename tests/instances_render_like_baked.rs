@@ -75,7 +75,7 @@ fn placement(rotation: DQuat, scale: DVec3, translation: DVec3) -> Affine3A {
 
 /// A floor, and twelve copies of one icosphere (some stretched, some mirrored) in plain,
 /// shiny, mirror and glass materials under two lights.
-fn ball_scene(shading: ShadingMode) -> Scene {
+fn ball_scene(shading: ShadingMode, levels: u32) -> Scene {
     let mut scene = empty_scene(
         Vec3::new(0.0, 6.0, 14.0),
         Vec3::new(0.0, 1.0, 0.0),
@@ -131,7 +131,7 @@ fn ball_scene(shading: ShadingMode) -> Scene {
             MaterialId(scene.materials.len() as u32 - 1)
         })
         .collect();
-    let mesh = Arc::new(ball(3));
+    let mesh = Arc::new(ball(levels));
     let mut rng = Rng::new(2019);
     for i in 0..12 {
         let s = 0.5 + 0.7 * rng.f64();
@@ -167,8 +167,15 @@ fn differing_by(a: &[Vec3], b: &[Vec3], levels: f32) -> usize {
 
 #[test]
 fn instanced_copies_render_like_their_baked_copies() {
-    for shading in [ShadingMode::Phong, ShadingMode::Gouraud, ShadingMode::Flat] {
-        let scene = ball_scene(shading);
+    // 1,280 triangles: instances through a bottom level; 320: copies placed into the top
+    // level (below `INSTANCE_MIN_TRIANGLES`).
+    assert!(ball(2).indices.len() < whitted_shade::INSTANCE_MIN_TRIANGLES);
+    assert!(ball(3).indices.len() >= whitted_shade::INSTANCE_MIN_TRIANGLES);
+    let cases = [ShadingMode::Phong, ShadingMode::Gouraud, ShadingMode::Flat]
+        .into_iter()
+        .flat_map(|m| [(m, 2), (m, 3)]);
+    for (shading, levels) in cases {
+        let scene = ball_scene(shading, levels);
         let (ours, ours_stats) = render_with_stats(&scene);
         let (theirs, their_stats) = render_with_stats(&baked(&scene));
         let n = ours.color.len();
@@ -179,7 +186,7 @@ fn instanced_copies_render_like_their_baked_copies() {
         assert!(spread(ours_stats.refraction, their_stats.refraction) < 1e-3);
         let off = differing_by(&ours.color, &theirs.color, 1.0);
         let far_off = differing_by(&ours.color, &theirs.color, 8.0);
-        eprintln!("{shading}: {off} pixels off by more than 1/255, {far_off} by more than 8/255");
+        eprintln!("{shading} {levels}: {off} pixels off by more than 1/255, {far_off} by 8/255");
         assert!(off * 500 < n, "{shading}: {off} of {n} pixels differ");
         assert!(
             far_off * 2000 < n,
@@ -223,9 +230,13 @@ fn grid(n: u32) -> Mesh {
 /// there, so the render with shadows must equal the one without, bit for bit.
 #[test]
 fn instanced_planes_under_grazing_light_cause_no_acne() {
-    let mesh = Arc::new(grid(16));
     let mut total = 0;
-    for (k, tilt) in [0.1f64, 0.35, -0.6].into_iter().enumerate() {
+    // 512 triangles, placed into the top level; 1,152, through a bottom level.
+    for (k, (tilt, cells)) in [(0.1f64, 16), (0.35, 24), (-0.6, 16), (-0.6, 24)]
+        .into_iter()
+        .enumerate()
+    {
+        let mesh = Arc::new(grid(cells));
         let axis = DVec3::new(1.0, 0.2 * k as f64, 0.7).normalize();
         let rotation = DQuat::from_axis_angle(axis, tilt);
         let up = (rotation * DVec3::Y).as_vec3();
@@ -281,12 +292,12 @@ fn instanced_planes_under_grazing_light_cause_no_acne() {
             );
         }
     }
-    eprintln!("instanced planes: {total} acne pixels over 9 renders");
+    eprintln!("instanced planes: {total} acne pixels over 12 renders");
 }
 
 #[test]
 fn instanced_renders_do_not_depend_on_the_thread_count() {
-    let scene = ball_scene(ShadingMode::Phong);
+    let scene = ball_scene(ShadingMode::Phong, 3);
     let valid = scene.clone().validate().expect("valid");
     let tracer = whitted_shade::Tracer::new(&valid, &whitted_accel::BuildOptions::default())
         .expect("traces");

@@ -25,8 +25,8 @@ pub struct BvhStats {
     /// Nodes (inner and leaves) of the binary tree obvhs built, on which `sah_cost` is
     /// measured; the traversal uses it collapsed into 4- or 8-wide nodes (`layout`).
     pub nodes: usize,
-    /// Primitives stored (triangles without the skipped degenerate ones, plus spheres and
-    /// cones).
+    /// Primitives stored (triangles without the skipped degenerate ones, plus spheres,
+    /// cones and instances).
     pub primitives: usize,
     /// SAH cost with traversal and intersection costs of 1, relative to the root's area:
     /// `sum_inner A(n)/A(root) + sum_leaf prims(n) * A(n)/A(root)`.
@@ -319,9 +319,10 @@ impl Accel {
             .map(|n| (Vec3::from(n.min), Vec3::from(n.max)))
     }
 
-    /// Number of primitives stored (degenerate triangles are not counted).
+    /// Number of primitives stored in this level (degenerate triangles are not counted; an
+    /// instance counts as one).
     pub fn primitive_count(&self) -> usize {
-        self.triangle_count + self.spheres.len() + self.cones.len()
+        self.triangle_count + self.spheres.len() + self.cones.len() + self.instances.len()
     }
 
     /// Depth of the BVH (root = 1); never more than the traversal stack allows.

@@ -120,6 +120,12 @@ struct Report {
     height: u32,
     triangles: usize,
     primitives: usize,
+    /// Instances in the top level (each counted once in `primitives`), and the distinct
+    /// bottom levels they place.
+    instances: usize,
+    bottom_levels: usize,
+    /// Bytes of the whole structure: the top level and each bottom level once.
+    structure_bytes: usize,
     /// Seconds to read and convert the scene file.
     load_s: f64,
     build_s: f64,
@@ -260,6 +266,8 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
         .iter()
         .map(|o| match &o.shape {
             Shape::Mesh(m) => m.indices.len(),
+            // Every placement counts: the triangles the rays can meet.
+            Shape::Instance(i) => i.mesh.indices.len(),
             _ => 0,
         })
         .sum();
@@ -313,6 +321,14 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
         height,
         triangles,
         primitives: stats.primitives,
+        instances: stats.instances,
+        bottom_levels: accel.bottom_levels().len(),
+        structure_bytes: stats.bytes
+            + accel
+                .bottom_levels()
+                .iter()
+                .map(|b| b.stats().bytes)
+                .sum::<usize>(),
         build_s,
         sah_cost: stats.sah_cost,
         nodes: stats.nodes,
@@ -659,6 +675,14 @@ fn print_text(r: &Report) {
         r.primitives,
         r.triangles
     );
+    if r.instances > 0 {
+        say!(
+            "instances: {} placing {} bottom levels; structure {:.1} MiB with each bottom level once",
+            r.instances,
+            r.bottom_levels,
+            r.structure_bytes as f64 / (1024.0 * 1024.0)
+        );
+    }
     say!(
         "primary:  {:>9} rays, {:>9} hits,    {:8.3} Mrays/s ({:.3} per CPU-second)",
         r.primary_rays,

@@ -1879,8 +1879,9 @@ impl Gltf {
             ));
         }
         if det < 0.0 {
+            // Keeping the third corner, GL's provoking vertex (see `Transform::orient_mesh`).
             for t in &mut indices {
-                t.swap(1, 2);
+                t.swap(0, 1);
             }
         }
         // Computed from the placed f64 positions relative to the first vertex, so as precise

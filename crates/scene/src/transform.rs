@@ -14,7 +14,8 @@
 //! from its positive end toward the origin (x -> y for a rotation about z). Positions are
 //! transformed by `M`, normals by the inverse transpose of its upper 3x3, renormalised. A
 //! transform with a negative determinant (a mirror: an odd number of negative scale factors)
-//! would turn triangles inside out, so the winding of every triangle is reversed to keep the
+//! would turn triangles inside out, so the winding of every triangle is reversed (its first two
+//! corners swapped, so the third stays GL's provoking vertex) to keep the
 //! front faces in front. A sphere accepts only a uniform scale: its centre is transformed by `M`
 //! and its radius multiplied by `|s|`.
 //!
@@ -117,7 +118,9 @@ impl Transform {
         }
         if linear.determinant() < 0.0 {
             for tri in &mut mesh.indices {
-                tri.swap(1, 2);
+                // The first two corners, so the third stays GL's provoking vertex (the flat
+                // mode's colour) as for an instance of the same mesh, which keeps its winding.
+                tri.swap(0, 1);
             }
         }
     }

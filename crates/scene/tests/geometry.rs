@@ -81,10 +81,11 @@ fn non_uniform_scale_transforms_normals_by_the_inverse_transpose() {
 #[test]
 fn mirroring_flips_the_winding() {
     let m = transformed("scale = [-1, 1, 1]");
-    assert_eq!(m.indices, vec![[0, 2, 1]]);
+    // The first two corners swap, so the third (GL's provoking vertex) stays third.
+    assert_eq!(m.indices, vec![[1, 0, 2]]);
     let p = corners(&m);
-    assert!(close(p[1], Vec3::new(0.0, 1.0, 0.0)), "{p:?}");
-    assert!(close(p[2], Vec3::new(-1.0, 0.0, 0.0)), "{p:?}");
+    assert!(close(p[0], Vec3::new(-1.0, 0.0, 0.0)), "{p:?}");
+    assert!(close(p[2], Vec3::new(0.0, 1.0, 0.0)), "{p:?}");
     // Still front-facing toward +z: the winding's normal agrees with the vertex normals.
     let face = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
     assert!(close(face, Vec3::Z), "{face}");

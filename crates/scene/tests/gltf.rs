@@ -274,7 +274,8 @@ fn a_negative_scale_reverses_the_winding_so_the_front_stays_in_front() {
             Vec3::new(0.0, 1.0, 0.0)
         ]
     );
-    assert_eq!(mesh.indices, vec![[0, 2, 1]]);
+    // The first two corners swap: the third, GL's provoking vertex, stays third.
+    assert_eq!(mesh.indices, vec![[1, 0, 2]]);
     // The mirrored triangle's face normal (b - a) x (c - a) in its new order is still +z.
     let [a, b, c] = mesh.indices[0].map(|i| mesh.positions[i as usize]);
     assert_eq!((b - a).cross(c - a), Vec3::Z);

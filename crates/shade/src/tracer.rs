@@ -95,6 +95,16 @@ pub fn accel_builder(scene: &Scene, options: &BuildOptions) -> Result<AccelBuild
         };
         let added = match &object.shape {
             Shape::Mesh(mesh) => builder.add_triangles(&mesh.positions, &mesh.indices),
+            Shape::Instance(instance) if flattened(instance) => {
+                // Each corner placed exactly as `Placement::point` places it for shading.
+                let mesh = &instance.mesh;
+                let placed: Vec<_> = mesh
+                    .positions
+                    .iter()
+                    .map(|&p| instance.to_scene.transform_point3(p))
+                    .collect();
+                builder.add_triangles(&placed, &mesh.indices)
+            }
             Shape::Instance(instance) => {
                 let key = Arc::as_ptr(&instance.mesh);
                 let bottom = match bottoms.get(&key) {
@@ -118,6 +128,19 @@ pub fn accel_builder(scene: &Scene, options: &BuildOptions) -> Result<AccelBuild
         debug_assert_eq!(id.0 as usize, index);
     }
     Ok(builder)
+}
+
+/// Instances of a mesh with fewer triangles than this are not entered through a bottom-level
+/// BVH: each copy's triangles go into the top level, placed corner by corner. Entering an
+/// instance (transforming the ray, starting a traversal at the bottom level's root) costs
+/// more than a few levels of a flat tree, which a small mesh's copies alone would take;
+/// the scene model still holds one copy of the mesh, and the top level holds the copies of
+/// small meshes only (the measurement is in `docs/performance.md`).
+pub const INSTANCE_MIN_TRIANGLES: usize = 1024;
+
+/// Whether `instance`'s triangles go into the top level (see [`INSTANCE_MIN_TRIANGLES`]).
+fn flattened(instance: &whitted_scene::Instance) -> bool {
+    instance.mesh.indices.len() < INSTANCE_MIN_TRIANGLES
 }
 
 /// The bytes of vertex data the scene's meshes hold, each shared mesh counted once.
@@ -169,7 +192,7 @@ impl<'s> Tracer<'s> {
             .any(|o| matches!(o.shape, Shape::Instance(_)));
         let placements = if any_instance {
             let place = |o: &Object| match &o.shape {
-                Shape::Instance(i) => Some(placement::Placement::new(i.to_scene)),
+                Shape::Instance(i) => Some(placement::Placement::new(i.to_scene, flattened(i))),
                 _ => None,
             };
             scene.objects.iter().map(place).collect()

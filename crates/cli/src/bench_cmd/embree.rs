@@ -3,13 +3,16 @@
 //! triangle scene and single-ray queries need. Nothing here reaches the library crates.
 //!
 //! Embree gets every triangle mesh as one `RTC_GEOMETRY_TYPE_TRIANGLE` geometry with its
-//! default scene flags and build quality (medium); spheres and cones are not sent, so the
-//! comparison refuses scenes that have them.
+//! default scene flags and build quality (medium), and every shared mesh as a child scene
+//! placed by one `RTC_GEOMETRY_TYPE_INSTANCE` geometry per instance (its two-level scene);
+//! spheres and cones are not sent, so the comparison refuses scenes that have them.
 
 use super::{mrays, timed, timed_cpu, EmbreeReport};
 use crate::failure::{bad_input, Failure};
 use rayon::prelude::*;
+use std::collections::HashMap;
 use std::ffi::c_void;
+use std::sync::Arc;
 use std::time::Instant;
 use whitted_accel::Ray;
 use whitted_scene::{Scene, Shape};
@@ -22,6 +25,8 @@ type RTCScene = *mut c_void;
 type RTCGeometry = *mut c_void;
 
 const RTC_GEOMETRY_TYPE_TRIANGLE: u32 = 0;
+const RTC_GEOMETRY_TYPE_INSTANCE: u32 = 121;
+const RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR: u32 = 0x9234;
 const RTC_BUFFER_TYPE_INDEX: u32 = 0;
 const RTC_BUFFER_TYPE_VERTEX: u32 = 1;
 const RTC_FORMAT_UINT3: u32 = 0x5003;
@@ -92,6 +97,13 @@ extern "C" {
         item_count: usize,
     ) -> *mut c_void;
     fn rtcCommitGeometry(geometry: RTCGeometry);
+    fn rtcSetGeometryInstancedScene(geometry: RTCGeometry, scene: RTCScene);
+    fn rtcSetGeometryTransform(
+        geometry: RTCGeometry,
+        time_step: u32,
+        format: u32,
+        xfm: *const c_void,
+    );
     fn rtcAttachGeometry(scene: RTCScene, geometry: RTCGeometry) -> u32;
     fn rtcCommitScene(scene: RTCScene);
     fn rtcIntersect1(scene: RTCScene, context: *mut RTCIntersectContext, rayhit: *mut RTCRayHit);
@@ -111,6 +123,8 @@ fn context() -> RTCIntersectContext {
 struct Device {
     device: RTCDevice,
     scene: RTCScene,
+    /// The child scenes of instanced meshes.
+    children: Vec<RTCScene>,
 }
 
 // Embree scenes are safe to query from many threads once committed.
@@ -122,8 +136,52 @@ impl Drop for Device {
         // SAFETY: both handles came from rtcNew* and are released once.
         unsafe {
             rtcReleaseScene(self.scene);
+            for &child in &self.children {
+                rtcReleaseScene(child);
+            }
             rtcReleaseDevice(self.device);
         }
+    }
+}
+
+/// Attaches `mesh` to `scene` as one triangle geometry.
+///
+/// # Safety
+/// `device` and `scene` must be live Embree handles of one device.
+unsafe fn attach_mesh(device: RTCDevice, scene: RTCScene, mesh: &whitted_scene::Mesh) {
+    // SAFETY: the caller's handles; the buffers are written within the sizes Embree
+    // allocated for them.
+    unsafe {
+        let geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+        let v = rtcSetNewGeometryBuffer(
+            geom,
+            RTC_BUFFER_TYPE_VERTEX,
+            0,
+            RTC_FORMAT_FLOAT3,
+            12,
+            mesh.positions.len(),
+        ) as *mut f32;
+        for (i, p) in mesh.positions.iter().enumerate() {
+            v.add(3 * i).write(p.x);
+            v.add(3 * i + 1).write(p.y);
+            v.add(3 * i + 2).write(p.z);
+        }
+        let ix = rtcSetNewGeometryBuffer(
+            geom,
+            RTC_BUFFER_TYPE_INDEX,
+            0,
+            RTC_FORMAT_UINT3,
+            12,
+            mesh.indices.len(),
+        ) as *mut u32;
+        for (i, t) in mesh.indices.iter().enumerate() {
+            for (k, &index) in t.iter().enumerate() {
+                ix.add(3 * i + k).write(index);
+            }
+        }
+        rtcCommitGeometry(geom);
+        rtcAttachGeometry(scene, geom);
+        rtcReleaseGeometry(geom);
     }
 }
 
@@ -146,46 +204,48 @@ impl Device {
             if robust {
                 rtcSetSceneFlags(rtc_scene, RTC_SCENE_FLAG_ROBUST);
             }
-            let this = Device {
+            let mut this = Device {
                 device,
                 scene: rtc_scene,
+                children: Vec::new(),
             };
+            // One child scene per shared mesh, each placed by RTC_GEOMETRY_TYPE_INSTANCE
+            // geometries: Embree's two-level scene, against our instances.
+            let mut children: HashMap<*const whitted_scene::Mesh, RTCScene> = HashMap::new();
             for object in &scene.objects {
-                let Shape::Mesh(mesh) = &object.shape else {
-                    return Err(bad_input(
-                        "--embree: only triangle meshes are compared (the scene has spheres or cones)",
-                    ));
-                };
-                let geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-                let v = rtcSetNewGeometryBuffer(
-                    geom,
-                    RTC_BUFFER_TYPE_VERTEX,
-                    0,
-                    RTC_FORMAT_FLOAT3,
-                    12,
-                    mesh.positions.len(),
-                ) as *mut f32;
-                for (i, p) in mesh.positions.iter().enumerate() {
-                    v.add(3 * i).write(p.x);
-                    v.add(3 * i + 1).write(p.y);
-                    v.add(3 * i + 2).write(p.z);
-                }
-                let ix = rtcSetNewGeometryBuffer(
-                    geom,
-                    RTC_BUFFER_TYPE_INDEX,
-                    0,
-                    RTC_FORMAT_UINT3,
-                    12,
-                    mesh.indices.len(),
-                ) as *mut u32;
-                for (i, t) in mesh.indices.iter().enumerate() {
-                    for (k, &index) in t.iter().enumerate() {
-                        ix.add(3 * i + k).write(index);
+                match &object.shape {
+                    Shape::Mesh(mesh) => attach_mesh(device, rtc_scene, mesh),
+                    Shape::Instance(instance) => {
+                        let key = Arc::as_ptr(&instance.mesh);
+                        let child = *children.entry(key).or_insert_with(|| {
+                            let child = rtcNewScene(device);
+                            if robust {
+                                rtcSetSceneFlags(child, RTC_SCENE_FLAG_ROBUST);
+                            }
+                            attach_mesh(device, child, &instance.mesh);
+                            rtcCommitScene(child);
+                            this.children.push(child);
+                            child
+                        });
+                        let geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
+                        rtcSetGeometryInstancedScene(geom, child);
+                        let xfm = instance.to_scene.to_cols_array();
+                        rtcSetGeometryTransform(
+                            geom,
+                            0,
+                            RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
+                            xfm.as_ptr() as *const c_void,
+                        );
+                        rtcCommitGeometry(geom);
+                        rtcAttachGeometry(rtc_scene, geom);
+                        rtcReleaseGeometry(geom);
+                    }
+                    Shape::Sphere(_) | Shape::Cone(_) => {
+                        return Err(bad_input(
+                            "--embree: only triangle meshes are compared (the scene has spheres or cones)",
+                        ))
                     }
                 }
-                rtcCommitGeometry(geom);
-                rtcAttachGeometry(rtc_scene, geom);
-                rtcReleaseGeometry(geom);
             }
             rtcCommitScene(rtc_scene);
             let error = rtcGetDeviceError(device);

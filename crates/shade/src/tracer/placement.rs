@@ -22,6 +22,10 @@ pub(super) struct Placement {
     abs_t: Vec3A,
     abs_inverse: Mat3A,
     abs_inverse_t: Vec3A,
+    /// The copy's triangles sit in the top level, placed (so rays meet them in scene
+    /// space), and the transform mirrors: the BVH's normal of a placed triangle,
+    /// `(p1 - p0) x (p2 - p0)`, then points out of the back, and the hit's normal is negated.
+    flip_hit_normal: bool,
 }
 
 fn abs(m: Mat3A) -> Mat3A {
@@ -29,8 +33,9 @@ fn abs(m: Mat3A) -> Mat3A {
 }
 
 impl Placement {
-    /// The placement of `to_scene` (finite and invertible: the scene was validated).
-    pub(super) fn new(to_scene: Affine3A) -> Placement {
+    /// The placement of `to_scene` (finite and invertible: the scene was validated);
+    /// `flattened`: its copy's triangles were placed into the top level.
+    pub(super) fn new(to_scene: Affine3A, flattened: bool) -> Placement {
         let inverse = to_scene.inverse();
         Placement {
             to_scene,
@@ -39,6 +44,17 @@ impl Placement {
             abs_t: to_scene.translation.abs(),
             abs_inverse: abs(inverse.matrix3),
             abs_inverse_t: inverse.translation.abs(),
+            flip_hit_normal: flattened && to_scene.matrix3.determinant() < 0.0,
+        }
+    }
+
+    /// The outward geometric normal of a hit on this copy, from the hit's normal.
+    #[inline]
+    pub(super) fn outward(&self, ng: Vec3) -> Vec3 {
+        if self.flip_hit_normal {
+            -ng
+        } else {
+            ng
         }
     }
 

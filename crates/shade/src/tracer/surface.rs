@@ -235,7 +235,10 @@ impl<'s> Tracer<'s> {
                     v: hit.v,
                     p: tri.p.map(Vec3A::from),
                     n: tri.n.map(Vec3A::from),
-                    ng: hit.ng.into(),
+                    ng: tri
+                        .placed
+                        .map_or(hit.ng, |(place, _)| place.outward(hit.ng))
+                        .into(),
                 };
                 let mut lanes = mesh_surface::<f32, SPAWNS>(&corners, dir, two_sided, switches);
                 // An instance's point also carries its transform's rounding.
