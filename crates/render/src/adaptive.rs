@@ -76,18 +76,28 @@ pub fn render_adaptive<F: Fn(u64, u64) + Sync>(
 ) -> Result<(Framebuffer, RayStats), RenderError> {
     let mut fb = Framebuffer::new(width, height)?;
     let stats = render_adaptive_into(
-        tracer, camera, &mut fb, threshold, levels, threads, cancel, progress,
+        tracer,
+        camera,
+        &mut fb,
+        (0, 0),
+        threshold,
+        levels,
+        threads,
+        cancel,
+        progress,
     )?;
     Ok((fb, stats))
 }
 
 /// [`render_adaptive`] into an existing framebuffer of consistent size (as
-/// [`crate::render::render_into`] checks), which sets the image size.
+/// [`crate::render::render_into`] checks), which sets the size of the window rendered;
+/// `origin` is the window's top-left pixel in the camera's image (`(0, 0)` for the whole).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn render_adaptive_into<F: Fn(u64, u64) + Sync>(
     tracer: &Tracer,
     camera: &CameraRays,
     fb: &mut Framebuffer,
+    origin: (usize, usize),
     threshold: f32,
     levels: u32,
     threads: Option<usize>,
@@ -96,7 +106,9 @@ pub(crate) fn render_adaptive_into<F: Fn(u64, u64) + Sync>(
 ) -> Result<RayStats, RenderError> {
     let levels = levels.min(MAX_LEVELS);
     let run = |fb: &mut Framebuffer| {
-        render_into(tracer, camera, fb, threshold, levels, cancel, &progress)
+        render_into(
+            tracer, camera, fb, origin, threshold, levels, cancel, &progress,
+        )
     };
     match threads {
         None => run(fb),
@@ -120,10 +132,17 @@ fn table<T: Clone + Default>(n: usize, fb: &Framebuffer) -> Result<Vec<T>, Rende
     Ok(v)
 }
 
+/// A window (`origin` its top-left pixel) traces its own (w + 1) x (h + 1) corners and
+/// refines its own rows, every position made in full-image coordinates: a square's corners,
+/// and so its subdivision, are those the full render finds, and the points on the window's
+/// edges are traced again rather than shared with the neighbouring window (each sample is a
+/// pure function of its position, so the bits are the full render's).
+#[allow(clippy::too_many_arguments)]
 fn render_into<F: Fn(u64, u64) + Sync>(
     tracer: &Tracer,
     camera: &CameraRays,
     fb: &mut Framebuffer,
+    (x0, y0): (usize, usize),
     threshold: f32,
     levels: u32,
     cancel: &AtomicBool,
@@ -146,7 +165,8 @@ fn render_into<F: Fn(u64, u64) + Sync>(
             }
             let mut stats = RayStats::default();
             rays.clear();
-            rays.extend((0..row.len()).map(|x| camera.ray(x as f32, y as f32)));
+            let y = (y0 + y) as f32;
+            rays.extend((0..row.len()).map(|x| camera.ray((x0 + x) as f32, y)));
             tracer.trace_primaries(rays, &mut stats, |x, s| row[x] = s);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             Ok(stats)
@@ -184,7 +204,8 @@ fn render_into<F: Fn(u64, u64) + Sync>(
                 let mut strip = Strip {
                     tracer,
                     camera,
-                    y: y as f32,
+                    x0: x0 * side,
+                    y: (y0 + y) as f32,
                     scale: 1.0 / side as f32,
                     width: strip_width,
                     stamp,
@@ -234,6 +255,10 @@ fn mark(stamp: u32, sample: &Sample) -> u32 {
 struct Strip<'a, 's> {
     tracer: &'a Tracer<'s>,
     camera: &'a CameraRays,
+    /// The strip's first position in the full image's strip (`2^levels` times the window's
+    /// first column): positions are made from full-image indices, as the full render makes
+    /// them.
+    x0: usize,
     /// The row's top edge, in pixels.
     y: f32,
     /// The finest spacing, `2^-levels` pixels (exact in `f32`).
@@ -260,9 +285,10 @@ impl Strip<'_, '_> {
         if m & !HIT == self.stamp {
             return (c, hit(m));
         }
-        let ray = self
-            .camera
-            .ray(ix as f32 * self.scale, self.y + iy as f32 * self.scale);
+        let ray = self.camera.ray(
+            (self.x0 + ix) as f32 * self.scale,
+            self.y + iy as f32 * self.scale,
+        );
         let sample = self.tracer.trace_primary(&ray, &mut self.stats);
         let m = mark(self.stamp, &sample);
         self.cells[slot] = (m, sample.color);

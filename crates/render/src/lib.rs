@@ -10,6 +10,7 @@
 //! * [`setup`]: the front door every subcommand takes, from a loaded scene and overrides to
 //!   the tracer, camera rays and render options.
 //! * [`output`]: atomic PNG / PPM / PFM / EXR writing, and reading images back.
+//! * [`window`]: pixel windows and the tile split, for rendering part of an image.
 //!
 //! # Example
 //!
@@ -42,6 +43,7 @@ pub mod output;
 mod render;
 pub mod sampling;
 pub mod setup;
+pub mod window;
 
 pub use camera::CameraRays;
 pub use error::{OutputError, RenderError};
@@ -49,3 +51,4 @@ pub use framebuffer::Framebuffer;
 pub use output::{Aov, ImageFormat};
 pub use render::{render, render_into, RenderOptions};
 pub use setup::{open, prepare, Prepared, SetupError};
+pub use window::{Window, WindowError};

@@ -43,7 +43,7 @@ use glam::Vec3;
 use image::{ImageEncoder, ImageReader};
 use whitted_scene::Encoding;
 
-use crate::{Framebuffer, OutputError};
+use crate::{Framebuffer, OutputError, Window};
 
 /// The supported extensions, for error messages.
 pub const SUPPORTED: &str = ".png, .jpg, .ppm, .pfm, .exr";
@@ -779,6 +779,231 @@ fn write_exr(
     .map_err(|e| match e {
         exr::error::Error::Io(e) => Fail::Io(e),
         other => Fail::Io(io::Error::other(other)),
+    })
+}
+
+/// The EXR header attribute that holds a tile's metadata ([`stage_tile`]).
+pub const TILE_ATTRIBUTE: &str = "whitted.tile";
+
+/// A window of an image read back by [`read_tile`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tile {
+    /// The full image's size (the EXR's display window).
+    pub full: (u32, u32),
+    /// Where the pixels belong (the EXR's data window).
+    pub window: Window,
+    /// The window's pixels: colour, and the depth and normal AOVs and coverage where the
+    /// file holds them (`Z`; `N.X`, `N.Y`, `N.Z`; `A`). A file with one AOV of the pair has
+    /// the other zero ([`Tile::channels`] says which it holds).
+    pub fb: Framebuffer,
+    /// Which optional channels the file holds.
+    pub channels: TileChannels,
+    /// The [`TILE_ATTRIBUTE`] text.
+    pub meta: String,
+}
+
+/// The optional channels of a tile's EXR.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TileChannels {
+    /// Depth, channel `Z`.
+    pub depth: bool,
+    /// The normal, channels `N.X`, `N.Y`, `N.Z`.
+    pub normal: bool,
+    /// Coverage, channel `A`.
+    pub coverage: bool,
+}
+
+/// Stages a window of an image as an EXR (`path` must be `.exr`): 32-bit float channels
+/// `R`, `G`, `B`, plus `Z` (depth), `N.X`, `N.Y`, `N.Z` (normal) and `A` (coverage) as
+/// `channels` asks (the framebuffer must keep them), the data window `window` inside the
+/// display window `full` (`0..width, 0..height`), and `meta` as the text attribute
+/// [`TILE_ATTRIBUTE`] (Latin-1 characters only). The window's channels are copied once
+/// (the exr crate takes whole channels).
+pub fn stage_tile(
+    path: &Path,
+    fb: &Framebuffer,
+    window: Window,
+    full: (u32, u32),
+    channels: TileChannels,
+    meta: &str,
+) -> Result<Staged, OutputError> {
+    use exr::prelude::{
+        AnyChannel, AnyChannels, AttributeValue, Encoding as ExrEncoding, FlatSamples, Image,
+        ImageAttributes, IntegerBounds, Layer, LayerAttributes, SmallVec, Text, Vec2,
+        WritableImage,
+    };
+    let format = ImageFormat::from_path(path)?;
+    check_framebuffer(path, fb)?;
+    let bad = || OutputError::BadFramebuffer {
+        path: path.to_path_buf(),
+        width: fb.width,
+        height: fb.height,
+    };
+    if format != ImageFormat::Exr
+        || (fb.width, fb.height) != (window.width(), window.height())
+        || window.x1 > full.0
+        || window.y1 > full.1
+        || ((channels.depth || channels.normal) && !fb.has_aovs())
+        || (channels.coverage && !fb.has_coverage())
+    {
+        return Err(bad());
+    }
+    let text = Text::new_or_none(meta).ok_or_else(bad)?;
+    let plane = |name: &str, get: &dyn Fn(usize) -> f32| {
+        AnyChannel::new(
+            name,
+            FlatSamples::F32((0..fb.len()).map(|i| finite(get(i))).collect()),
+        )
+    };
+    let mut list: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
+    list.push(plane("R", &|i| fb.color[i].x));
+    list.push(plane("G", &|i| fb.color[i].y));
+    list.push(plane("B", &|i| fb.color[i].z));
+    if channels.depth {
+        list.push(plane("Z", &|i| fb.depth[i]));
+    }
+    if channels.normal {
+        list.push(plane("N.X", &|i| fb.normal[i].x));
+        list.push(plane("N.Y", &|i| fb.normal[i].y));
+        list.push(plane("N.Z", &|i| fb.normal[i].z));
+    }
+    if channels.coverage {
+        list.push(plane("A", &|i| fb.coverage[i]));
+    }
+    let mut attributes =
+        LayerAttributes::default().with_position(Vec2(window.x0 as i32, window.y0 as i32));
+    attributes
+        .other
+        .insert(Text::from(TILE_ATTRIBUTE), AttributeValue::Text(text));
+    let layer = Layer::new(
+        (fb.width as usize, fb.height as usize),
+        attributes,
+        ExrEncoding::SMALL_LOSSLESS,
+        AnyChannels::sort(list),
+    );
+    let display = IntegerBounds::from_dimensions((full.0 as usize, full.1 as usize));
+    let image = Image::new(ImageAttributes::new(display), layer);
+    stage(path, |out| {
+        image.write().to_buffered(out).map_err(|e| match e {
+            exr::error::Error::Io(e) => Fail::Io(e),
+            other => Fail::Io(io::Error::other(other)),
+        })
+    })
+}
+
+/// Reads a tile written by [`stage_tile`]. A file that is not an EXR, is cut short, has no
+/// [`TILE_ATTRIBUTE`], or whose windows or channels are not a tile's, is
+/// [`OutputError::Malformed`] naming what is wrong.
+pub fn read_tile(path: &Path) -> Result<Tile, OutputError> {
+    use exr::prelude::{AttributeValue, FlatSamples, ReadChannels, ReadLayers};
+    let malformed = |reason: String| OutputError::Malformed {
+        path: path.to_path_buf(),
+        reason,
+    };
+    whitted_scene::input::check_input(path).map_err(|e| malformed(e.to_string()))?;
+    let image = exr::prelude::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| malformed(format!("not a readable EXR: {e}")))?;
+    let layer = &image.layer_data;
+    let meta = match layer
+        .attributes
+        .other
+        .get(&exr::prelude::Text::from(TILE_ATTRIBUTE))
+    {
+        Some(AttributeValue::Text(t)) => t.to_string(),
+        _ => {
+            return Err(malformed(format!(
+            "not a whitted tile (no '{TILE_ATTRIBUTE}' attribute; render it with --tile or --crop)"
+        )))
+        }
+    };
+    let display = image.attributes.display_window;
+    let position = layer.attributes.layer_position;
+    let (w, h) = (layer.size.x(), layer.size.y());
+    let side = |v: i64| u32::try_from(v).ok();
+    let window = (|| {
+        let (x0, y0) = (side(position.x().into())?, side(position.y().into())?);
+        let x1 = x0.checked_add(u32::try_from(w).ok()?)?;
+        let y1 = y0.checked_add(u32::try_from(h).ok()?)?;
+        let full = (
+            u32::try_from(display.size.x()).ok()?,
+            u32::try_from(display.size.y()).ok()?,
+        );
+        if display.position.x() != 0 || display.position.y() != 0 {
+            return None;
+        }
+        Window::new([x0, y0, x1, y1], full.0, full.1)
+            .ok()
+            .map(|win| (win, full))
+    })();
+    let Some((window, full)) = window else {
+        return Err(malformed(format!(
+            "its data window ({}, {}) + {w}x{h} is not inside its display window {}x{} at (0, 0)",
+            position.x(),
+            position.y(),
+            display.size.x(),
+            display.size.y()
+        )));
+    };
+    let find = |name: &str| -> Result<Option<&Vec<f32>>, OutputError> {
+        match layer.channel_data.list.iter().find(|c| c.name == *name) {
+            None => Ok(None),
+            Some(c) => match &c.sample_data {
+                FlatSamples::F32(v) if v.len() == w * h => Ok(Some(v)),
+                _ => Err(malformed(format!(
+                    "channel {name} is not {w}x{h} 32-bit floats"
+                ))),
+            },
+        }
+    };
+    let (r, g, b) = match (find("R")?, find("G")?, find("B")?) {
+        (Some(r), Some(g), Some(b)) => (r, g, b),
+        _ => return Err(malformed("no R, G and B channels".into())),
+    };
+    let z = find("Z")?;
+    let n = match (find("N.X")?, find("N.Y")?, find("N.Z")?) {
+        (Some(x), Some(y), Some(z)) => Some((x, y, z)),
+        (None, None, None) => None,
+        _ => return Err(malformed("a normal needs all of N.X, N.Y and N.Z".into())),
+    };
+    let a = find("A")?;
+    let channels = TileChannels {
+        depth: z.is_some(),
+        normal: n.is_some(),
+        coverage: a.is_some(),
+    };
+    let mut fb = if z.is_some() || n.is_some() {
+        Framebuffer::new(window.width(), window.height())
+    } else {
+        Framebuffer::color_only(window.width(), window.height())
+    }
+    .map_err(|e| malformed(e.to_string()))?;
+    for (i, c) in fb.color.iter_mut().enumerate() {
+        *c = Vec3::new(r[i], g[i], b[i]);
+    }
+    if let Some(z) = z {
+        fb.depth.copy_from_slice(z);
+    }
+    if let Some((x, y, z)) = n {
+        for (i, v) in fb.normal.iter_mut().enumerate() {
+            *v = Vec3::new(x[i], y[i], z[i]);
+        }
+    }
+    if let Some(a) = a {
+        fb.keep_coverage().map_err(|e| malformed(e.to_string()))?;
+        fb.coverage.copy_from_slice(a);
+    }
+    Ok(Tile {
+        full,
+        window,
+        fb,
+        channels,
+        meta,
     })
 }
 

@@ -8,7 +8,7 @@ use whitted_accel::Ray;
 use whitted_shade::{RayStats, Tracer};
 
 use crate::sampling::pixel_offsets;
-use crate::{CameraRays, Framebuffer, RenderError};
+use crate::{CameraRays, Framebuffer, RenderError, Window};
 
 /// How to run a render.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,6 +27,14 @@ pub struct RenderOptions {
     /// threshold, down to [`DEFAULT_LEVELS`](crate::adaptive::DEFAULT_LEVELS) levels. See
     /// [`crate::adaptive`].
     pub adaptive: Option<f32>,
+    /// Render only this window of the image (`None`: all of it). The framebuffer is the
+    /// window's size, its pixel `(0, 0)` the window's top-left pixel; the camera is the full
+    /// image's, and every eye ray is made from full-image coordinates, so each pixel has the
+    /// bits the full render gives it in every sampling mode (the SPD's and adaptive
+    /// sampling's corners are the window's `(w + 1) x (h + 1)`, traced as the full render
+    /// traces them). The window must lie inside the camera's image ([`Window::new`] checks
+    /// it against a size); a framebuffer not of its size is [`RenderError::BadFramebuffer`].
+    pub window: Option<Window>,
 }
 
 impl Default for RenderOptions {
@@ -36,6 +44,7 @@ impl Default for RenderOptions {
             threads: None,
             corners: false,
             adaptive: None,
+            window: None,
         }
     }
 }
@@ -73,6 +82,9 @@ pub fn render<F: Fn(u64, u64) + Sync>(
     if options.samples == 0 && options.adaptive.is_none() {
         return Err(RenderError::NoSamples);
     }
+    let (width, height) = options
+        .window
+        .map_or((width, height), |w| (w.width(), w.height()));
     let mut fb = Framebuffer::new(width, height)?;
     let stats = render_into(tracer, camera, &mut fb, options, cancel, progress)?;
     Ok((fb, stats))
@@ -109,11 +121,25 @@ pub fn render_into<F: Fn(u64, u64) + Sync>(
             height: fb.height,
         });
     }
+    // The window's top-left pixel in the full image: what every eye ray's position adds.
+    let origin = match options.window {
+        None => (0, 0),
+        Some(w) if (w.width(), w.height()) == (fb.width, fb.height) => {
+            (w.x0 as usize, w.y0 as usize)
+        }
+        Some(_) => {
+            return Err(RenderError::BadFramebuffer {
+                width: fb.width,
+                height: fb.height,
+            })
+        }
+    };
     if let Some(threshold) = options.adaptive {
         return crate::adaptive::render_adaptive_into(
             tracer,
             camera,
             fb,
+            origin,
             threshold,
             crate::adaptive::DEFAULT_LEVELS,
             options.threads,
@@ -126,9 +152,17 @@ pub fn render_into<F: Fn(u64, u64) + Sync>(
     }
     let run = |fb: &mut Framebuffer| {
         if options.corners {
-            render_corners(tracer, camera, fb, cancel, &progress)
+            render_corners(tracer, camera, fb, origin, cancel, &progress)
         } else {
-            render_rows(tracer, camera, fb, options.samples, cancel, &progress)
+            render_rows(
+                tracer,
+                camera,
+                fb,
+                origin,
+                options.samples,
+                cancel,
+                &progress,
+            )
         }
     };
     match options.threads {
@@ -190,10 +224,12 @@ const CHUNK_RAYS: usize = 4096;
 /// larger table would grow with the sample count.
 const COLUMN_CACHE: usize = 1 << 16;
 
+/// `origin` is the framebuffer's top-left pixel in the full image (`(0, 0)` unwindowed).
 fn render_rows<F: Fn(u64, u64) + Sync>(
     tracer: &Tracer,
     camera: &CameraRays,
     fb: &mut Framebuffer,
+    (x0, y0): (usize, usize),
     samples: u32,
     cancel: &AtomicBool,
     progress: &F,
@@ -217,7 +253,11 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
     let cached = row_rays <= COLUMN_CACHE;
     let columns: Vec<DVec3> = if cached {
         (0..width)
-            .flat_map(|x| offsets.iter().map(move |o| camera.column(x as f32 + o.x)))
+            .flat_map(|x| {
+                offsets
+                    .iter()
+                    .map(move |o| camera.column((x0 + x) as f32 + o.x))
+            })
             .collect()
     } else {
         Vec::new()
@@ -248,7 +288,7 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
                 None => (&mut [], false),
             };
             let mut stats = RayStats::default();
-            let yf = y as f32;
+            let yf = (y0 + y) as f32;
             rays.clear();
             // One sample per pixel without the per-pixel inner loop, which costs the common
             // case measurably (`docs/performance.md`).
@@ -288,7 +328,7 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
                     let c = if cached {
                         columns[i]
                     } else {
-                        camera.column((i / spp) as f32 + offsets[i % spp].x)
+                        camera.column((x0 + i / spp) as f32 + offsets[i % spp].x)
                     };
                     camera.ray_from(c, sample_rows[i % spp])
                 }));
@@ -329,11 +369,13 @@ fn render_rows<F: Fn(u64, u64) + Sync>(
 }
 
 /// SPD sampling: one eye ray per pixel corner, shared by the four pixels that meet there.
-/// Depth and normal AOVs come from each pixel's top-left corner.
+/// Depth and normal AOVs come from each pixel's top-left corner. A window (`origin` its
+/// top-left pixel) traces the (w + 1) x (h + 1) corners of its own pixels.
 fn render_corners<F: Fn(u64, u64) + Sync>(
     tracer: &Tracer,
     camera: &CameraRays,
     fb: &mut Framebuffer,
+    (x0, y0): (usize, usize),
     cancel: &AtomicBool,
     progress: &F,
 ) -> Result<RayStats, RenderError> {
@@ -351,7 +393,7 @@ fn render_corners<F: Fn(u64, u64) + Sync>(
         })?;
     corners.resize(cw * (h + 1), whitted_shade::Sample::default());
     // The directions' x parts, once per image (as in `render_rows`).
-    let columns: Vec<DVec3> = (0..cw).map(|x| camera.column(x as f32)).collect();
+    let columns: Vec<DVec3> = (0..cw).map(|x| camera.column((x0 + x) as f32)).collect();
     let stats = corners
         .par_chunks_mut(cw)
         .enumerate()
@@ -362,7 +404,7 @@ fn render_corners<F: Fn(u64, u64) + Sync>(
             }
             let mut stats = RayStats::default();
             rays.clear();
-            let r = camera.row(y as f32);
+            let r = camera.row((y0 + y) as f32);
             rays.extend(columns.iter().map(|&c| camera.ray_from(c, r)));
             tracer.trace_primaries(rays, &mut stats, |x, s| row[x] = s);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);

@@ -99,6 +99,7 @@ impl Prepared {
             threads,
             corners: self.corners,
             adaptive,
+            window: None,
         }
     }
 }
