@@ -27,6 +27,8 @@ pub enum Command {
     Compare(crate::compare_cmd::CompareArgs),
     /// Benchmarks: BVH traversal, and run time against error.
     Bench(crate::bench_cmd::BenchArgs),
+    /// Assemble the tiles of `render --tile`/`--crop` into one image.
+    Merge(crate::merge_cmd::MergeArgs),
 }
 
 /// `whitted render`.
@@ -85,9 +87,63 @@ pub struct RenderArgs {
     /// Write ray counts and timings as JSON (`-`: to stdout).
     #[arg(long, value_name = "FILE")]
     pub stats_json: Option<PathBuf>,
+    /// Render tile I of N (I from 0 to N-1, N at most 4096): the image cut into a near-square
+    /// grid (docs/tiles.md), written as an .exr holding its place in the image, for
+    /// `whitted merge`. AOVs are then bare names (`--aov depth`), carried as channels.
+    #[arg(long, value_name = "I/N", value_parser = parse_tile, conflicts_with = "crop")]
+    pub tile: Option<(u32, u32)>,
+    /// Render only the pixel window X0,Y0,X1,Y1 (half-open: columns X0..X1, rows Y0..Y1),
+    /// written as a tile (see --tile).
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = parse_crop)]
+    pub crop: Option<[u32; 4]>,
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
+}
+
+/// `--tile I/N`: two whole numbers, 0 <= I < N <= 4096 (checked against the image later).
+pub(crate) fn parse_tile(text: &str) -> Result<(u32, u32), String> {
+    use whitted_render::window::MAX_TILES;
+    let (i, n) = text
+        .split_once('/')
+        .ok_or_else(|| "expected I/N, e.g. 3/16 (tiles numbered from 0)".to_string())?;
+    let num = |s: &str| {
+        s.trim().parse::<u32>().map_err(|_| {
+            format!(
+                "{:?} is not a whole number",
+                s.chars().take(40).collect::<String>()
+            )
+        })
+    };
+    let (i, n) = (num(i)?, num(n)?);
+    if n == 0 || n > MAX_TILES {
+        return Err(format!("{n} tiles: N must be 1 to {MAX_TILES}"));
+    }
+    if i >= n {
+        return Err(format!(
+            "tile {i} of {n}: tiles are numbered 0 to {}",
+            n - 1
+        ));
+    }
+    Ok((i, n))
+}
+
+/// `--crop X0,Y0,X1,Y1`: four whole numbers (checked against the image later).
+pub(crate) fn parse_crop(text: &str) -> Result<[u32; 4], String> {
+    let parts: Vec<&str> = text.split(',').collect();
+    if parts.len() != 4 {
+        return Err("expected four whole numbers X0,Y0,X1,Y1".to_string());
+    }
+    let mut out = [0; 4];
+    for (slot, part) in out.iter_mut().zip(parts) {
+        *slot = part.trim().parse().map_err(|_| {
+            format!(
+                "{:?} is not a whole number",
+                part.chars().take(40).collect::<String>()
+            )
+        })?;
+    }
+    Ok(out)
 }
 
 /// The camera flags every subcommand that renders a scene takes.

@@ -10,8 +10,10 @@ mod bench_error;
 mod compare_cmd;
 mod compare_modes;
 mod failure;
+mod merge_cmd;
 mod outputs;
 mod render_cmd;
+mod tile_meta;
 
 use clap::error::ErrorKind;
 use clap::Parser;
@@ -47,6 +49,7 @@ fn main() {
         args::Command::Render(args) => render_cmd::run(&args),
         args::Command::Compare(args) => compare_cmd::run(&args),
         args::Command::Bench(args) => bench_cmd::run(&args),
+        args::Command::Merge(args) => merge_cmd::run(&args),
     };
     if let Err(failure) = result {
         note!("whitted: error: {failure}");

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use whitted_accel::BuildOptions;
 use whitted_render::output::{self, Aov, ImageFormat};
-use whitted_render::{open, prepare, render_into, Framebuffer, RenderError};
+use whitted_render::{open, prepare, render_into, Framebuffer, RenderError, Window};
 use whitted_scene::Scene;
 use whitted_shade::{RayStats, Tracer};
 
@@ -31,15 +31,46 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     .bad_input()?;
     let scene = prepared.scene();
     crate::console::show_warnings(&scene.warnings)?;
+    let (width, height) = (scene.image.width, scene.image.height);
+    // The window of a tile or crop render, checked against the final image size.
+    let window = match (args.tile, args.crop) {
+        (Some((index, count)), _) => Some(
+            Window::tile(index, count, width, height)
+                .map_err(|e| bad_input(format!("--tile {index}/{count}: {e}")))?,
+        ),
+        (None, Some(crop)) => Some(Window::new(crop, width, height).map_err(|e| {
+            let [x0, y0, x1, y1] = crop;
+            bad_input(format!("--crop {x0},{y0},{x1},{y1}: {e}"))
+        })?),
+        (None, None) => None,
+    };
+    let flag = if args.tile.is_some() {
+        "--tile"
+    } else {
+        "--crop"
+    };
     // Check every output path before the (possibly long) render, so a typo costs nothing.
     let format = ImageFormat::from_path(&args.output).bad_input()?;
-    if args.alpha && format != ImageFormat::Png {
+    if window.is_some() && format != ImageFormat::Exr {
+        return Err(bad_input(format!(
+            "{}: {flag} writes an .exr (its data window places the pixels in the image)",
+            args.output.display()
+        )));
+    }
+    if args.alpha && format != ImageFormat::Png && window.is_none() {
         return Err(bad_input(format!(
             "{}: --alpha needs a .png output",
             args.output.display()
         )));
     }
-    let aovs = parse_aovs(&args.aov)?;
+    let aovs = match window {
+        None => parse_aovs(&args.aov)?,
+        Some(_) => Vec::new(),
+    };
+    let tile_aovs = match window {
+        None => Vec::new(),
+        Some(_) => parse_tile_aovs(&args.aov, flag)?,
+    };
     let mut outputs: Vec<&Path> = vec![&args.output];
     outputs.extend(aovs.iter().map(|(_, p)| p.as_path()));
     outputs.extend(args.stats_json.as_deref().filter(|p| *p != Path::new("-")));
@@ -47,6 +78,23 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         &outputs,
         &args.scene.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
     )?;
+    let mut options = prepared.render_options(args.threads, args.adaptive);
+    options.window = window;
+    // What makes a tile's pixels, hashed, so merge can tell its tiles from a foreign one.
+    let hash = match window {
+        None => None,
+        Some(_) => {
+            let bytes = match &args.scene {
+                Some(path) => Some(crate::tile_meta::scene_bytes(path).bad_input()?),
+                None => None,
+            };
+            Some(crate::tile_meta::scene_hash(
+                bytes.as_deref(),
+                scene,
+                &options,
+            ))
+        }
+    };
     let load_s = start.elapsed().as_secs_f64();
 
     let build_start = Instant::now();
@@ -54,15 +102,14 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let build_s = build_start.elapsed().as_secs_f64();
 
     let cancel = crate::failure::cancel_on_ctrl_c();
-    let (width, height) = (scene.image.width, scene.image.height);
     let camera = prepared.camera();
-    let options = prepared.render_options(args.threads, args.adaptive);
     let bar = progress_bar(args.quiet);
+    let (fb_width, fb_height) = window.map_or((width, height), |w| (w.width(), w.height()));
     // Depth and normals are kept only when an AOV file asks for them.
-    let mut framebuffer = if aovs.is_empty() {
-        Framebuffer::color_only(width, height)
+    let mut framebuffer = if aovs.is_empty() && tile_aovs.is_empty() {
+        Framebuffer::color_only(fb_width, fb_height)
     } else {
-        Framebuffer::new(width, height)
+        Framebuffer::new(fb_width, fb_height)
     }
     .failed()?;
     if args.alpha {
@@ -91,15 +138,44 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
 
     // Every file is staged before any is committed: a write that fails (a full disk) leaves
     // all the targets as they were.
-    let color = if args.alpha {
-        output::stage_color_with_alpha(
+    let color = match (window, &hash) {
+        (Some(window), Some(hash)) => {
+            let meta = crate::tile_meta::TileMeta {
+                format: crate::tile_meta::FORMAT.to_string(),
+                version: env!("CARGO_PKG_VERSION").to_string(),
+                scene_hash: hash.clone(),
+                full: [width, height],
+                window: [window.x0, window.y0, window.x1, window.y1],
+                tile: args.tile.map(|(i, n)| [i, n]),
+                encoding: scene.image.encoding.name().to_string(),
+                background: scene.image.background.to_array(),
+                aovs: tile_aovs.iter().map(|a| a.name().to_string()).collect(),
+                alpha: args.alpha,
+                rays: crate::tile_meta::Rays::from(&stats),
+                render_s,
+            };
+            let text = serde_json::to_string(&meta).failed()?;
+            let channels = output::TileChannels {
+                depth: tile_aovs.contains(&Aov::Depth),
+                normal: tile_aovs.contains(&Aov::Normal),
+                coverage: args.alpha,
+            };
+            output::stage_tile(
+                &args.output,
+                &framebuffer,
+                window,
+                (width, height),
+                channels,
+                &text,
+            )
+        }
+        _ if args.alpha => output::stage_color_with_alpha(
             &args.output,
             &framebuffer,
             scene.image.encoding,
             scene.image.background,
-        )
-    } else {
-        output::stage_color(&args.output, &framebuffer, scene.image.encoding)
+        ),
+        _ => output::stage_color(&args.output, &framebuffer, scene.image.encoding),
     };
     let mut staged = vec![color.failed()?];
     for (aov, path) in &aovs {
@@ -120,19 +196,54 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         say!("{text}");
     }
     if !args.quiet {
-        note!(
-            "whitted: wrote {} ({}x{}, {} rays, {:.3} s)",
-            args.output.display(),
-            width,
-            height,
-            stats.total(),
-            render_s
-        );
+        match (window, args.tile) {
+            // One plain line per tile, what a scheduler's log keeps.
+            (Some(window), tile) => {
+                let what = match tile {
+                    Some((i, n)) => format!("tile {i}/{n}"),
+                    None => "crop".to_string(),
+                };
+                note!(
+                    "whitted: {what} {window} done in {render_s:.2} s: wrote {} ({}x{} of {width}x{height}, {} rays)",
+                    args.output.display(),
+                    window.width(),
+                    window.height(),
+                    stats.total(),
+                );
+            }
+            (None, _) => note!(
+                "whitted: wrote {} ({}x{}, {} rays, {:.3} s)",
+                args.output.display(),
+                width,
+                height,
+                stats.total(),
+                render_s
+            ),
+        }
     }
     Ok(())
 }
 
-fn parse_aovs(specs: &[String]) -> Result<Vec<(Aov, PathBuf)>, Failure> {
+/// A tile's `--aov` flags: bare names (`depth`, `normal`), carried as channels of its EXR.
+fn parse_tile_aovs(specs: &[String], flag: &str) -> Result<Vec<Aov>, Failure> {
+    let mut aovs: Vec<Aov> = Vec::new();
+    for spec in specs {
+        if spec.contains('=') {
+            return Err(bad_input(format!(
+                "--aov {spec:?}: with {flag} an AOV travels in the tile's .exr; give its name alone (--aov depth), and FILE to whitted merge"
+            )));
+        }
+        let aov: Aov = spec
+            .parse()
+            .map_err(|e| bad_input(format!("--aov {spec:?}: {e}")))?;
+        if !aovs.contains(&aov) {
+            aovs.push(aov);
+        }
+    }
+    Ok(aovs)
+}
+
+pub(crate) fn parse_aovs(specs: &[String]) -> Result<Vec<(Aov, PathBuf)>, Failure> {
     specs
         .iter()
         .map(|spec| {
