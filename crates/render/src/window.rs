@@ -212,7 +212,7 @@ mod tests {
         assert_eq!(Window::grid(4, 640, 480), Ok((2, 2)));
         assert_eq!(Window::grid(2, 512, 512), Ok((2, 1)));
         assert_eq!(Window::grid(2, 1000, 100), Ok((1, 2)));
-        assert_eq!(Window::grid(7, 64, 48), Ok((7, 1)));
+        assert_eq!(Window::grid(7, 64, 48), Ok((1, 7)));
         assert_eq!(Window::grid(8, 800, 400), Ok((2, 4)));
     }
 
