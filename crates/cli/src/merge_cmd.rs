@@ -211,25 +211,12 @@ pub fn run(args: &MergeArgs) -> Result<(), Failure> {
     for (aov, path) in &aovs {
         staged.push(output::stage_aov(path, &full, *aov).failed()?);
     }
-    let mut json_to_stdout = None;
-    if let Some(path) = &args.stats_json {
-        let report = MergeReport {
-            tiles: tiles.len(),
-            image: [width, height],
-            rays,
-            render_s,
-        };
-        let text = serde_json::to_string_pretty(&report).failed()?;
-        if path == Path::new("-") {
-            json_to_stdout = Some(text);
-        } else {
-            staged.push(output::stage_bytes(path, text.as_bytes()).failed()?);
-        }
-    }
-    output::commit_all(staged).failed()?;
-    if let Some(text) = json_to_stdout {
-        say!("{text}");
-    }
+    crate::outputs::commit_with_report(staged, args.stats_json.as_deref(), || MergeReport {
+        tiles: tiles.len(),
+        image: [width, height],
+        rays,
+        render_s,
+    })?;
     if !args.quiet {
         note!(
             "whitted: merged {} tiles into {} ({width}x{height}, {} rays)",

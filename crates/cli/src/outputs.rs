@@ -73,3 +73,29 @@ pub fn check_outputs(outputs: &[&Path], inputs: &[&Path]) -> Result<(), Failure>
     }
     Ok(())
 }
+
+/// Commits a command's staged outputs, with its JSON report staged alongside where
+/// `stats_json` names a file; `-` prints it to stdout, after the commit, so a failed write
+/// prints no report. `report` is made only if asked for.
+pub fn commit_with_report<T: serde::Serialize>(
+    mut staged: Vec<whitted_render::output::Staged>,
+    stats_json: Option<&Path>,
+    report: impl FnOnce() -> T,
+) -> Result<(), Failure> {
+    use crate::failure::Classify;
+    use whitted_render::output;
+    let mut to_stdout = None;
+    if let Some(path) = stats_json {
+        let text = serde_json::to_string_pretty(&report()).failed()?;
+        if path == Path::new("-") {
+            to_stdout = Some(text);
+        } else {
+            staged.push(output::stage_bytes(path, text.as_bytes()).failed()?);
+        }
+    }
+    output::commit_all(staged).failed()?;
+    if let Some(text) = to_stdout {
+        say!("{text}");
+    }
+    Ok(())
+}

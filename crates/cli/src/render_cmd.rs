@@ -181,20 +181,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     for (aov, path) in &aovs {
         staged.push(output::stage_aov(path, &framebuffer, *aov).failed()?);
     }
-    let mut json_to_stdout = None;
-    if let Some(path) = &args.stats_json {
-        let report = StatsReport::new(scene, &tracer, stats, [load_s, build_s, render_s]);
-        let text = serde_json::to_string_pretty(&report).failed()?;
-        if path == Path::new("-") {
-            json_to_stdout = Some(text);
-        } else {
-            staged.push(output::stage_bytes(path, text.as_bytes()).failed()?);
-        }
-    }
-    output::commit_all(staged).failed()?;
-    if let Some(text) = json_to_stdout {
-        say!("{text}");
-    }
+    crate::outputs::commit_with_report(staged, args.stats_json.as_deref(), || {
+        StatsReport::new(scene, &tracer, stats, [load_s, build_s, render_s])
+    })?;
     if !args.quiet {
         match (window, args.tile) {
             // One plain line per tile, what a scheduler's log keeps.
