@@ -157,14 +157,6 @@ fn ball_scene(shading: ShadingMode, levels: u32) -> Scene {
     scene
 }
 
-/// Pixels differing by more than `levels` 8-bit levels in some channel.
-fn differing_by(a: &[Vec3], b: &[Vec3], levels: f32) -> usize {
-    a.iter()
-        .zip(b)
-        .filter(|(x, y)| (**x - **y).abs().max_element() * 255.0 > levels)
-        .count()
-}
-
 #[test]
 fn instanced_copies_render_like_their_baked_copies() {
     // 1,280 triangles: instances through a bottom level; 320: copies placed into the top

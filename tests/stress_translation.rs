@@ -67,14 +67,6 @@ fn differing(a: &[Vec3], b: &[Vec3]) -> usize {
     a.iter().zip(b).filter(|(x, y)| q(**x) != q(**y)).count()
 }
 
-/// Pixels that differ by more than `levels` 8-bit levels in some channel.
-fn differing_by(a: &[Vec3], b: &[Vec3], levels: f32) -> usize {
-    a.iter()
-        .zip(b)
-        .filter(|(x, y)| (**x - **y).abs().max_element() * 255.0 > levels)
-        .count()
-}
-
 #[test]
 fn far_scenes_render_like_the_scene_at_the_origin_when_recentred() {
     let reference = render(&scene(Vec3::ZERO));

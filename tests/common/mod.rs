@@ -384,3 +384,11 @@ pub fn box_mesh(min: glam::Vec3, max: glam::Vec3) -> whitted_scene::Mesh {
         uvs: Vec::new(),
     }
 }
+
+/// Pixels that differ by more than `levels` 8-bit levels in some channel.
+pub fn differing_by(a: &[glam::Vec3], b: &[glam::Vec3], levels: f32) -> usize {
+    a.iter()
+        .zip(b)
+        .filter(|(x, y)| (**x - **y).abs().max_element() * 255.0 > levels)
+        .count()
+}
