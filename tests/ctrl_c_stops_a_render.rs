@@ -1,6 +1,6 @@
 //! Ctrl-C stops a render at the next chunk of rays, writes nothing, and exits 130 (as a shell
 //! reports SIGINT, so a scheduler can tell an interruption from a failure); a second Ctrl-C
-//! exits at once.
+//! exits at once. SIGTERM, what a scheduler sends a task it preempts, does the same.
 
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -29,8 +29,12 @@ fn long_render(dir: &Path) -> Child {
 }
 
 fn sigint(child: &Child) {
+    signal(child, "-INT");
+}
+
+fn signal(child: &Child, which: &str) {
     let ok = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
+        .args([which, &child.id().to_string()])
         .status()
         .unwrap()
         .success();
@@ -68,6 +72,16 @@ fn a_second_ctrl_c_exits_at_once() {
     std::thread::sleep(Duration::from_millis(1500));
     sigint(&child);
     sigint(&child);
+    assert_eq!(wait_bounded(child), Some(130));
+    assert!(!dir.path().join("out.png").exists());
+}
+
+#[test]
+fn sigterm_stops_the_render_with_exit_130_and_no_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let child = long_render(dir.path());
+    std::thread::sleep(Duration::from_millis(1500));
+    signal(&child, "-TERM");
     assert_eq!(wait_bounded(child), Some(130));
     assert!(!dir.path().join("out.png").exists());
 }

@@ -27,7 +27,9 @@ pub fn interrupted() -> Failure {
 }
 
 /// A flag that the first Ctrl-C raises (the render stops at its next chunk of rays and writes
-/// nothing); a second Ctrl-C exits at once with [`EXIT_INTERRUPTED`]. Best effort: without a
+/// nothing); a second Ctrl-C exits at once with [`EXIT_INTERRUPTED`]. SIGTERM and SIGHUP do
+/// the same (ctrlc's `termination` feature): a scheduler preempting a task sends SIGTERM, and
+/// exit 130 tells it the task was interrupted, not broken. Best effort: without a
 /// handler Ctrl-C still kills the process, and the atomic writes still leave no partial file.
 pub fn cancel_on_ctrl_c() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
     use std::sync::atomic::{AtomicBool, Ordering};
