@@ -4,6 +4,9 @@
 //! the file), and Keenan Crane's Spot as written by trimesh against its OBJ (when
 //! ../shared/external is there).
 
+mod common;
+use common::{glb, placed};
+
 use std::f64::consts::FRAC_1_SQRT_2;
 use std::fs;
 use std::path::PathBuf;
@@ -118,33 +121,6 @@ fn meshes(scene: &Scene) -> Vec<&Mesh> {
             other => panic!("not a mesh: {other:?}"),
         })
         .collect()
-}
-
-/// A mesh or an instance as scene-space geometry: an instance's positions through its
-/// transform, its normals through the inverse transpose.
-fn placed(shape: &Shape) -> Mesh {
-    match shape {
-        Shape::Mesh(m) => m.clone(),
-        Shape::Instance(i) => {
-            let normal = i.to_scene.matrix3.inverse().transpose();
-            Mesh {
-                positions: i
-                    .mesh
-                    .positions
-                    .iter()
-                    .map(|&p| i.to_scene.transform_point3(p))
-                    .collect(),
-                normals: i
-                    .mesh
-                    .normals
-                    .iter()
-                    .map(|&n| (normal * n).normalize())
-                    .collect(),
-                ..(*i.mesh).clone()
-            }
-        }
-        other => panic!("not a mesh: {other:?}"),
-    }
 }
 
 fn close(a: Vec3, b: Vec3, tol: f32) -> bool {
@@ -670,26 +646,6 @@ fn sampler_transform_and_mask_map_as_gl_reads_them() {
         .collect();
     assert_eq!(alpha, vec![77 * 257 * 2, 65535, 51 * 257 * 2, 65535]);
     assert!(alpha[2] < 32768 && alpha[0] >= 32768);
-}
-
-/// A GLB file assembled byte by byte: header, JSON chunk padded with spaces, BIN chunk.
-fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
-    let mut json = json.as_bytes().to_vec();
-    json.resize(json.len().div_ceil(4) * 4, b' ');
-    let mut bin = bin.to_vec();
-    bin.resize(bin.len().div_ceil(4) * 4, 0);
-    let total = 12 + 8 + json.len() + 8 + bin.len();
-    let mut out = Vec::new();
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
-    out
 }
 
 #[test]

@@ -4,6 +4,9 @@
 //! the file's own numbers (the bound is stated at [`assert_placed`]), sharing by pointer, and
 //! the materials by count.
 
+mod common;
+use common::glb;
+
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -371,26 +374,6 @@ fn gltf_json(uri: Option<&str>, nodes: &str) -> String {
                        {{"primitives": [{{"attributes": {{"POSITION": 0}}, "material": 0}}]}}],
             "nodes": {nodes}}}"#
     )
-}
-
-/// A GLB assembled byte by byte: header, JSON chunk padded with spaces, BIN chunk.
-fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
-    let mut json = json.as_bytes().to_vec();
-    json.resize(json.len().div_ceil(4) * 4, b' ');
-    let mut bin = bin.to_vec();
-    bin.resize(bin.len().div_ceil(4) * 4, 0);
-    let total = 12 + 8 + json.len() + 8 + bin.len();
-    let mut out = Vec::new();
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
-    out
 }
 
 /// Node 0: T(5, 0, 0) * Rz(90 degrees), mesh 1. Node 1: T(0, 2, 0) * S(-1, 1, 1) (a mirror),

@@ -2,6 +2,9 @@
 //! the README's key list is checked against it); omitted keys take OpenGL's defaults (the
 //! numbers below are the OpenGL 2.1 specification's, written out literally).
 
+mod common;
+use common::placed;
+
 use std::fs;
 
 use glam::{Vec3, Vec4};
@@ -231,33 +234,6 @@ fn every_documented_key_parses_to_the_value_written() {
     assert_eq!(m.positions.len(), 3);
     for n in &m.normals {
         assert!((*n - Vec3::Z).length() < 1e-6, "{n}");
-    }
-}
-
-/// A mesh or an instance as scene-space geometry: an instance's positions through its
-/// transform, its normals through the inverse transpose.
-fn placed(shape: &Shape) -> Mesh {
-    match shape {
-        Shape::Mesh(m) => m.clone(),
-        Shape::Instance(i) => {
-            let normal = i.to_scene.matrix3.inverse().transpose();
-            Mesh {
-                positions: i
-                    .mesh
-                    .positions
-                    .iter()
-                    .map(|&p| i.to_scene.transform_point3(p))
-                    .collect(),
-                normals: i
-                    .mesh
-                    .normals
-                    .iter()
-                    .map(|&n| (normal * n).normalize())
-                    .collect(),
-                ..(*i.mesh).clone()
-            }
-        }
-        other => panic!("not a mesh: {other:?}"),
     }
 }
 
