@@ -168,7 +168,7 @@ fn has_avx2() -> bool {
 }
 
 /// Options of [`AccelBuilder::build`].
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct BuildOptions {
     /// The BVH build preset.
     pub preset: BuildPreset,
@@ -356,9 +356,43 @@ impl AccelBuilder {
                 normal_to_world: to_object.matrix3.transpose(),
                 bottom: Arc::clone(bottom),
                 geom,
+                passthrough: false,
             });
         }
         Ok(geom)
+    }
+
+    /// Adds `bottom` (a built structure without instances) as a group: placed at the
+    /// identity, entered by the rays as they are, its hits reported with the [`GeomId`]s
+    /// it was built with. With [`AccelBuilder::skip_geom`] on both sides, the geometry that
+    /// stays still across an animation's frames is built once into one bottom level and its
+    /// ids stay those of the scene's objects, while only the top level is rebuilt per frame.
+    ///
+    /// Errors: [`AccelError::NestedInstance`] for a bottom level that holds instances. An
+    /// empty bottom level adds nothing.
+    pub fn add_group(&mut self, bottom: &Arc<Accel>) -> Result<(), AccelError> {
+        if bottom.instance_count() > 0 {
+            return Err(AccelError::NestedInstance);
+        }
+        self.check_room(1)?;
+        if let Some(bounds) = bottom.bounds() {
+            self.instance_bounds
+                .push(crate::instance::world_bounds(bounds, &Affine3A::IDENTITY));
+            self.instances.push(Instance {
+                to_object: Affine3A::IDENTITY,
+                normal_to_world: glam::Mat3A::IDENTITY,
+                bottom: Arc::clone(bottom),
+                geom: GeomId(u32::MAX),
+                passthrough: true,
+            });
+        }
+        Ok(())
+    }
+
+    /// Reserves the next [`GeomId`] without adding anything: the id of an object that
+    /// another level holds (see [`AccelBuilder::add_group`]).
+    pub fn skip_geom(&mut self) -> Result<GeomId, AccelError> {
+        self.next_geom()
     }
 
     /// Test hook: always use the median-split fallback builder.

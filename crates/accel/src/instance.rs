@@ -25,6 +25,9 @@ pub(crate) struct Instance {
     pub bottom: Arc<Accel>,
     /// The id its hits report.
     pub geom: GeomId,
+    /// A group ([`crate::AccelBuilder::add_group`]): placed at the identity, so rays go in
+    /// untouched and hits come out as the bottom level reports them, its own ids kept.
+    pub passthrough: bool,
 }
 
 /// Checks an instance transform and returns its inverse: finite, invertible, with a finite
@@ -79,6 +82,15 @@ impl Instance {
     /// The query's ray in the bottom level's coordinates, bounded by `tmax`.
     #[inline(always)]
     fn object_ray(&self, r: &PreparedRay, tmax: f32) -> Ray {
+        if self.passthrough {
+            return Ray {
+                origin: r.origin,
+                dir: r.dir,
+                tmin: r.tmin,
+                tmax,
+                spawned: r.spawned,
+            };
+        }
         Ray {
             origin: self.to_object.transform_point3(r.origin),
             dir: self.to_object.transform_vector3(r.dir),
@@ -107,6 +119,9 @@ impl Instance {
     /// taken back by the inverse transpose (so a mirroring transform keeps the outward side).
     #[inline(always)]
     pub fn to_world(&self, hit: Hit) -> Hit {
+        if self.passthrough {
+            return hit;
+        }
         let n = self.normal_to_world * glam::Vec3A::from(hit.ng);
         Hit {
             geom: self.geom,

@@ -258,3 +258,73 @@ fn bad_instances_are_refused_and_add_nothing() {
         .closest_hit(&Ray::new(Vec3::Z * 5.0, -Vec3::Z, 0.0, f32::INFINITY))
         .is_none());
 }
+
+/// A group (the still part of an animated scene, built once) with its objects' ids kept by
+/// skipped ids on both levels gives the one-level build's hits: rays enter it untouched, so
+/// every triangle is tested with the same ray and the same `t` comes out, bit for bit.
+#[test]
+fn a_group_with_skipped_ids_hits_what_one_level_hits() {
+    let (p, i) = icosphere(2);
+    let mut rng = Rng::new(23);
+    let copies = placements(&mut rng, 24);
+    let baked: Vec<Vec<Vec3>> = copies
+        .iter()
+        .map(|m| {
+            let m = to_f32(m);
+            p.iter().map(|&v| m.transform_point3(v)).collect()
+        })
+        .collect();
+    // Every third object "moves": it sits in the top level; the rest in the group.
+    let moving = |k: usize| k % 3 == 0;
+    for (preset, layout) in presets_and_layouts() {
+        let options = BuildOptions { preset, layout };
+        let mut flat = AccelBuilder::new();
+        let mut still = AccelBuilder::new();
+        let mut top = AccelBuilder::new();
+        for (k, points) in baked.iter().enumerate() {
+            flat.add_triangles(points, &i).unwrap();
+            let (here, there) = if moving(k) {
+                (&mut top, &mut still)
+            } else {
+                (&mut still, &mut top)
+            };
+            assert_eq!(here.add_triangles(points, &i).unwrap().0 as usize, k);
+            assert_eq!(there.skip_geom().unwrap().0 as usize, k);
+        }
+        let ball = Vec3::new(0.0, 0.0, 0.0);
+        let id = flat.add_sphere(ball, 3.0).unwrap();
+        assert_eq!(still.add_sphere(ball, 3.0).unwrap(), id);
+        top.skip_geom().unwrap();
+        top.add_group(&Arc::new(still.build(&options))).unwrap();
+        let (flat, top) = (flat.build(&options), top.build(&options));
+        assert_eq!(top.instance_count(), 1);
+        let (mut hits, mut ties) = (0, 0);
+        for _ in 0..20_000 {
+            let origin = rng.vec3(-45.0, 45.0);
+            let target = rng.vec3(-30.0, 30.0);
+            let ray = Ray::new(origin, target - origin, 0.0, f32::INFINITY);
+            let (a, b) = (top.closest_hit(&ray), flat.closest_hit(&ray));
+            assert_eq!(top.occluded(&ray), b.is_some(), "{ray:?}");
+            match (a, b) {
+                (None, None) => {}
+                (Some(a), Some(b)) => {
+                    assert_eq!(a.t.to_bits(), b.t.to_bits(), "{ray:?}: {a:?} vs {b:?}");
+                    if (a.geom, a.prim) == (b.geom, b.prim) {
+                        hits += 1;
+                        assert_eq!(a, b);
+                    } else {
+                        // Two primitives at the very same t: a ray through a shared edge,
+                        // whose winner depends on the order the trees visit them.
+                        ties += 1;
+                        assert!(near_edge(a.u, a.v, 1e-4) && near_edge(b.u, b.v, 1e-4));
+                    }
+                }
+                (a, b) => panic!("{ray:?}: group {a:?}, one level {b:?}"),
+            }
+        }
+        assert!(
+            hits > 2_000 && ties * 1000 < hits,
+            "{hits} hits, {ties} ties"
+        );
+    }
+}
