@@ -74,6 +74,7 @@ fn setup(shading: ShadingMode, local_viewer: bool) -> Setup {
         }],
         textures: Vec::new(),
         warnings: Vec::new(),
+        animation: None,
     };
     let mut ref_light = RefLight::gl0([2.0, 3.0, 2.0, 1.0]);
     ref_light.diffuse = DVec3::new(1.0, 0.9, 0.8);

@@ -332,6 +332,7 @@ fn random_case(
             .collect(),
         textures: Vec::new(),
         warnings: Vec::new(),
+        animation: None,
     };
     let name = format!(
         "{name} {} {}{} {}L {}",
@@ -994,6 +995,7 @@ fn mesa_shininess_zero_quirk() {
             }],
             textures: Vec::new(),
             warnings: Vec::new(),
+            animation: None,
         };
         let fb = common::render(&scene);
         let g = gl::render(&scene, 0.1, 10.0);

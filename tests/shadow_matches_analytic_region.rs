@@ -65,6 +65,7 @@ fn scene() -> Scene {
         ],
         textures: Vec::new(),
         warnings: Vec::new(),
+        animation: None,
     }
 }
 

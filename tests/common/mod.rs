@@ -285,6 +285,7 @@ pub fn empty_scene(
         objects: Vec::new(),
         textures: Vec::new(),
         warnings: Vec::new(),
+        animation: None,
     }
 }
 

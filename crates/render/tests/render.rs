@@ -68,6 +68,7 @@ fn scene(width: u32, height: u32) -> Scene {
         ],
         textures: Vec::new(),
         warnings: Vec::new(),
+        animation: None,
     }
 }
 

@@ -61,5 +61,6 @@ pub fn default_scene() -> Scene {
         }],
         textures: Vec::new(),
         warnings: Vec::new(),
+        animation: None,
     }
 }

@@ -44,6 +44,7 @@
 use std::path::Path;
 
 mod anchor;
+pub mod animation;
 mod camera;
 mod default_scene;
 mod error;
@@ -65,6 +66,10 @@ mod valid;
 mod warning;
 
 pub use anchor::Anchor;
+pub use animation::{
+    Animation, CameraTracks, Interpolation, Key, LightTrack, ObjectParts, ObjectTracks, Orbit,
+    PoseError, Track,
+};
 pub use camera::{frame_bounds, headlight, scene_bounds, View};
 pub use default_scene::default_scene;
 pub use error::SceneError;
@@ -78,7 +83,7 @@ pub use ply::{load_ply, load_ply_scene, parse_ply};
 pub use polygon::{newell_normal, triangulate_polygon};
 pub use texture::{Filter, Maps, Texture, TextureId, TextureLevel, TextureMap, TextureSet, Wrap};
 pub use toml_format::parse_toml;
-pub use transform::Transform;
+pub use transform::{DTransform, Transform};
 pub use valid::{Invalid, ValidScene};
 pub use warning::{Warning, Warnings};
 

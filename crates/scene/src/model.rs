@@ -42,6 +42,10 @@ pub struct Scene {
     /// What the loaders tolerated (a missing MTL or texture, an unknown material, skipped
     /// elements), for the caller to show; rendering ignores them.
     pub warnings: Vec<crate::Warning>,
+    /// The keyframe tracks ([`crate::Animation`]) that [`Scene::pose`] moves the camera,
+    /// objects and lights by; `None` for a scene without keys (and without `--turntable`).
+    /// Shared, so cloning a scene per frame does not copy its tracks.
+    pub animation: Option<Arc<crate::Animation>>,
 }
 
 /// A pinhole camera in the form of `gluLookAt` + `gluPerspective`.

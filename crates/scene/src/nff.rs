@@ -486,6 +486,7 @@ impl<'a> Parser<'a> {
             objects,
             textures: Vec::new(),
             warnings: Vec::new(),
+            animation: None,
         };
         Ok((scene, counts))
     }

@@ -351,6 +351,7 @@ pub(crate) fn mesh_scene(
         objects,
         textures: loading.textures.into_textures(),
         warnings: loading.warnings.into_vec(),
+        animation: None,
     }
 }
 

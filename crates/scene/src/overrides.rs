@@ -5,9 +5,12 @@
 //! an override means the same thing everywhere and the rules that follow from it (the
 //! headlight follows the final camera, the camera is checked after the change) hold for all.
 
+use std::sync::Arc;
+
 use glam::{DVec3, Vec3};
 
 use crate::anchor::{local, Anchor};
+use crate::animation::{Orbit, MAX_FRAME};
 
 use crate::camera::{frame_box_from, headlight, scene_bounds, View};
 use crate::model::{Encoding, Scene, ShadingMode, MAX_DEPTH, MAX_SAMPLES};
@@ -46,6 +49,11 @@ pub struct Overrides {
     /// loaded ([`crate::load_with_camera`]), so a scene that has it already applied, or any
     /// other format, is [`OverrideError::Camera`] here.
     pub camera: Option<String>,
+    /// A turntable of this many frames (1 to [`MAX_FRAME`]): the final camera's eye and
+    /// look_at turned about the vertical (the camera's up) through the centre of the scene's
+    /// bounds, a full turn over the frames, which become the animation's range `0..=N-1`
+    /// ([`crate::Orbit`]); applied after every camera override.
+    pub turntable: Option<u32>,
 }
 
 /// The SPD testing procedure (Haines, SPD Readme): 512 x 512 pixels from 513 x 513 eye rays at
@@ -74,6 +82,9 @@ pub enum OverrideError {
     /// `--size` with a zero side.
     #[error("--size: sizes must be at least 1")]
     EmptyImage,
+    /// `--turntable` outside 1 to [`MAX_FRAME`] frames.
+    #[error("--turntable must be 1 to {MAX_FRAME} frames, got {0}")]
+    Turntable(u32),
 }
 
 impl Overrides {
@@ -87,12 +98,21 @@ impl Overrides {
 impl Scene {
     /// Applies `overrides`, then checks the camera, and makes the headlight again from the
     /// final camera when the scene's light is its headlight ([`Scene::headlight`]).
+    ///
+    /// A camera override holds for every frame: it drops the animation's track of what it
+    /// sets (`view` drops the eye, look_at and up tracks). A turntable is set up last, from the
+    /// final camera.
     pub fn apply_overrides(&mut self, overrides: &Overrides) -> Result<(), OverrideError> {
         if let Some(name) = &overrides.camera {
             return Err(OverrideError::Camera(format!(
                 "--camera {:?}: only a glTF file names its cameras",
                 crate::error::quote(name)
             )));
+        }
+        if let Some(n) = overrides.turntable {
+            if !(1..=MAX_FRAME).contains(&n) {
+                return Err(OverrideError::Turntable(n));
+            }
         }
         if let Some((w, h)) = overrides.size {
             if w == 0 || h == 0 {
@@ -120,6 +140,7 @@ impl Scene {
         camera.up = overrides.up.unwrap_or(camera.up);
         camera.fov_y = overrides.fov_y.unwrap_or(camera.fov_y);
         camera.validate().map_err(OverrideError::Camera)?;
+        self.drop_overridden_tracks(overrides);
         if let Some(mode) = overrides.shading {
             self.lighting.shading = mode;
         }
@@ -147,10 +168,70 @@ impl Scene {
         if let Some(spd) = overrides.spd {
             self.apply_spd(spd);
         }
+        if let Some(n) = overrides.turntable {
+            self.set_turntable(n);
+        }
         if self.headlight {
             self.lights = vec![headlight(&self.camera)];
         }
         Ok(())
+    }
+
+    /// Drops the camera tracks the overrides replace (the override holds for every frame).
+    fn drop_overridden_tracks(&mut self, overrides: &Overrides) {
+        let Some(animation) = &mut self.animation else {
+            return;
+        };
+        let view = overrides.view.is_some();
+        let (eye, look_at) = (
+            view || overrides.eye.is_some(),
+            view || overrides.look_at.is_some(),
+        );
+        let (up, fov_y) = (view || overrides.up.is_some(), overrides.fov_y.is_some());
+        if !(eye || look_at || up || fov_y) {
+            return;
+        }
+        let tracks = &mut Arc::make_mut(animation).camera;
+        if eye {
+            tracks.eye = None;
+        }
+        if look_at {
+            tracks.look_at = None;
+        }
+        if eye || look_at {
+            // An orbit gives both; a fixed one of them would fight it.
+            tracks.orbit = None;
+        }
+        if up {
+            tracks.up = None;
+        }
+        if fov_y {
+            tracks.fov_y = None;
+        }
+    }
+
+    /// Turns the current camera about its up axis through the centre of the scene's bounds
+    /// (the look_at point for a scene without objects), over `n` frames.
+    fn set_turntable(&mut self, n: u32) {
+        let origin = self.origin;
+        let world = |p: Vec3| origin + p.as_dvec3();
+        let center = match scene_bounds(self) {
+            Some((lo, hi)) => origin + (lo.as_dvec3() + hi.as_dvec3()) * 0.5,
+            None => world(self.camera.look_at),
+        };
+        let orbit = Orbit {
+            center,
+            // Non-zero: the camera was validated.
+            axis: self.camera.up.as_dvec3().normalize(),
+            eye: world(self.camera.eye),
+            look_at: world(self.camera.look_at),
+            frames: n,
+        };
+        let animation = Arc::make_mut(self.animation.get_or_insert_with(Default::default));
+        animation.camera.eye = None;
+        animation.camera.look_at = None;
+        animation.camera.orbit = Some(orbit);
+        animation.range = (0, n - 1);
     }
 
     fn apply_spd(&mut self, spd: Spd) {

@@ -739,6 +739,7 @@ impl Doc<'_> {
             objects: Vec::new(),
             textures: Vec::new(),
             warnings: Vec::new(),
+            animation: None,
         };
         let toml_materials = scene.materials.len();
         let mut default_id = None;

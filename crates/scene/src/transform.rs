@@ -63,18 +63,23 @@ impl Default for Transform {
 }
 
 impl Transform {
+    /// The same transform with every component in f64 (exactly: f32 widens without rounding).
+    pub fn to_f64(&self) -> DTransform {
+        DTransform {
+            translate: self.translate,
+            rotate_deg: self.rotate_deg.as_dvec3(),
+            scale: self.scale.as_dvec3(),
+        }
+    }
+
     /// The linear part `Rz * Ry * Rx * S`.
     pub fn linear(&self) -> DMat3 {
-        let r = self.rotate_deg.as_dvec3() * (std::f64::consts::PI / 180.0);
-        DMat3::from_rotation_z(r.z)
-            * DMat3::from_rotation_y(r.y)
-            * DMat3::from_rotation_x(r.x)
-            * DMat3::from_diagonal(self.scale.as_dvec3())
+        self.to_f64().linear()
     }
 
     /// The matrix `T * Rz * Ry * Rx * S`.
     pub fn matrix(&self) -> DMat4 {
-        DMat4::from_translation(self.translate) * DMat4::from_mat3(self.linear())
+        self.to_f64().matrix()
     }
 
     /// `M` relative to `origin` as an instance's f32 transform ([`to_scene`]).
@@ -94,8 +99,7 @@ impl Transform {
 
     /// [`Transform::place`] for many points: the matrix is made once.
     pub fn placer(&self, origin: DVec3) -> impl Fn(DVec3) -> Vec3 {
-        let (linear, offset) = (self.linear(), self.translate - origin);
-        move |p| (offset + linear * p).as_vec3()
+        self.to_f64().placer(origin)
     }
 
     /// Transforms a mesh's normals by the inverse transpose of `M`'s linear part and reverses
@@ -123,6 +127,42 @@ impl Transform {
                 tri.swap(0, 1);
             }
         }
+    }
+}
+
+/// [`Transform`] with every component in f64: what an animation poses (interpolated angles and
+/// scales are not rounded to f32 before the matrix is made). A static [`Transform`] goes
+/// through the same code ([`Transform::to_f64`]), so a posed object and a static one with the
+/// same numbers are placed bit for bit alike.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DTransform {
+    /// Translation, in the file's coordinates.
+    pub translate: DVec3,
+    /// Rotation angles about x, y and z, in degrees.
+    pub rotate_deg: DVec3,
+    /// Scale factors along x, y and z.
+    pub scale: DVec3,
+}
+
+impl DTransform {
+    /// The linear part `Rz * Ry * Rx * S`.
+    pub fn linear(&self) -> DMat3 {
+        let r = self.rotate_deg * (std::f64::consts::PI / 180.0);
+        DMat3::from_rotation_z(r.z)
+            * DMat3::from_rotation_y(r.y)
+            * DMat3::from_rotation_x(r.x)
+            * DMat3::from_diagonal(self.scale)
+    }
+
+    /// The matrix `T * Rz * Ry * Rx * S`.
+    pub fn matrix(&self) -> DMat4 {
+        DMat4::from_translation(self.translate) * DMat4::from_mat3(self.linear())
+    }
+
+    /// `M p` relative to `origin`, in f64, rounded to f32 once, for many points.
+    pub fn placer(&self, origin: DVec3) -> impl Fn(DVec3) -> Vec3 {
+        let (linear, offset) = (self.linear(), self.translate - origin);
+        move |p| (offset + linear * p).as_vec3()
     }
 }
 
