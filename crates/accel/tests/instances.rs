@@ -275,7 +275,7 @@ fn a_group_with_skipped_ids_hits_what_one_level_hits() {
         })
         .collect();
     // Every third object "moves": it sits in the top level; the rest in the group.
-    let moving = |k: usize| k % 3 == 0;
+    let moving = |k: usize| k.is_multiple_of(3);
     for (preset, layout) in presets_and_layouts() {
         let options = BuildOptions { preset, layout };
         let mut flat = AccelBuilder::new();
