@@ -6,9 +6,8 @@ use crate::stats::RayStats;
 use crate::texture::Differential;
 use crate::ShadeError;
 use glam::Vec3;
-use std::collections::HashMap;
 use std::sync::Arc;
-use whitted_accel::{Accel, AccelBuilder, BuildOptions, Hit, Ray};
+use whitted_accel::{Accel, BuildOptions, Hit, Ray};
 use whitted_scene::{FaceMaterial, Material, Object, Scene, Shape, ValidScene};
 
 mod batch;
@@ -17,6 +16,7 @@ mod lanes;
 mod local;
 mod placement;
 mod recursion;
+mod reuse;
 mod surface;
 mod texturing;
 mod visibility;
@@ -24,6 +24,8 @@ mod visibility;
 use batch::LARGE_MESH_BYTES;
 use caches::ColorCache;
 use surface::SurfacePoint;
+
+pub use reuse::{accel_builder, AccelCache};
 
 /// What one eye ray yields: the colour and the AOVs of its primary hit.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -41,7 +43,8 @@ pub struct Sample {
 /// Built once per render; `Sync`, so every worker thread shares one.
 pub struct Tracer<'s> {
     scene: &'s Scene,
-    accel: Accel,
+    /// Shared with an [`AccelCache`] where frames reuse it.
+    accel: Arc<Accel>,
     lights: Vec<PreparedLight>,
     params: ModelParams,
     caches: Vec<ColorCache>,
@@ -78,57 +81,6 @@ pub struct Tracer<'s> {
 /// Shadow rays cross at most this many transparent surfaces before the light counts as
 /// blocked, so a pathological stack of glass cannot stall a pixel.
 const MAX_SHADOW_CROSSINGS: u32 = 64;
-
-/// The BVH builder loaded with every object of `scene`, one `add_*` per object so that a
-/// [`whitted_accel::GeomId`] is the object's index: what [`Tracer::new`] builds over, and what
-/// a benchmark times the build of.
-///
-/// Instances of one mesh share one bottom-level BVH, built here (with `options`) the first
-/// time the mesh is met, so the time of this call holds the bottom levels' builds.
-pub fn accel_builder(scene: &Scene, options: &BuildOptions) -> Result<AccelBuilder, ShadeError> {
-    let mut builder = AccelBuilder::new();
-    let mut bottoms: HashMap<*const whitted_scene::Mesh, Arc<Accel>> = HashMap::new();
-    for (index, object) in scene.objects.iter().enumerate() {
-        let geometry = |source| ShadeError::Geometry {
-            object: index,
-            source,
-        };
-        let added = match &object.shape {
-            Shape::Mesh(mesh) => builder.add_triangles(&mesh.positions, &mesh.indices),
-            Shape::Instance(instance) if flattened(instance) => {
-                // Each corner placed exactly as `Placement::point` places it for shading.
-                let mesh = &instance.mesh;
-                let placed: Vec<_> = mesh
-                    .positions
-                    .iter()
-                    .map(|&p| instance.to_scene.transform_point3(p))
-                    .collect();
-                builder.add_triangles(&placed, &mesh.indices)
-            }
-            Shape::Instance(instance) => {
-                let key = Arc::as_ptr(&instance.mesh);
-                let bottom = match bottoms.get(&key) {
-                    Some(bottom) => bottom,
-                    None => {
-                        let mut one = AccelBuilder::new();
-                        let mesh = &instance.mesh;
-                        one.add_triangles(&mesh.positions, &mesh.indices)
-                            .map_err(geometry)?;
-                        bottoms.entry(key).or_insert(Arc::new(one.build(options)))
-                    }
-                };
-                builder.add_instance(bottom, instance.to_scene)
-            }
-            Shape::Sphere(sphere) => builder.add_sphere(sphere.center, sphere.radius),
-            Shape::Cone(cone) => {
-                builder.add_cone(cone.base, cone.base_radius, cone.apex, cone.apex_radius)
-            }
-        };
-        let id = added.map_err(geometry)?;
-        debug_assert_eq!(id.0 as usize, index);
-    }
-    Ok(builder)
-}
 
 /// Instances of a mesh with fewer triangles than this are not entered through a bottom-level
 /// BVH: each copy's triangles go into the top level, placed corner by corner. Entering an
@@ -184,8 +136,20 @@ impl<'s> Tracer<'s> {
         scene: &'s ValidScene,
         build_options: &BuildOptions,
     ) -> Result<Tracer<'s>, ShadeError> {
+        Tracer::new_reusing(scene, build_options, &mut AccelCache::new())
+    }
+
+    /// [`Tracer::new`] for one frame of a sequence: the BVH of what stays still comes from
+    /// `cache` (filled on the first frame), and only what moves is built again
+    /// ([`AccelCache`]). The samples are those of a tracer made with the same cache for this
+    /// frame alone.
+    pub fn new_reusing(
+        scene: &'s ValidScene,
+        build_options: &BuildOptions,
+        cache: &mut AccelCache,
+    ) -> Result<Tracer<'s>, ShadeError> {
         let scene: &'s Scene = scene;
-        let accel = accel_builder(scene, build_options)?.build(build_options);
+        let accel = reuse::frame_accel(scene, build_options, cache)?;
         let any_instance = scene
             .objects
             .iter()
