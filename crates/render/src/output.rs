@@ -184,21 +184,27 @@ pub fn quantize_row(row: &[Vec3], encoding: Encoding, out: &mut [u8]) {
 /// Writes the colour buffer to `path`, in the format of its extension (see the module docs).
 /// `encoding` applies to PNG and PPM only; PFM and EXR hold linear values.
 pub fn write_color(path: &Path, fb: &Framebuffer, encoding: Encoding) -> Result<(), OutputError> {
-    stage_color(path, fb, encoding)?.commit()
+    stage_color(path, fb, encoding, None)?.commit()
 }
 
-/// [`write_color`], staged: the file is complete but not yet in place ([`Staged`]).
+/// The PNG text chunk (`tEXt`) that holds what a frame says of itself ([`stage_color`]'s
+/// `tag`, read back by [`read_png_tag`]).
+pub const PNG_TAG: &str = "whitted";
+
+/// [`write_color`], staged: the file is complete but not yet in place ([`Staged`]). A PNG
+/// carries `tag`, where given, as its [`PNG_TAG`] text chunk (other formats ignore it).
 pub fn stage_color(
     path: &Path,
     fb: &Framebuffer,
     encoding: Encoding,
+    tag: Option<&str>,
 ) -> Result<Staged, OutputError> {
     let format = ImageFormat::from_path(path)?;
     check_framebuffer(path, fb)?;
     let (w, h) = (fb.width, fb.height);
     match format {
         ImageFormat::Png | ImageFormat::Ppm | ImageFormat::Jpeg => {
-            stage_8bit_rows(path, w, h, Channels::Rgb, |y, out| {
+            stage_8bit(path, w, h, Channels::Rgb, tag, |y, out| {
                 quantize_row(
                     &fb.color[y as usize * w as usize..][..w as usize],
                     encoding,
@@ -221,11 +227,13 @@ pub fn stage_color(
 /// un-premultiplied: the eye rays that missed brought the background, so the colour of what
 /// was hit is `(c - (1 - a) background) / a`, clamped to [0, 1] (black where `a = 0`), then
 /// encoded; alpha is `round(255 a)`, linear as PNG defines it.
+/// `tag` as in [`stage_color`].
 pub fn stage_color_with_alpha(
     path: &Path,
     fb: &Framebuffer,
     encoding: Encoding,
     background: Vec3,
+    tag: Option<&str>,
 ) -> Result<Staged, OutputError> {
     check_framebuffer(path, fb)?;
     if !fb.has_coverage() {
@@ -236,7 +244,7 @@ pub fn stage_color_with_alpha(
         });
     }
     let w = fb.width as usize;
-    stage_8bit_rows(path, fb.width, fb.height, Channels::Rgba, |y, out| {
+    stage_8bit(path, fb.width, fb.height, Channels::Rgba, tag, |y, out| {
         let start = y as usize * w;
         let row = fb.color[start..start + w].iter().zip(&fb.coverage[start..]);
         for (o, (c, &a)) in out.chunks_exact_mut(4).zip(row) {
@@ -345,6 +353,18 @@ pub fn stage_8bit_rows(
     width: u32,
     height: u32,
     channels: Channels,
+    row: impl FnMut(u32, &mut [u8]),
+) -> Result<Staged, OutputError> {
+    stage_8bit(path, width, height, channels, None, row)
+}
+
+/// [`stage_8bit_rows`], a PNG tagged with `tag` ([`PNG_TAG`]) where given.
+fn stage_8bit(
+    path: &Path,
+    width: u32,
+    height: u32,
+    channels: Channels,
+    tag: Option<&str>,
     mut row: impl FnMut(u32, &mut [u8]),
 ) -> Result<Staged, OutputError> {
     let format = ImageFormat::from_path(path)?;
@@ -374,6 +394,11 @@ pub fn stage_8bit_rows(
             });
             encoder.set_depth(png::BitDepth::Eight);
             encoder.set_compression(png::Compression::Balanced);
+            if let Some(text) = tag {
+                encoder
+                    .add_text_chunk(PNG_TAG.to_string(), text.to_string())
+                    .map_err(png_error)?;
+            }
             let mut writer = encoder.write_header().map_err(png_error)?;
             let mut stream = writer.stream_writer().map_err(png_error)?;
             for y in 0..height {
@@ -416,6 +441,45 @@ pub fn stage_8bit_rows(
         }
         _ => Err(bad_format()),
     }
+}
+
+/// The [`PNG_TAG`] text of the PNG at `path`, after decoding every row (so a truncated or
+/// corrupt file is an error, not a tag): `None` where the PNG has no such chunk.
+pub fn read_png_tag(path: &Path) -> Result<Option<String>, OutputError> {
+    let io_error = |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let bad = |e: png::DecodingError| OutputError::Malformed {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    };
+    let file = io::BufReader::new(File::open(path).map_err(io_error)?);
+    let mut decoder = png::Decoder::new(file);
+    decoder.set_ignore_text_chunk(false);
+    let mut reader = decoder.read_info().map_err(bad)?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| OutputError::Malformed {
+            path: path.to_path_buf(),
+            reason: "image too large".to_string(),
+        })?;
+    let mut buffer = Vec::new();
+    buffer
+        .try_reserve_exact(size)
+        .map_err(|_| OutputError::Malformed {
+            path: path.to_path_buf(),
+            reason: "image too large".to_string(),
+        })?;
+    buffer.resize(size, 0);
+    reader.next_frame(&mut buffer).map_err(bad)?;
+    reader.finish().map_err(bad)?;
+    Ok(reader
+        .info()
+        .uncompressed_latin1_text
+        .iter()
+        .find(|t| t.keyword == PNG_TAG)
+        .map(|t| t.text.clone()))
 }
 
 /// The png crate's error as an I/O error, so a full disk reads as the system's own message.

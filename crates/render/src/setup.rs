@@ -11,8 +11,8 @@ use std::path::Path;
 
 use glam::DVec3;
 use whitted_accel::BuildOptions;
-use whitted_scene::{Invalid, OverrideError, Overrides, Scene, SceneError, ValidScene};
-use whitted_shade::{ShadeError, Tracer};
+use whitted_scene::{Invalid, OverrideError, Overrides, PoseError, Scene, SceneError, ValidScene};
+use whitted_shade::{AccelCache, ShadeError, Tracer};
 
 use crate::camera::CameraRays;
 use crate::render::RenderOptions;
@@ -29,6 +29,9 @@ pub enum SetupError {
     /// The scene breaks a rule of the model (a scene built by hand, say).
     #[error(transparent)]
     Invalid(#[from] Invalid),
+    /// A frame of the animation cannot be posed (its camera degenerates, say).
+    #[error(transparent)]
+    Pose(#[from] PoseError),
 }
 
 /// Loads `path` with its positions stored relative to the final eye (`--eye` where given, else
@@ -80,6 +83,29 @@ impl Prepared {
     /// Builds the BVH and the tracer.
     pub fn tracer(&self, build: &BuildOptions) -> Result<Tracer<'_>, ShadeError> {
         Tracer::new(&self.scene, build)
+    }
+
+    /// The first frame of the animation and the last, both rendered (`None`: the scene has
+    /// no animation).
+    pub fn frame_range(&self) -> Option<(u32, u32)> {
+        self.scene.animation.as_ref().map(|a| a.range)
+    }
+
+    /// Poses the animated parts of the scene (camera, lights, moving objects) at `frame`:
+    /// a pure function of the prepared scene and the frame, so a frame posed after others is
+    /// the frame posed alone. A scene without animation stays as it is.
+    pub fn pose(&mut self, frame: u32) -> Result<(), SetupError> {
+        Ok(self.scene.pose(f64::from(frame))?)
+    }
+
+    /// [`Prepared::tracer`] for one frame of a sequence: what stays still is built once, into
+    /// `cache`, and reused by the frames after ([`AccelCache`]).
+    pub fn tracer_reusing(
+        &self,
+        build: &BuildOptions,
+        cache: &mut AccelCache,
+    ) -> Result<Tracer<'_>, ShadeError> {
+        Tracer::new_reusing(&self.scene, build, cache)
     }
 
     /// The eye rays of the scene's camera and image size.

@@ -30,6 +30,12 @@ impl ValidScene {
     pub fn into_inner(self) -> Scene {
         self.0
     }
+
+    /// [`Scene::pose`] in place: posing checks everything it changes (the camera, the
+    /// instance transforms), so the scene stays valid.
+    pub fn pose(&mut self, frame: f64) -> Result<(), crate::PoseError> {
+        self.0.pose(frame)
+    }
 }
 
 /// A broken rule: the key path of the value, spelled as in a TOML scene
