@@ -96,6 +96,22 @@ pub struct RenderArgs {
     /// written as a tile (see --tile).
     #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = parse_crop)]
     pub crop: Option<[u32; 4]>,
+    /// Render these frames of the scene's animation, both ends included: `A..B`, `A..B:STEP`
+    /// or one frame `N` (default: the animation's own range; a scene without animation is a
+    /// still). Each frame is written to the output named with its number in the place of the
+    /// last run of `#` (`-o out_####.png`: `out_0007.png`).
+    #[arg(long, value_name = "A..B[:STEP]", value_parser = crate::frames::parse_frames)]
+    pub frames: Option<crate::frames::FrameRange>,
+    /// Orbit the camera once around the scene in N frames (numbered 0 to N-1): the eye and
+    /// the point it looks at turn about the axis through the centre of the scene's bounds
+    /// along the camera's up vector. Any scene, a bare OBJ too.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=i64::from(crate::frames::MAX_FRAME)))]
+    pub turntable: Option<u32>,
+    /// Skip every frame or tile whose output already exists and is complete: it decodes, and
+    /// what it says of itself (a PNG's text chunk, a tile's EXR attribute) names this scene,
+    /// these settings, this frame and this window. Needs .png or .exr outputs.
+    #[arg(long)]
+    pub resume: bool,
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
@@ -203,6 +219,7 @@ impl RenderArgs {
             two_sided: self.two_sided.then_some(true),
             encoding: self.encoding,
             spd: self.spd.then_some(Spd { from_nff }),
+            turntable: self.turntable,
             ..self.camera.overrides()
         }
     }

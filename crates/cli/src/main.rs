@@ -10,6 +10,7 @@ mod bench_error;
 mod compare_cmd;
 mod compare_modes;
 mod failure;
+mod frames;
 mod merge_cmd;
 mod outputs;
 mod render_cmd;

@@ -197,20 +197,27 @@ pub fn run(args: &MergeArgs) -> Result<(), Failure> {
             reference.encoding
         ))
     })?;
-    let color = if args.alpha {
-        output::stage_color_with_alpha(
-            &args.output,
-            &full,
-            encoding,
-            glam::Vec3::from_array(reference.background),
-        )
-    } else {
-        output::stage_color(&args.output, &full, encoding)
-    };
-    let mut staged = vec![color.failed()?];
+    // A frame's tiles make a frame that says what it is, as the frame rendered whole does.
+    let tag = reference.frame.map(|_| TileMeta {
+        window: [0, 0, width, height],
+        tile: None,
+        aovs: aovs.iter().map(|(a, _)| a.name().to_string()).collect(),
+        alpha: args.alpha,
+        ..reference.clone()
+    });
+    let color = crate::outputs::stage_image(
+        &args.output,
+        &full,
+        encoding,
+        glam::Vec3::from_array(reference.background),
+        args.alpha,
+        tag.as_ref(),
+    )?;
+    let mut staged = Vec::new();
     for (aov, path) in &aovs {
         staged.push(output::stage_aov(path, &full, *aov).failed()?);
     }
+    staged.push(color);
     crate::outputs::commit_with_report(staged, args.stats_json.as_deref(), || MergeReport {
         tiles: tiles.len(),
         image: [width, height],

@@ -99,3 +99,42 @@ pub fn commit_with_report<T: serde::Serialize>(
     }
     Ok(())
 }
+
+/// Stages a whole image at `path` in its format (from its extension): 8-bit colour (RGBA
+/// un-premultiplied from `background` where `alpha`), or float colour. A frame carries `tag`,
+/// what it is ([`crate::tile_meta::TileMeta::identity`]), for `--resume` to check: as a PNG's
+/// text chunk, or as an EXR that is one tile covering the image. A still (`tag` `None`) is
+/// written as it always was. `render` and `merge` both write through here, so a merged frame
+/// is byte for byte the frame rendered whole.
+pub fn stage_image(
+    path: &Path,
+    fb: &whitted_render::Framebuffer,
+    encoding: whitted_scene::Encoding,
+    background: glam::Vec3,
+    alpha: bool,
+    tag: Option<&crate::tile_meta::TileMeta>,
+) -> Result<whitted_render::output::Staged, Failure> {
+    use crate::failure::Classify;
+    use whitted_render::output::{self, ImageFormat, TileChannels};
+    let text = match tag {
+        Some(meta) => Some(serde_json::to_string(&meta.identity()).failed()?),
+        None => None,
+    };
+    let format = ImageFormat::from_path(path).bad_input()?;
+    match (&text, format) {
+        (Some(text), ImageFormat::Exr) => {
+            let (w, h) = (fb.width, fb.height);
+            let window = whitted_render::Window::new([0, 0, w, h], w, h).failed()?;
+            let channels = TileChannels {
+                coverage: alpha,
+                ..TileChannels::default()
+            };
+            output::stage_tile(path, fb, window, (w, h), channels, text)
+        }
+        _ if alpha => {
+            output::stage_color_with_alpha(path, fb, encoding, background, text.as_deref())
+        }
+        _ => output::stage_color(path, fb, encoding, text.as_deref()),
+    }
+    .failed()
+}

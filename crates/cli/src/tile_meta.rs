@@ -26,8 +26,11 @@ pub struct TileMeta {
     pub full: [u32; 2],
     /// The window: x0, y0, x1, y1, half-open.
     pub window: [u32; 4],
-    /// `[index, count]` of a `--tile` render, `None` for a `--crop`.
+    /// `[index, count]` of a `--tile` render, `None` for a `--crop` or a whole frame.
     pub tile: Option<[u32; 2]>,
+    /// The frame of an animation or of `--frames` (`None`: a still).
+    #[serde(default)]
+    pub frame: Option<u32>,
     /// How 8-bit outputs encode colours (`linear` or `srgb`): merge writes them so.
     pub encoding: String,
     /// The background colour (what `--alpha` un-premultiplies).
@@ -40,6 +43,56 @@ pub struct TileMeta {
     pub rays: Rays,
     /// Seconds spent rendering the window.
     pub render_s: f64,
+}
+
+impl TileMeta {
+    /// This document without its ray counts and time: what a whole frame carries, the same
+    /// in every run that renders it (so two renders of a frame are the same bytes).
+    pub fn identity(&self) -> TileMeta {
+        TileMeta {
+            rays: Rays::default(),
+            render_s: 0.0,
+            ..self.clone()
+        }
+    }
+
+    /// Whether `other` describes the same render: everything but its ray counts and time.
+    pub fn same_render(&self, other: &TileMeta) -> bool {
+        let key = |m: &TileMeta| {
+            (
+                m.format.clone(),
+                m.version.clone(),
+                m.scene_hash.clone(),
+                m.full,
+                m.window,
+                m.tile,
+                m.frame,
+                m.encoding.clone(),
+                m.background.map(f32::to_bits),
+                m.aovs.clone(),
+                m.alpha,
+            )
+        };
+        key(self) == key(other)
+    }
+}
+
+/// [`scene_hash`] of an animation's prepared scene, `base`, made the hash of its frame
+/// `frame`: a frame's pose is a function of the prepared scene and the frame number alone,
+/// so the pair names its pixels.
+pub fn frame_hash(base: &str, frame: u32) -> String {
+    let mut h = Sha256::new();
+    h.update(b"whitted frame hash 1\0");
+    h.update(base.as_bytes());
+    h.update(&frame.to_le_bytes());
+    hex(&h.finish())
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().fold(String::new(), |mut s, b| {
+        let _ = write!(s, "{b:02x}");
+        s
+    })
 }
 
 /// Ray counts, as `--stats-json` names them.
@@ -109,7 +162,8 @@ pub fn scene_hash(file: Option<&[u8]>, scene: &Scene, options: &RenderOptions) -
         let mut w = DebugSink(&mut h);
         let _ = write!(
             w,
-            "{:?}{:?}{:?}{:?}{:?}{:?}{:?}",
+            "{:?}{:?}{:?}{:?}{:?}{:?}{:?}{:?}",
+            scene.animation,
             scene.camera,
             scene.image,
             scene.lighting,
@@ -161,10 +215,7 @@ pub fn scene_hash(file: Option<&[u8]>, scene: &Scene, options: &RenderOptions) -
             }
         }
     }
-    h.finish().iter().fold(String::new(), |mut s, b| {
-        let _ = write!(s, "{b:02x}");
-        s
-    })
+    hex(&h.finish())
 }
 
 /// The bytes of the scene file, for [`scene_hash`] (read again: the loader does not keep them).
