@@ -35,6 +35,12 @@
 //!               # sphere = { center = [0, 0, 0], radius = 1 },
 //!               # material = "NAME", translate = [x, y, z], scale = s or [sx, sy, sz],
 //!               # rotate = [rx, ry, rz] (degrees; see the `transform` module)
+//! [animation]   # frames = [first, last] (inclusive), fps = 24
+//! [[camera.keys]]   # frame = N or time = seconds; any of eye, look_at, up, fov_y
+//! [[objects.keys]]  # frame = N or time = seconds; any of translate, rotate, scale
+//! [[lights.keys]]   # frame = N or time = seconds; position = [x, y, z]
+//!                   # (the camera, an object and a light also take
+//!                   # interpolation = "linear" | "catmull_rom" for all their keys)
 //! ```
 //!
 //! - A colour is 3 numbers, or 4 (the alpha is ignored), or 1 number meaning grey; this holds
@@ -57,6 +63,58 @@
 //!   named so places every node's mesh by the object's transform times the node's. A
 //!   transform f32 cannot invert (a uniform scale below about 1.4e-13 or above about 7e12:
 //!   its f32 determinant underflows or overflows) is an error at its key.
+//!
+//! # Animation
+//!
+//! ```toml
+//! [animation]
+//! frames = [0, 47]             # the frames rendered by default, both included
+//! fps = 24                     # what a key's `time` (seconds) is multiplied by
+//!
+//! [camera]
+//! eye = [0, 1, 5]              # static values, used where no key names the component
+//! look_at = [0, 0, 0]
+//! interpolation = "catmull_rom"
+//! [[camera.keys]]
+//! frame = 0
+//! eye = [0, 1, 5]
+//! [[camera.keys]]
+//! time = 2.0                   # frame 48 at 24 fps
+//! eye = [5, 1, 0]
+//!
+//! [[objects]]
+//! mesh = "bunny.obj"
+//! [[objects.keys]]
+//! frame = 24
+//! rotate = [0, 180, 0]
+//!
+//! [[lights]]
+//! position = [0, 5, 0, 1]
+//! [[lights.keys]]
+//! frame = 10
+//! position = [1, 5, 0]
+//! ```
+//!
+//! - A key gives `frame` (fractional frames are allowed) or `time`, not both, in
+//!   0..=[`MAX_FRAME`](crate::animation::MAX_FRAME) frames, and names at least one
+//!   component. The keys of one owner (the camera, an object, a light) have strictly
+//!   increasing frames.
+//! - Each component is its own track ([`Track`]), made of the keys that name it, held at its
+//!   first key before it and at its last after it; a component no key names keeps the
+//!   owner's static value. `interpolation` (per owner, default `"linear"`) is one of
+//!   [`crate::Interpolation`]'s, the spline's formula in [`crate::animation`].
+//! - The camera's `eye` and `look_at` may be left out when keys name them (the first key's
+//!   value is then the static one). An object's `rotate` keys are degrees per axis,
+//!   interpolated per angle; its transform at a frame is `T * Rz * Ry * Rx * S` of the
+//!   posed components in f64, composed with what its file puts under it (a glTF node's
+//!   matrix) as for a static object. A `scale` key is non-zero on every axis, and uniform
+//!   for a sphere. A light's keys are points: only a positional light (w != 0) moves.
+//! - Every mesh part of an animated object is a [`Shape::Instance`] (even of a file named
+//!   once), so a pose changes only its transform; the other objects load as without
+//!   animation.
+//! - Without `frames`, the range runs from the first key's frame (rounded down) to the last
+//!   key's (rounded up). The loaded scene is posed at the range's first frame; every other
+//!   frame is [`Scene::pose`]'s.
 
 use std::collections::hash_map::{Entry, HashMap};
 use std::fmt;
@@ -69,6 +127,7 @@ use serde::de::{self, Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize as DeriveDeserialize;
 
 use crate::anchor::{local, Anchor};
+use crate::animation::{Animation, CameraTracks, ObjectParts, ObjectTracks, PoseError, Track};
 use crate::camera::{frame_bounds, headlight, scene_bounds};
 use crate::error::{line_of, show_number, SceneError};
 use crate::loading::Loading;
@@ -81,6 +140,9 @@ use crate::model::{MAX_DEPTH, MAX_SAMPLES};
 use crate::obj::{Piece, Pieces, SharedFile};
 use crate::texture::{Filter, TextureId, TextureMap, TextureSet, Wrap};
 use crate::transform::{to_scene, Transform, INSTANCE_MIN_USES};
+
+mod keys;
+use keys::{ObjectKeys, RawAnimation, RawCameraKey, RawLightKey, RawObjectKey};
 
 /// The largest width or height accepted.
 pub const MAX_IMAGE_SIDE: i64 = 65535;
@@ -408,6 +470,7 @@ impl<'de, T: Deserialize<'de>> Deserialize<'de> for Ordered<T> {
 #[derive(DeriveDeserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScene {
+    animation: Option<RawAnimation>,
     camera: Option<RawCamera>,
     image: Option<RawImage>,
     lighting: Option<RawLighting>,
@@ -422,10 +485,13 @@ struct RawScene {
 #[derive(DeriveDeserialize)]
 #[serde(deny_unknown_fields)]
 struct RawCamera {
-    eye: Nums,
-    look_at: Nums,
+    eye: Option<Nums>,
+    look_at: Option<Nums>,
     up: Option<Nums>,
     fov_y: Option<f64>,
+    interpolation: Option<String>,
+    #[serde(default)]
+    keys: Vec<RawCameraKey>,
 }
 
 #[derive(DeriveDeserialize)]
@@ -467,6 +533,9 @@ struct RawLight {
     spot_exponent: Option<f64>,
     spot_cutoff: Option<f64>,
     attenuation: Option<Nums>,
+    interpolation: Option<String>,
+    #[serde(default)]
+    keys: Vec<RawLightKey>,
 }
 
 #[derive(DeriveDeserialize)]
@@ -532,6 +601,9 @@ struct RawObject {
     translate: Option<Nums>,
     scale: Option<Nums>,
     rotate: Option<Nums>,
+    interpolation: Option<String>,
+    #[serde(default)]
+    keys: Vec<RawObjectKey>,
 }
 
 #[derive(DeriveDeserialize)]
@@ -681,7 +753,12 @@ impl Doc<'_> {
             (n.values.len() == 3).then(|| DVec3::new(n.values[0], n.values[1], n.values[2]))
         };
         match &raw.camera {
-            Some(c) => first(&c.eye),
+            // Without a static eye, the first keyed one.
+            Some(c) => c
+                .eye
+                .as_ref()
+                .or_else(|| c.keys.iter().find_map(|k| k.eye.as_ref()))
+                .and_then(first),
             None => raw.objects.first().and_then(|o| {
                 o.translate
                     .as_ref()
@@ -695,10 +772,16 @@ impl Doc<'_> {
     fn convert(&self, raw: RawScene, anchor: Anchor) -> Result<Scene, SceneError> {
         let root = KeyPath::default();
         let origin = anchor.resolve(self.eye_hint(&raw));
+        let timing = self.timing(raw.animation.as_ref(), &root.key("animation"))?;
+        let fps = timing.fps;
+        let camera_tracks = match &raw.camera {
+            Some(c) => self.camera_tracks(c, &root.key("camera"), fps)?,
+            None => CameraTracks::default(),
+        };
         let camera = raw
             .camera
             .as_ref()
-            .map(|c| self.camera(c, &root.key("camera"), origin))
+            .map(|c| self.camera(c, &root.key("camera"), origin, &camera_tracks))
             .transpose()?;
         let image = match &raw.image {
             Some(i) => self.image(i, &root.key("image"))?,
@@ -708,12 +791,41 @@ impl Doc<'_> {
             Some(l) => self.lighting(l, &root.key("lighting"))?,
             None => Lighting::default(),
         };
-        let lights = raw
-            .lights
+        let mut lights = Vec::with_capacity(raw.lights.len());
+        let mut light_tracks = Vec::new();
+        for (i, l) in raw.lights.iter().enumerate() {
+            let path = root.key("lights").index(i);
+            let light = self.light(l, &path, origin)?;
+            light_tracks.extend(self.light_track(l, &path, fps, i, light.is_directional())?);
+            lights.push(light);
+        }
+        // Every object's keys before any object is loaded: the default range spans them all,
+        // and an animated object is placed at the range's first frame.
+        let object_keys = raw
+            .objects
             .iter()
             .enumerate()
-            .map(|(i, l)| self.light(l, &root.key("lights").index(i), origin))
+            .map(|(i, o)| self.object_keys(o, &root.key("objects").index(i), fps))
             .collect::<Result<Vec<_>, _>>()?;
+        let c = &camera_tracks;
+        let spans = [
+            c.eye.as_ref().and_then(Track::span),
+            c.look_at.as_ref().and_then(Track::span),
+            c.up.as_ref().and_then(Track::span),
+            c.fov_y.as_ref().and_then(Track::span),
+        ]
+        .into_iter()
+        .chain(light_tracks.iter().map(|l| l.position.span()))
+        .chain(object_keys.iter().flatten().flat_map(|k| {
+            [&k.translate, &k.rotate, &k.scale].map(|t| t.as_ref().and_then(Track::span))
+        }))
+        .flatten()
+        .collect::<Vec<_>>();
+        let animated = !spans.is_empty();
+        let range = timing
+            .frames
+            .unwrap_or_else(|| keys::default_range(spans.into_iter()));
+        let first = f64::from(range.0);
         let mut loading = Loading::default();
         let materials = raw
             .materials
@@ -745,8 +857,14 @@ impl Doc<'_> {
         let mut default_id = None;
         let dir = self.file.parent().unwrap_or(Path::new(""));
         let mut shares = Shares::count(&raw.objects, dir);
-        for (i, o) in raw.objects.iter().enumerate() {
-            self.object(
+        let mut object_tracks = Vec::new();
+        for (i, (o, keys)) in raw.objects.iter().zip(object_keys).enumerate() {
+            let animated = keys.map(|keys| Keyed {
+                entry: i,
+                keys,
+                first,
+            });
+            object_tracks.extend(self.object(
                 o,
                 &root.key("objects").index(i),
                 toml_materials,
@@ -755,7 +873,8 @@ impl Doc<'_> {
                 origin,
                 &mut loading,
                 &mut shares,
-            )?;
+                animated,
+            )?);
         }
         scene.textures = loading.textures.into_textures();
         scene.warnings = loading.warnings.into_vec();
@@ -768,12 +887,83 @@ impl Doc<'_> {
             scene.lights.push(headlight(&scene.camera));
             scene.headlight = true;
         }
+        if animated {
+            scene.animation = Some(Arc::new(Animation {
+                range,
+                fps,
+                camera: camera_tracks,
+                objects: object_tracks,
+                lights: light_tracks,
+            }));
+            // The loaded scene is the range's first frame, checked as every frame is.
+            scene.pose(first).map_err(|e| self.pose_error(&e))?;
+        }
         Ok(scene)
     }
 
-    fn camera(&self, c: &RawCamera, path: &KeyPath, origin: DVec3) -> Result<Camera, SceneError> {
-        let eye = self.point(Some(&c.eye), &path.key("eye"), DVec3::ZERO)?;
-        let look_at = self.point(Some(&c.look_at), &path.key("look_at"), DVec3::ZERO)?;
+    /// A [`PoseError`] of the first frame as a load error, at the keys of the part it names.
+    fn pose_error(&self, e: &PoseError) -> SceneError {
+        let root = KeyPath::default();
+        // The key path names the part, so the message does not again.
+        let (path, message) = match e {
+            PoseError::Frame(_) => (root, e.to_string()),
+            PoseError::Camera { frame, message } => {
+                (root.key("camera").key("keys"), format!("frame {frame}: {message}"))
+            }
+            PoseError::Transform {
+                frame,
+                entry,
+                scale,
+            } => (
+                root.key("objects").index(*entry).key("keys"),
+                format!("frame {frame}: f32 cannot invert this object's transform there (scale {scale})"),
+            ),
+            PoseError::Object {
+                frame,
+                entry,
+                message,
+            } => (
+                root.key("objects").index(*entry).key("keys"),
+                format!("frame {frame}: {message}"),
+            ),
+            PoseError::Light {
+                frame,
+                light,
+                message,
+            } => (
+                root.key("lights").index(*light).key("keys"),
+                format!("frame {frame}: {message}"),
+            ),
+        };
+        self.err(&path, message)
+    }
+
+    /// The static camera. Without a static `eye` or `look_at` the first key naming it gives
+    /// it; with tracks, the camera is checked when it is posed (at the range's first frame).
+    fn camera(
+        &self,
+        c: &RawCamera,
+        path: &KeyPath,
+        origin: DVec3,
+        tracks: &CameraTracks,
+    ) -> Result<Camera, SceneError> {
+        let required = |n: &Option<Nums>, key: &str, track: &Option<Track<DVec3>>| {
+            let keyed = track.as_ref().and_then(|t| t.keys.first()).map(|k| k.value);
+            match (n, keyed) {
+                (Some(n), _) => self.point(Some(n), &path.key(key), DVec3::ZERO),
+                (None, Some(value)) => Ok(value),
+                (None, None) => Err(self.err(
+                    path,
+                    format!("missing field `{key}` (give it here or in [[camera.keys]])"),
+                )),
+            }
+        };
+        let eye = required(&c.eye, "eye", &tracks.eye)?;
+        let look_at = required(&c.look_at, "look_at", &tracks.look_at)?;
+        let keyed = tracks.eye.is_some()
+            || tracks.look_at.is_some()
+            || tracks.up.is_some()
+            || tracks.fov_y.is_some();
         let up = self.vec3(c.up.as_ref(), &path.key("up"), Vec3::Y)?;
         let fov_y = self.scalar(c.fov_y, &path.key("fov_y"), 45.0)?;
         if !(fov_y > 0.0 && fov_y < 180.0) {
@@ -782,18 +972,21 @@ impl Doc<'_> {
                 format!("must be in (0, 180) degrees, got {fov_y}"),
             ));
         }
-        if eye == look_at {
-            return Err(self.err(
-                &path.key("look_at"),
-                format!("must differ from eye, both are {eye}"),
-            ));
-        }
         let camera = Camera {
             eye: local(eye, origin),
             look_at: local(look_at, origin),
             up,
             fov_y,
         };
+        if keyed {
+            return Ok(camera);
+        }
+        if eye == look_at {
+            return Err(self.err(
+                &path.key("look_at"),
+                format!("must differ from eye, both are {eye}"),
+            ));
+        }
         camera
             .validate()
             .map_err(|m| self.err(&path.key("up"), m))?;
@@ -1178,7 +1371,8 @@ impl Doc<'_> {
         origin: DVec3,
         loading: &mut Loading,
         shares: &mut Shares,
-    ) -> Result<(), SceneError> {
+        animated: Option<Keyed>,
+    ) -> Result<Option<ObjectTracks>, SceneError> {
         match (&o.mesh, &o.sphere) {
             (Some(_), Some(_)) => {
                 return Err(self.err(path, "an object takes either mesh or sphere, not both"))
@@ -1192,6 +1386,22 @@ impl Doc<'_> {
             _ => {}
         }
         let transform = self.transform(o, path)?;
+        // An animated object: its tracks (the scene objects it makes are filled in below) and
+        // its transform at the first frame, where it is placed.
+        let start = scene.objects.len();
+        let mut tracks = animated.map(|a| {
+            let tracks = ObjectTracks {
+                entry: a.entry,
+                objects: start..start,
+                base: transform,
+                translate: a.keys.translate,
+                rotate: a.keys.rotate,
+                scale: a.keys.scale,
+                parts: ObjectParts::Meshes(Vec::new()),
+            };
+            let posed = tracks.transform_at(a.first);
+            (tracks, posed, a.first)
+        });
         let material = match &o.material {
             None => None,
             Some(name) => {
@@ -1242,17 +1452,32 @@ impl Doc<'_> {
                         format!("a sphere takes only a uniform scale, got {t}"),
                     ));
                 }
-                let sphere = Sphere {
-                    center: transform.place(center, origin),
-                    radius: radius * t.x.abs(),
-                    inside: false,
+                let sphere = match &mut tracks {
+                    None => Sphere {
+                        center: transform.place(center, origin),
+                        radius: radius * t.x.abs(),
+                        inside: false,
+                    },
+                    Some((tracks, posed, _)) => {
+                        tracks.objects = start..start + 1;
+                        tracks.parts = ObjectParts::Sphere {
+                            center,
+                            radius: f64::from(radius),
+                        };
+                        // As the static sphere; the pose at the first frame checks it.
+                        Sphere {
+                            center: posed.placer(origin)(center),
+                            radius: (f64::from(radius) * posed.scale.x.abs()) as f32,
+                            inside: false,
+                        }
+                    }
                 };
                 let material = material.unwrap_or_else(|| default_material(scene));
                 scene.objects.push(Object {
                     shape: Shape::Sphere(sphere),
                     material,
                 });
-                Ok(())
+                Ok(tracks.map(|t| t.0))
             }
             (Some(mesh), None) => {
                 let mp = path.key("mesh");
@@ -1279,7 +1504,12 @@ impl Doc<'_> {
                         (None, None) => default_material(scene),
                     };
                 let canonical = file.canonicalize().ok();
-                let shared = canonical.filter(|c| shares.named(c) >= INSTANCE_MIN_USES);
+                // An animated object's meshes are always instances, so a pose moves only
+                // their transforms.
+                let shared = match &tracks {
+                    Some(_) => Some(canonical.unwrap_or_else(|| file.clone())),
+                    None => canonical.filter(|c| shares.named(c) >= INSTANCE_MIN_USES),
+                };
                 let Some(key) = shared else {
                     // Named once: baked into scene coordinates.
                     let pieces = if gltf {
@@ -1311,12 +1541,27 @@ impl Doc<'_> {
                             material: id,
                         });
                     }
-                    return Ok(());
+                    return Ok(None);
                 };
-                // Named by several objects: read once, in the file's coordinates, and placed
-                // by each object's transform.
-                let outer = transform.matrix();
-                if to_scene(&outer, origin).is_none() {
+                // Named by several objects (or animated): read once, in the file's
+                // coordinates, and placed by each object's transform.
+                let outer = match &tracks {
+                    Some((_, posed, first)) => {
+                        let outer = posed.matrix();
+                        if to_scene(&outer, origin).is_none() {
+                            return Err(self.err(
+                                &path.key("keys"),
+                                format!(
+                                    "frame {first}: f32 cannot invert this object's transform there (scale {})",
+                                    posed.scale
+                                ),
+                            ));
+                        }
+                        outer
+                    }
+                    None => transform.matrix(),
+                };
+                if tracks.is_none() && to_scene(&outer, origin).is_none() {
                     let key = if o.scale.is_some() {
                         "scale"
                     } else {
@@ -1343,6 +1588,8 @@ impl Doc<'_> {
                         e.insert((read, ids))
                     }
                 };
+                // Per instance made, the file's own matrix under the object's, to re-pose it.
+                let mut placements = Vec::new();
                 for u in &read.uses {
                     let Some(to_scene) = to_scene(&(outer * u.matrix), origin) else {
                         // A glTF node's scale on top of the object's (an OBJ's or PLY's
@@ -1365,11 +1612,24 @@ impl Doc<'_> {
                         shape: Shape::Instance(Instance { mesh, to_scene }),
                         material: id,
                     });
+                    placements.push(u.matrix);
                 }
-                Ok(())
+                Ok(tracks.map(|(mut tracks, ..)| {
+                    tracks.objects = start..scene.objects.len();
+                    tracks.parts = ObjectParts::Meshes(placements);
+                    tracks
+                }))
             }
         }
     }
+}
+
+/// An animated object as [`Doc::object`] takes it: its `[[objects]]` index, its tracks and
+/// the frame it is placed at (the range's first).
+struct Keyed {
+    entry: usize,
+    keys: ObjectKeys,
+    first: f64,
 }
 
 /// The mesh files the objects name, and those named [`INSTANCE_MIN_USES`] or more times, each
