@@ -7,7 +7,9 @@
 
 use std::ops::Deref;
 
-use glam::{Vec3, Vec4};
+use glam::{DVec3, Vec3, Vec4};
+
+use crate::animation::{Animation, ObjectParts, Track, MAX_FRAME};
 
 use crate::model::{FaceMaterial, Light, Material, Object, Scene, Shape, MAX_DEPTH, MAX_SAMPLES};
 use crate::texture::{Texture, TextureMap, MAX_TEXTURE_SIDE};
@@ -89,7 +91,9 @@ impl Scene {
     /// range; meshes with one unit normal per vertex and indices in range; spheres of positive
     /// radius; cones with radii not negative, not both 0, and distinct ends; texture maps naming
     /// a texture of the scene, with finite offsets and scales; textures with their whole
-    /// mipmap chain; texture coordinates finite, none or one per vertex.
+    /// mipmap chain; texture coordinates finite, none or one per vertex; an animation with a
+    /// positive frame rate, a range in order, tracks of finite keys in increasing frames, and
+    /// parts naming the scene's objects (in order, of the right kinds) and positional lights.
     pub fn validate(self) -> Result<ValidScene, Invalid> {
         self.check()?;
         Ok(ValidScene(self))
@@ -153,6 +157,104 @@ impl Scene {
         }
         for (i, object) in self.objects.iter().enumerate() {
             self.check_object(&format!("objects[{i}]"), object)?;
+        }
+        if let Some(animation) = &self.animation {
+            self.check_animation(animation)?;
+        }
+        Ok(())
+    }
+
+    /// The animation's rules: what [`Scene::pose`] relies on to move the right parts (posing
+    /// itself checks what it makes: the camera, transforms f32 inverts, spheres).
+    fn check_animation(&self, a: &Animation) -> Result<(), Invalid> {
+        if !(a.fps.is_finite() && a.fps > 0.0) {
+            return Err(invalid(
+                "animation.fps",
+                format!("must be finite and > 0, got {}", a.fps),
+            ));
+        }
+        let (first, last) = a.range;
+        if first > last || last > MAX_FRAME {
+            return Err(invalid(
+                "animation.range",
+                format!("must have first <= last <= {MAX_FRAME}, got ({first}, {last})"),
+            ));
+        }
+        let points = |p: &DVec3| p.is_finite();
+        let c = &a.camera;
+        for (key, t) in [("eye", &c.eye), ("look_at", &c.look_at), ("up", &c.up)] {
+            check_track(&format!("animation.camera.{key}"), t.as_ref(), points)?;
+        }
+        check_track("animation.camera.fov_y", c.fov_y.as_ref(), |x: &f64| {
+            x.is_finite()
+        })?;
+        if let Some(o) = &c.orbit {
+            let finite = o.center.is_finite() && o.eye.is_finite() && o.look_at.is_finite();
+            if !finite || !o.axis.is_normalized() || o.frames == 0 {
+                return Err(invalid(
+                    "animation.camera.orbit",
+                    "needs finite points, a unit axis and at least 1 frame",
+                ));
+            }
+        }
+        let mut next = 0;
+        for (k, o) in a.objects.iter().enumerate() {
+            let path = format!("animation.objects[{k}]");
+            let r = &o.objects;
+            if r.start < next || r.start > r.end || r.end > self.objects.len() {
+                return Err(invalid(
+                    &path,
+                    format!("scene objects {:?} out of order or range", o.objects),
+                ));
+            }
+            next = o.objects.end;
+            for (key, t) in [
+                ("translate", &o.translate),
+                ("rotate", &o.rotate),
+                ("scale", &o.scale),
+            ] {
+                check_track(&format!("{path}.{key}"), t.as_ref(), points)?;
+            }
+            let b = &o.base;
+            if !(b.translate.is_finite() && b.rotate_deg.is_finite() && b.scale.is_finite()) {
+                return Err(invalid(format!("{path}.base"), "must be finite"));
+            }
+            let shape = |i: usize| &self.objects[i].shape;
+            let fits = match &o.parts {
+                ObjectParts::Sphere { center, radius } => {
+                    center.is_finite()
+                        && radius.is_finite()
+                        && o.objects.len() == 1
+                        && matches!(shape(o.objects.start), Shape::Sphere(_))
+                }
+                ObjectParts::Meshes(placements) => {
+                    placements.len() == o.objects.len()
+                        && placements.iter().all(|m| m.is_finite())
+                        && o.objects
+                            .clone()
+                            .all(|i| matches!(shape(i), Shape::Instance(_)))
+                }
+            };
+            if !fits {
+                return Err(invalid(
+                    format!("{path}.parts"),
+                    "must be finite and match the scene objects it moves (one sphere, or one placement per instance)",
+                ));
+            }
+        }
+        for (k, l) in a.lights.iter().enumerate() {
+            let path = format!("animation.lights[{k}]");
+            if self
+                .lights
+                .get(l.light)
+                .is_none_or(|light| light.is_directional())
+            {
+                return Err(invalid(
+                    &path,
+                    format!("light {} is not a positional light of the scene", l.light),
+                ));
+            }
+            check_track(&format!("{path}.position"), Some(&l.position), points)?;
         }
         Ok(())
     }
@@ -233,6 +335,32 @@ impl Scene {
         }
         Ok(())
     }
+}
+
+/// A track's rules: at least one key, frames finite, in 0..=MAX_FRAME and strictly increasing,
+/// values `finite`.
+fn check_track<T>(
+    path: &str,
+    track: Option<&Track<T>>,
+    finite: impl Fn(&T) -> bool,
+) -> Result<(), Invalid> {
+    let Some(track) = track else { return Ok(()) };
+    if track.keys.is_empty() {
+        return Err(invalid(path, "a track needs at least one key"));
+    }
+    let mut previous = -1.0;
+    for (i, key) in track.keys.iter().enumerate() {
+        let frame_ok =
+            key.frame.is_finite() && key.frame > previous && key.frame <= f64::from(MAX_FRAME);
+        if !frame_ok || !finite(&key.value) {
+            return Err(invalid(
+                format!("{path}.keys[{i}]"),
+                format!("needs a finite value and a frame in 0..={MAX_FRAME} after the previous key's, got frame {}", key.frame),
+            ));
+        }
+        previous = key.frame;
+    }
+    Ok(())
 }
 
 /// A mesh's rules: one unit normal per vertex, finite positions and texture coordinates,

@@ -557,6 +557,7 @@ fn check_turntable(mut scene: Scene, n: u32, up: Option<Vec3>) {
         if scene.headlight {
             assert_eq!(scene.lights, vec![headlight(&scene.camera)]);
         }
+        scene.clone().validate().unwrap();
     }
 }
 
@@ -699,4 +700,25 @@ fn every_bad_key_is_one_error_naming_its_line() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn validate_refuses_an_animation_pose_could_not_follow() {
+    let (_dir, keyed) = keyed_scene(Anchor::World);
+    keyed.clone().validate().unwrap();
+    let broken = |change: &dyn Fn(&mut Animation)| {
+        let mut scene = keyed.clone();
+        change(std::sync::Arc::make_mut(scene.animation.as_mut().unwrap()));
+        scene.validate().unwrap_err().path
+    };
+    // Keys out of order, a light track on the directional light, an object range past the
+    // scene's objects, a zero frame rate.
+    let unsorted = |a: &mut Animation| a.lights[0].position.keys.reverse();
+    assert_eq!(broken(&unsorted), "animation.lights[0].position.keys[1]");
+    assert_eq!(broken(&|a| a.lights[0].light = 1), "animation.lights[0]");
+    assert_eq!(
+        broken(&|a| a.objects[1].objects = 2..4),
+        "animation.objects[1]"
+    );
+    assert_eq!(broken(&|a| a.fps = 0.0), "animation.fps");
 }
