@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# The tiled render on a real Slurm: starts a one-node cluster on this machine (Debian's
+# Frames x tiles on a real Slurm: starts a one-node cluster on this machine (Debian's
 # slurm-wlm and munge, daemons as root, cgroup-free plugins, ports on localhost), submits
-# deploy/slurm/submit.sh's 4-tile array and its dependent merge, waits, and checks the merged
-# PNG and float image byte for byte against the same render done locally in one process. Every
+# deploy/slurm/submit.sh's array of 3 frames x 4 tiles and its dependent array of merges,
+# waits, and checks every merged frame (PNG, and float) byte for byte against the same frames
+# rendered locally in one process. Every
 # daemon it started is stopped by its PID on every exit path, and its directory removed.
 #
 #   tests/slurm/run.sh [WHITTED_BINARY]      (as root; .ci/run installs the packages)
@@ -104,33 +105,38 @@ for _ in $(seq 60); do
 done
 sinfo -h -o %T | grep -q idle || { echo "the node never came up" >&2; exit 1; }
 
-# A 4-tile render of the instancing scene, small and with 2 samples a pixel so it is quick.
-scene="$repo/scenes/instances.toml"
-flags=(--size 192x120 --spp 2)
+# 3 frames x 4 tiles of the animated scene (a moving globe, a camera path and a moving light),
+# small and with 2 samples a pixel so it is quick.
+scene="$repo/scenes/animation.toml"
+flags=(--size 160x100 --spp 2)
 export WHITTED="$whitted"
 ids=$(SBATCH_ARGS="--cpus-per-task=1" "$repo/deploy/slurm/submit.sh" \
-    "$scene" "$tmp/out" 4 "$tmp/out/full.png" "${flags[@]}")
+    "$scene" "$tmp/out" 0..2 4 "$tmp/out/full_##.png" "${flags[@]}")
 merge_id=${ids##* }
-echo "tests/slurm/run.sh: submitted array and merge: $ids"
-# Wait for the merge (it runs only after every tile succeeded), at most two minutes.
-for _ in $(seq 240); do
+echo "tests/slurm/run.sh: submitted the render array and the merges: $ids"
+# Wait for the merges (they run only after every tile succeeded), at most three minutes.
+for _ in $(seq 360); do
     state=$(squeue -h -j "$merge_id" -o %T 2>/dev/null || true)
     [ -z "$state" ] && break
-    if [ "$state" = "PENDING" ] && squeue -h -j "$merge_id" -o %r | grep -q DependencyNeverSatisfied; then
-        echo "a tile failed: the merge can never run" >&2
+    if squeue -h -j "$merge_id" -o %r 2>/dev/null | grep -q DependencyNeverSatisfied; then
+        echo "a tile failed: the merges can never run" >&2
         exit 1
     fi
     sleep 0.5
 done
-[ -f "$tmp/out/full.png" ] || { echo "the merge wrote no image" >&2; exit 1; }
-tiles=$(ls "$tmp/out"/tile_*.exr | wc -l)
-[ "$tiles" -eq 4 ] || { echo "$tiles tiles, expected 4" >&2; exit 1; }
+tiles=$(ls "$tmp/out"/f*_t*.exr | wc -l)
+[ "$tiles" -eq 12 ] || { echo "$tiles tiles, expected 12" >&2; exit 1; }
 
-# The same render in one process, and the merge again into PFM (raw float bits; an EXR's
-# compressed blocks need not come in one order): both byte for byte.
-"$whitted" render "$scene" "${flags[@]}" -o "$tmp/local.png" -q
-"$whitted" render "$scene" "${flags[@]}" -o "$tmp/local.pfm" -q
-"$whitted" merge "$tmp/out"/tile_*.exr -o "$tmp/merged.pfm" -q
-cmp "$tmp/out/full.png" "$tmp/local.png"
-cmp "$tmp/merged.pfm" "$tmp/local.pfm"
-echo "tests/slurm/run.sh: ok: 4 tiles rendered under Slurm merge to the local render, byte for byte"
+# The same frames in one process, and the merges again into PFM (raw float bits; an EXR's
+# compressed blocks need not come in one order): every frame byte for byte.
+"$whitted" render "$scene" "${flags[@]}" --frames 0..2 -o "$tmp/local_##.png" -q
+"$whitted" render "$scene" "${flags[@]}" --frames 0..2 -o "$tmp/local_##.pfm" -q
+for frame in 0 1 2; do
+    f=$(printf %02d "$frame")
+    [ -f "$tmp/out/full_$f.png" ] || { echo "the merge wrote no frame $frame" >&2; exit 1; }
+    "$whitted" merge "$tmp/out/f$(printf %06d "$frame")"_t*.exr -o "$tmp/merged_##.pfm" -q
+    cmp "$tmp/out/full_$f.png" "$tmp/local_$f.png"
+    cmp "$tmp/merged_$f.pfm" "$tmp/local_$f.pfm"
+done
+cmp -s "$tmp/local_00.png" "$tmp/local_02.png" && { echo "frames 0 and 2 are the same: nothing moved" >&2; exit 1; }
+echo "tests/slurm/run.sh: ok: 3 frames x 4 tiles rendered under Slurm merge to the local frames, byte for byte"

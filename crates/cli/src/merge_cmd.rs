@@ -17,6 +17,8 @@ pub struct MergeArgs {
     #[arg(required = true, value_name = "TILE")]
     pub tiles: Vec<PathBuf>,
     /// The full image: .png, .ppm, .jpg, .pfm or .exr, quantised as `whitted render` does.
+    /// For the tiles of a frame, a run of `#` in the name (here, in --aov's and in
+    /// --stats-json's) takes the frame's number, as in `render -o`.
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
     /// Extra output from the tiles' channels: depth=FILE or normal=FILE (.pfm or .exr; the
@@ -116,6 +118,30 @@ pub fn run(args: &MergeArgs) -> Result<(), Failure> {
         )));
     }
     let [width, height] = reference.full;
+    // Names with a run of # take the frame the tiles are of (a still's are kept as they are).
+    let frame_named = |p: &Path| match reference.frame {
+        Some(f) => crate::frames::frame_path(p, f),
+        None => p.to_path_buf(),
+    };
+    let output = frame_named(&args.output);
+    let aovs: Vec<(Aov, PathBuf)> = aovs.iter().map(|(a, p)| (*a, frame_named(p))).collect();
+    let stats_json = args.stats_json.as_deref().map(|p| {
+        if p == Path::new("-") {
+            p.to_path_buf()
+        } else {
+            frame_named(p)
+        }
+    });
+    let named: Vec<&Path> = std::iter::once(output.as_path())
+        .chain(aovs.iter().map(|(_, p)| p.as_path()))
+        .chain(stats_json.as_deref())
+        .collect();
+    let mut files = named;
+    files.retain(|p| *p != Path::new("-"));
+    crate::outputs::check_outputs(
+        &files,
+        &args.tiles.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
+    )?;
 
     // Exactly once: no two windows overlap, and together they hold every pixel.
     let mut order: Vec<usize> = (0..tiles.len()).collect();
@@ -206,7 +232,7 @@ pub fn run(args: &MergeArgs) -> Result<(), Failure> {
         ..reference.clone()
     });
     let color = crate::outputs::stage_image(
-        &args.output,
+        &output,
         &full,
         encoding,
         glam::Vec3::from_array(reference.background),
@@ -218,7 +244,7 @@ pub fn run(args: &MergeArgs) -> Result<(), Failure> {
         staged.push(output::stage_aov(path, &full, *aov).failed()?);
     }
     staged.push(color);
-    crate::outputs::commit_with_report(staged, args.stats_json.as_deref(), || MergeReport {
+    crate::outputs::commit_with_report(staged, stats_json.as_deref(), || MergeReport {
         tiles: tiles.len(),
         image: [width, height],
         rays,
@@ -228,7 +254,7 @@ pub fn run(args: &MergeArgs) -> Result<(), Failure> {
         note!(
             "whitted: merged {} tiles into {} ({width}x{height}, {} rays)",
             tiles.len(),
-            args.output.display(),
+            output.display(),
             rays.total
         );
     }
