@@ -6,6 +6,8 @@
 # of ROUNDS.
 #
 #   benches/frames.sh [SCENE] [FRAMES] [ROUNDS] [render flags...]
+#
+# With OWN=1 the frames are the scene's own animation (frames 0 to FRAMES-1), not a turntable.
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 scene="${1:-$here/scenes/instances.toml}"
@@ -23,18 +25,19 @@ median() { sort -g | awk '{ v[NR] = $1 } END { print v[int((NR + 1) / 2)] }'; }
 builds() { cat "$work"/s_*.json | awk -F'[:,]' '/"build_s"/ { s += $2 } END { printf "%.3f", s }'; }
 echo "== $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | xargs), $(nproc) cores; $scene, $frames frames, ${flags[*]}"
 last=$((frames - 1))
+if [ "${OWN:-0}" = 1 ]; then motion=(); else motion=(--turntable "$frames"); fi
 one=() each=() one_build=() each_build=()
 for ((r = 0; r < rounds; r++)); do
     rm -f "$work"/*
     t0=$(now)
-    "$whitted" render "$scene" "${flags[@]}" --turntable "$frames" -o "$work/f_####.png" \
+    "$whitted" render "$scene" "${flags[@]}" ${motion[@]+"${motion[@]}"} --frames "0..$last" -o "$work/f_####.png" \
         --stats-json "$work/s_####.json" -q
     one+=("$(echo "$(now) - $t0" | bc)")
     one_build+=("$(builds)")
     rm -f "$work"/*
     t0=$(now)
     for ((f = 0; f <= last; f++)); do
-        "$whitted" render "$scene" "${flags[@]}" --turntable "$frames" --frames "$f" \
+        "$whitted" render "$scene" "${flags[@]}" ${motion[@]+"${motion[@]}"} --frames "$f" \
             -o "$work/f_####.png" --stats-json "$work/s_####.json" -q
     done
     each+=("$(echo "$(now) - $t0" | bc)")
