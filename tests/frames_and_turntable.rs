@@ -317,7 +317,21 @@ fn frame_misuse_is_one_line_and_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     write_scene(d);
-    assert_bad_input(d, &["render", "anim.toml", "-o", "plain.png"], "run of #");
+    assert_bad_input(
+        d,
+        &["render", "anim.toml", "--frames", "0..2", "-o", "plain.png"],
+        "run of #",
+    );
+    // Without --frames and without a place for the number: the first frame, and a note.
+    let log = ok(d, &["render", "anim.toml", "-o", "first.png"]);
+    assert!(log.contains("rendering frame 0 alone"), "{log}");
+    ok(
+        d,
+        &["render", "anim.toml", "--frames", "0", "-o", "zero.png"],
+    );
+    assert!(bytes(d, "first.png") == bytes(d, "zero.png"));
+    std::fs::remove_file(d.join("first.png")).unwrap();
+    std::fs::remove_file(d.join("zero.png")).unwrap();
     assert_bad_input(
         d,
         &[

@@ -80,10 +80,22 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         None => Vec::new(),
         Some(_) => parse_tile_aovs(&args.aov, flag)?,
     };
-    // The frames: those asked for, else the animation's; a scene without either is a still.
+    // The frames: those asked for, else the animation's where the output has a place for
+    // the frame number, else its first; a scene without animation is a still.
     let frames: Vec<Option<u32>> = match (args.frames, prepared.frame_range()) {
         (Some(range), _) => range.frames().map(Some).collect(),
-        (None, Some((first, last))) => (first..=last).map(Some).collect(),
+        (None, Some((first, last))) if crate::frames::has_frame_field(&args.output) => {
+            (first..=last).map(Some).collect()
+        }
+        (None, Some((first, last))) => {
+            if last > first && !args.quiet {
+                note!(
+                    "whitted: the animation has {} frames; rendering frame {first} alone (name the output with a run of #, e.g. frame_####.png, for all, or pick with --frames)",
+                    u64::from(last - first) + 1
+                );
+            }
+            vec![Some(first)]
+        }
         (None, None) => vec![None],
     };
     if frames.len() > 1 {
