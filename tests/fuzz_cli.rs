@@ -112,7 +112,7 @@ fn setup(dir: &Path) {
 /// that hostile items meet otherwise working command lines.
 const GOOD_SCENES: usize = 3;
 const GOOD_IMAGES: usize = 2;
-const GOOD_OUTPUTS: usize = 9;
+const GOOD_OUTPUTS: usize = 10;
 
 const SCENES: &[&str] = &[
     "s.toml",
@@ -139,6 +139,7 @@ const IMAGES: &[&str] = &[
     "s.toml",
 ];
 const OUTPUTS: &[&str] = &[
+    "f_##.png",
     "out.png",
     "out.exr",
     "out.pfm",
@@ -179,6 +180,13 @@ const COUNTS: &[(&str, &[&str])] = &[
         ],
     ),
     ("--max-depth", &["1", "5", "0", "257", "3500", "4294967295"]),
+    // One frame at most: a run of several frames keeps the frames finished before a failure
+    // (each all or nothing), which `tests/frames_and_turntable.rs` checks on its own.
+    (
+        "--frames",
+        &["0", "2", "2..1", "x", "1..2:0", "0..99999999"],
+    ),
+    ("--turntable", &["3", "1", "0", "1000001", "-2", "x"]),
 ];
 
 /// An item of `list`, from its first `good` with probability 0.75.
@@ -237,6 +245,12 @@ fn case(rng: &mut Rng) -> Vec<String> {
         if rng.chance(0.2) {
             args.extend([flag.to_string(), pick(rng, values, 2).to_string()]);
         }
+    }
+    if args.iter().any(|a| a == "--turntable") && !args.iter().any(|a| a == "--frames") {
+        args.extend(["--frames".into(), "1".into()]);
+    }
+    if rng.chance(0.1) {
+        args.push("--resume".into());
     }
     if !args.iter().any(|a| a == "--size") {
         args.extend(["--size".into(), "8x8".into()]);
