@@ -97,6 +97,24 @@ material = "plain"
 scale = [2, 3, 4]
 rotate = [0, 0, 90]
 translate = [1, 0, 0]
+
+[[objects]]
+sphere = { radius = 0.25 }
+material = "plain"
+
+[[objects.keys]]
+frame = 2
+translate = [5, 0, 0]
+rotate = [0, 45, 0]
+
+[[objects.keys]]
+frame = 6
+translate = [7, 0, 0]
+rotate = [0, 90, 0]
+
+[animation]
+frames = [4, 9]
+fps = 30
 "#;
 
 #[test]
@@ -194,7 +212,20 @@ fn every_documented_key_parses_to_the_value_written() {
     assert_eq!(s.materials[1].name, "plain");
     assert_eq!(s.materials[2], Material::default());
 
-    assert_eq!(s.objects.len(), 5);
+    assert_eq!(s.objects.len(), 6);
+    // The keyed sphere, as loaded: posed at the first frame of [animation]'s range, 4,
+    // halfway between its keys at 2 and 6.
+    let a = s.animation.as_ref().expect("the animation");
+    assert_eq!((a.range, a.fps), ((4, 9), 30.0));
+    assert!(a.is_moving(5) && !a.is_moving(4));
+    assert_eq!(
+        s.objects[5].shape,
+        Shape::Sphere(Sphere {
+            center: Vec3::new(6.0, 0.0, 0.0),
+            radius: 0.25,
+            inside: false
+        })
+    );
     assert_eq!(
         s.objects[0].shape,
         Shape::Sphere(Sphere {
