@@ -197,6 +197,12 @@ struct EmbreeReport {
     /// Whether Embree ran in its robust (watertight) mode.
     robust: bool,
     build_s: f64,
+    /// Bytes Embree's memory monitor counts held once the scene is committed (the BVH and
+    /// its copies of the vertex and index buffers), and the most it held while building.
+    bytes: usize,
+    peak_bytes: usize,
+    /// Our `structure_bytes` over Embree's `bytes` (< 1: ours is smaller).
+    memory_ratio: f64,
     primary_hits: usize,
     primary_mrays: f64,
     shadow_blocked: usize,
@@ -379,6 +385,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
             accel: &accel,
             primary_hits,
             shadow_blocked,
+            structure_bytes: report.structure_bytes,
             incoherent: incoherent
                 .as_ref()
                 .map(|(r, c, o)| (*c, *o, r.hits, r.occluded)),
@@ -724,9 +731,12 @@ fn print_text(r: &Report) {
     }
     if let Some(e) = &r.embree {
         say!(
-            "embree{}: build {:.3} ms; primary {:.3} Mrays/s ({} hits), shadow {:.3} Mrays/s ({} blocked)",
+            "embree{}: build {:.3} ms, {:.1} MiB held ({:.1} MiB at the peak), ours/embree {:.3}x; primary {:.3} Mrays/s ({} hits), shadow {:.3} Mrays/s ({} blocked)",
             if e.robust { " (robust)" } else { "" },
             e.build_s * 1e3,
+            e.bytes as f64 / (1024.0 * 1024.0),
+            e.peak_bytes as f64 / (1024.0 * 1024.0),
+            e.memory_ratio,
             e.primary_mrays,
             e.primary_hits,
             e.shadow_mrays,

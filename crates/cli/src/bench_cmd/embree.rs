@@ -82,6 +82,11 @@ const RTC_SCENE_FLAG_ROBUST: u32 = 1 << 2;
 extern "C" {
     fn rtcNewDevice(config: *const std::ffi::c_char) -> RTCDevice;
     fn rtcReleaseDevice(device: RTCDevice);
+    fn rtcSetDeviceMemoryMonitorFunction(
+        device: RTCDevice,
+        monitor: Option<unsafe extern "C" fn(*mut c_void, isize, bool) -> bool>,
+        user: *mut c_void,
+    );
     fn rtcGetDeviceError(device: RTCDevice) -> u32;
     fn rtcNewScene(device: RTCDevice) -> RTCScene;
     fn rtcSetSceneFlags(scene: RTCScene, flags: u32);
@@ -125,6 +130,28 @@ struct Device {
     scene: RTCScene,
     /// The child scenes of instanced meshes.
     children: Vec<RTCScene>,
+    /// What the device's memory monitor has counted (kept alive as long as the device).
+    memory: Box<Memory>,
+}
+
+/// Bytes Embree has allocated on one device, as its memory monitor reports them: every
+/// allocation and release of the BVH, its build's scratch and its copies of the vertex and
+/// index buffers (Embree's own measure, `rtcSetDeviceMemoryMonitorFunction`).
+#[derive(Default)]
+struct Memory {
+    current: std::sync::atomic::AtomicIsize,
+    peak: std::sync::atomic::AtomicIsize,
+}
+
+/// The monitor callback: `bytes` is positive for an allocation, negative for a release;
+/// called from Embree's build threads at once, so the counts are atomics.
+unsafe extern "C" fn monitor(user: *mut c_void, bytes: isize, _post: bool) -> bool {
+    use std::sync::atomic::Ordering::Relaxed;
+    // SAFETY: `user` is the device's boxed `Memory`, alive until after rtcReleaseDevice.
+    let memory = unsafe { &*(user as *const Memory) };
+    let now = memory.current.fetch_add(bytes, Relaxed) + bytes;
+    memory.peak.fetch_max(now, Relaxed);
+    true
 }
 
 // Embree scenes are safe to query from many threads once committed.
@@ -200,6 +227,12 @@ impl Device {
                     error: anyhow::anyhow!("embree: rtcNewDevice failed"),
                 });
             }
+            let memory = Box::<Memory>::default();
+            rtcSetDeviceMemoryMonitorFunction(
+                device,
+                Some(monitor),
+                &*memory as *const Memory as *mut c_void,
+            );
             let rtc_scene = rtcNewScene(device);
             if robust {
                 rtcSetSceneFlags(rtc_scene, RTC_SCENE_FLAG_ROBUST);
@@ -208,6 +241,7 @@ impl Device {
                 device,
                 scene: rtc_scene,
                 children: Vec::new(),
+                memory,
             };
             // One child scene per shared mesh, each placed by RTC_GEOMETRY_TYPE_INSTANCE
             // geometries: Embree's two-level scene, against our instances.
@@ -323,6 +357,8 @@ pub(crate) struct Ours<'a> {
     pub accel: &'a whitted_accel::Accel,
     pub primary_hits: usize,
     pub shadow_blocked: usize,
+    /// Bytes of our whole structure (each bottom level once).
+    pub structure_bytes: usize,
     /// Closest and occluded seconds, hits and blocked count of the incoherent rays.
     pub incoherent: Option<(f64, f64, usize, usize)>,
 }
@@ -361,6 +397,10 @@ pub(crate) fn compare(
     let start = Instant::now();
     let device = Device::build(scene, pool.current_num_threads(), robust)?;
     let build_s = start.elapsed().as_secs_f64();
+    let load = |a: &std::sync::atomic::AtomicIsize| {
+        a.load(std::sync::atomic::Ordering::Relaxed).max(0) as usize
+    };
+    let (bytes, peak_bytes) = (load(&device.memory.current), load(&device.memory.peak));
     let count = |v: &[bool]| v.iter().filter(|&&b| b).count();
 
     let mut hit = vec![false; rays.primary.len()];
@@ -393,6 +433,9 @@ pub(crate) fn compare(
     Ok(EmbreeReport {
         robust,
         build_s,
+        bytes,
+        peak_bytes,
+        memory_ratio: ours.structure_bytes as f64 / bytes.max(1) as f64,
         primary_hits,
         primary_mrays: mrays(rays.primary.len(), primary_s),
         shadow_blocked,
