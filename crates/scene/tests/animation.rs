@@ -676,30 +676,7 @@ const BAD: &[(&str, &str, usize, &str, &str)] = &[
 fn every_bad_key_is_one_error_naming_its_line() {
     let dir = tempfile::tempdir().unwrap();
     write(dir.path(), "tri.obj", TRI_OBJ);
-    let mut failures = Vec::new();
-    for (i, &(what, text, line, key, fragment)) in BAD.iter().enumerate() {
-        let path = write(dir.path(), &format!("bad{i}.toml"), text);
-        let err = match load(&path) {
-            Ok(_) => {
-                failures.push(format!("{what}: loaded without error"));
-                continue;
-            }
-            Err(e) => e,
-        };
-        let shown = err.to_string();
-        let prefix = format!("{}:{line}: {key}: ", path.display());
-        let ok = err.line == Some(line) && err.key.as_deref() == Some(key);
-        if !ok
-            || !shown.starts_with(&prefix)
-            || !shown.contains(fragment)
-            || shown.lines().count() != 1
-        {
-            failures.push(format!(
-                "{what}: got {shown:?}, wanted {prefix:?} and {fragment:?}"
-            ));
-        }
-    }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    common::assert_bad_scenes(dir.path(), BAD);
 }
 
 #[test]

@@ -1,6 +1,8 @@
 //! Every validation rule of the TOML format, one bad input each: the error must name the file,
 //! the line and the key path.
 
+mod common;
+
 use std::fs;
 
 use whitted_scene::load;
@@ -83,28 +85,7 @@ const CASES: &[(&str, &str, usize, &str, &str)] = &[
 fn every_bad_scene_names_line_and_key() {
     let dir = tempfile::tempdir().unwrap();
     fs::write(dir.path().join("tri.obj"), TRI_OBJ).unwrap();
-    let mut failures = Vec::new();
-    for (i, &(what, text, line, key, fragment)) in CASES.iter().enumerate() {
-        let path = dir.path().join(format!("case{i}.toml"));
-        fs::write(&path, text).unwrap();
-        let err = match load(&path) {
-            Ok(_) => {
-                failures.push(format!("{what}: loaded without error"));
-                continue;
-            }
-            Err(e) => e,
-        };
-        let shown = err.to_string();
-        let expected_prefix = format!("{}:{line}: {key}: ", path.display());
-        let fields_ok =
-            err.file == path && err.line == Some(line) && err.key.as_deref() == Some(key);
-        if !fields_ok || !shown.starts_with(&expected_prefix) || !shown.contains(fragment) {
-            failures.push(format!(
-                "{what}: got {shown:?}, wanted prefix {expected_prefix:?} and {fragment:?}"
-            ));
-        }
-    }
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    common::assert_bad_scenes(dir.path(), CASES);
 }
 
 #[test]

@@ -49,3 +49,44 @@ pub fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
     out.extend_from_slice(&bin);
     out
 }
+
+/// A bad scene: (description, scene text, expected line, expected key path, expected message
+/// fragment).
+pub type BadCase = (
+    &'static str,
+    &'static str,
+    usize,
+    &'static str,
+    &'static str,
+);
+
+/// Loads each case's text (written into `dir`, beside whatever files the cases name) and
+/// checks it is one error of one line: `FILE:LINE: KEY: ...` with the fragment in it, and the
+/// error's own file, line and key fields. Panics listing every case that failed.
+pub fn assert_bad_scenes(dir: &std::path::Path, cases: &[BadCase]) {
+    let mut failures = Vec::new();
+    for (i, &(what, text, line, key, fragment)) in cases.iter().enumerate() {
+        let path = dir.join(format!("case{i}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let err = match whitted_scene::load(&path) {
+            Ok(_) => {
+                failures.push(format!("{what}: loaded without error"));
+                continue;
+            }
+            Err(e) => e,
+        };
+        let shown = err.to_string();
+        let prefix = format!("{}:{line}: {key}: ", path.display());
+        let fields = err.file == path && err.line == Some(line) && err.key.as_deref() == Some(key);
+        if !fields
+            || !shown.starts_with(&prefix)
+            || !shown.contains(fragment)
+            || shown.lines().count() != 1
+        {
+            failures.push(format!(
+                "{what}: got {shown:?}, wanted {prefix:?} and {fragment:?}"
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
