@@ -294,6 +294,10 @@ fn resume_redoes_exactly_the_missing_truncated_and_foreign_frames() {
     for (f, original) in originals.iter().enumerate() {
         assert!(&bytes(d, &format!("f_{f}.png")) == original, "frame {f}");
     }
+    // A still rendered with --resume says what it is, so it is skipped the second time.
+    let still = ["render", "--size", "40x30", "-o", "still.png", "--resume"];
+    assert!(!ok(d, &still).contains("skipped"));
+    assert!(ok(d, &still).contains("skipped"));
     // A tile is checked the same way: done once, skipped after.
     let tile = [
         "render",

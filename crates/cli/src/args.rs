@@ -109,7 +109,8 @@ pub struct RenderArgs {
     pub turntable: Option<u32>,
     /// Skip every frame or tile whose output already exists and is complete: it decodes, and
     /// what it says of itself (a PNG's text chunk, a tile's EXR attribute) names this scene,
-    /// these settings, this frame and this window. Needs .png or .exr outputs.
+    /// these settings, this frame and this window. Needs .png or .exr outputs. Frames and
+    /// tiles always say what they are; a still does when rendered with --resume.
     #[arg(long)]
     pub resume: bool,
     /// No progress bar.

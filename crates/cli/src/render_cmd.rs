@@ -129,7 +129,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     // What makes the pixels, hashed, so merge can tell a tile from a foreign one and
     // --resume a finished output from a stale one. Posing is a function of the prepared
     // scene and the frame, so the unposed scene's hash and the frame number name a frame.
-    let base_hash = if window.is_some() || frames[0].is_some() {
+    // A still says what it is only when rendered with --resume, so a still's bytes are as
+    // they always were.
+    let base_hash = if window.is_some() || frames[0].is_some() || args.resume {
         let bytes = match &args.scene {
             Some(path) => Some(crate::tile_meta::scene_bytes(path).bad_input()?),
             None => None,
