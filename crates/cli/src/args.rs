@@ -97,8 +97,8 @@ pub struct RenderArgs {
     #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = parse_crop)]
     pub crop: Option<[u32; 4]>,
     /// Render these frames of the scene's animation, both ends included: `A..B`, `A..B:STEP`
-    /// or one frame `N` (default: the animation's own range; a scene without animation is a
-    /// still). Each frame is written to the output named with its number in the place of the
+    /// or one frame `N` (default: the animation's own range where the output name has a run
+    /// of `#`, else its first frame; a scene without animation is a still). Each frame is written to the output named with its number in the place of the
     /// last run of `#` (`-o out_####.png`: `out_0007.png`).
     #[arg(long, value_name = "A..B[:STEP]", value_parser = crate::frames::parse_frames)]
     pub frames: Option<crate::frames::FrameRange>,
