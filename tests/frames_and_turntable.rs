@@ -120,28 +120,37 @@ fn a_frame_of_a_sequence_is_the_frame_rendered_alone() {
             "seq_##.png",
             "--stats-json",
             "seq_##.json",
+            "--aov",
+            "depth=seq_##.pfm",
         ],
     );
     // One plain line per frame.
     assert_eq!(log.lines().count(), 5, "{log}");
     assert!(log.contains("frame 8 (5 of 5)"), "{log}");
     for frame in [0u32, 2, 4, 6, 8] {
-        let one = format!("one_{frame}.png");
-        ok(
-            d,
-            &[
-                "render",
-                "anim.toml",
-                "--frames",
-                &frame.to_string(),
-                "-o",
-                &one,
-            ],
-        );
-        assert!(
-            bytes(d, &format!("seq_{frame:02}.png")) == bytes(d, &one),
-            "frame {frame}: the sequence's file differs from the frame alone"
-        );
+        let (one, depth) = (format!("one_{frame}.png"), format!("depth=one_{frame}.pfm"));
+        let f = frame.to_string();
+        let args = [
+            "render",
+            "anim.toml",
+            "--frames",
+            &f,
+            "-o",
+            &one,
+            "--aov",
+            &depth,
+        ];
+        ok(d, &args);
+        // One framebuffer serves the whole sequence: nothing of a frame shows in the next.
+        for (seq, alone) in [
+            (format!("seq_{frame:02}.png"), one.clone()),
+            (format!("seq_{frame:02}.pfm"), format!("one_{frame}.pfm")),
+        ] {
+            assert!(
+                bytes(d, &seq) == bytes(d, &alone),
+                "frame {frame}: {seq} differs from {alone}, the frame alone"
+            );
+        }
     }
     // The cube moves: the first frame builds the still part and the top level, each later
     // frame the top level alone.

@@ -167,6 +167,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         options: &options,
         count: frames.len(),
     };
+    let mut framebuffer = job.framebuffer(width, height)?;
     for (k, &frame) in frames.iter().enumerate() {
         let paths = FramePaths::new(args, &aovs, frame);
         let hash = base_hash.as_ref().map(|base| match frame {
@@ -204,6 +205,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
             &prepared,
             &tracer,
             &paths,
+            &mut framebuffer,
             meta,
             &cancel,
             [if k == 0 { load_s } else { 0.0 }, build_s],
@@ -281,6 +283,24 @@ impl Job<'_> {
         }
     }
 
+    /// The framebuffer every frame of the run renders into: the window's size, with depth
+    /// and normals only where an AOV asks for them, and coverage for `--alpha`.
+    fn framebuffer(&self, width: u32, height: u32) -> Result<Framebuffer, Failure> {
+        let (w, h) = self
+            .window
+            .map_or((width, height), |w| (w.width(), w.height()));
+        let mut framebuffer = if self.aovs.is_empty() && self.tile_aovs.is_empty() {
+            Framebuffer::color_only(w, h)
+        } else {
+            Framebuffer::new(w, h)
+        }
+        .failed()?;
+        if self.args.alpha {
+            framebuffer.keep_coverage().failed()?;
+        }
+        Ok(framebuffer)
+    }
+
     /// The document a tile or a frame carries (its ray counts filled in after the render).
     fn meta(&self, scene: &Scene, scene_hash: String, frame: Option<u32>) -> TileMeta {
         let (width, height) = (scene.image.width, scene.image.height);
@@ -316,13 +336,16 @@ impl Job<'_> {
         }
     }
 
-    /// Renders one frame (or the still) with `tracer` and writes its files, all or none.
+    /// Renders one frame (or the still) with `tracer` into `framebuffer` (one for the whole
+    /// run, [`Job::framebuffer`]: `render_into` overwrites every pixel) and writes its
+    /// files, all or none.
     #[allow(clippy::too_many_arguments)]
     fn render_frame(
         &self,
         prepared: &Prepared,
         tracer: &Tracer,
         paths: &FramePaths,
+        framebuffer: &mut Framebuffer,
         meta: Option<TileMeta>,
         cancel: &std::sync::atomic::AtomicBool,
         [load_s, build_s]: [f64; 2],
@@ -334,22 +357,11 @@ impl Job<'_> {
         let window = self.window;
         let camera = prepared.camera();
         let bar = progress_bar(args.quiet);
-        let (fb_width, fb_height) = window.map_or((width, height), |w| (w.width(), w.height()));
-        // Depth and normals are kept only when an AOV file asks for them.
-        let mut framebuffer = if self.aovs.is_empty() && self.tile_aovs.is_empty() {
-            Framebuffer::color_only(fb_width, fb_height)
-        } else {
-            Framebuffer::new(fb_width, fb_height)
-        }
-        .failed()?;
-        if args.alpha {
-            framebuffer.keep_coverage().failed()?;
-        }
         let render_start = Instant::now();
         let rendered = render_into(
             tracer,
             &camera,
-            &mut framebuffer,
+            framebuffer,
             self.options,
             cancel,
             |done, total| {
@@ -376,12 +388,12 @@ impl Job<'_> {
         // place means its frame's other files are too (what --resume relies on).
         let mut staged = Vec::new();
         for (aov, path) in &paths.aovs {
-            staged.push(output::stage_aov(path, &framebuffer, *aov).failed()?);
+            staged.push(output::stage_aov(path, framebuffer, *aov).failed()?);
         }
         let color = match (window, &meta) {
             (Some(window), Some(meta)) => output::stage_tile(
                 &paths.output,
-                &framebuffer,
+                framebuffer,
                 window,
                 (width, height),
                 output::TileChannels {
@@ -394,7 +406,7 @@ impl Job<'_> {
             .failed(),
             _ => crate::outputs::stage_image(
                 &paths.output,
-                &framebuffer,
+                framebuffer,
                 scene.image.encoding,
                 scene.image.background,
                 args.alpha,
