@@ -203,16 +203,6 @@ impl Animation {
         let (a, b) = self.range;
         b.checked_sub(a).map_or(0, |d| d.saturating_add(1))
     }
-
-    /// Whether the camera moves (a track or an orbit), so a headlight moves with it.
-    pub fn camera_moves(&self) -> bool {
-        let c = &self.camera;
-        c.eye.is_some()
-            || c.look_at.is_some()
-            || c.up.is_some()
-            || c.fov_y.is_some()
-            || c.orbit.is_some()
-    }
 }
 
 /// The camera's tracks, each in the file's coordinates; `None` keeps the camera's value.
@@ -312,11 +302,6 @@ impl ObjectTracks {
             rotate_deg: at(&self.rotate, base.rotate_deg),
             scale: at(&self.scale, base.scale),
         }
-    }
-
-    /// Whether any component has a track.
-    pub fn has_tracks(&self) -> bool {
-        self.translate.is_some() || self.rotate.is_some() || self.scale.is_some()
     }
 }
 
