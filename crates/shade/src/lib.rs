@@ -36,7 +36,9 @@ pub use stats::RayStats;
 /// 2^depth rays. Trees within it are traced whole; past it the rays not cast are counted in
 /// [`RayStats::budget_cut`].
 pub const MAX_TREE_RAYS: u32 = 1024;
-pub use tracer::{accel_builder, AccelCache, Sample, Tracer, INSTANCE_MIN_TRIANGLES};
+pub use tracer::{
+    accel_builder, AccelCache, RayKind, RayLog, Sample, Tracer, INSTANCE_MIN_TRIANGLES,
+};
 
 /// Why a scene cannot be traced.
 #[derive(Debug, thiserror::Error)]

@@ -15,6 +15,7 @@ mod caches;
 mod lanes;
 mod local;
 mod placement;
+mod record;
 mod recursion;
 mod reuse;
 mod surface;
@@ -25,6 +26,7 @@ use batch::LARGE_MESH_BYTES;
 use caches::ColorCache;
 use surface::SurfacePoint;
 
+pub use record::{RayKind, RayLog};
 pub use reuse::{accel_builder, AccelCache};
 
 /// What one eye ray yields: the colour and the AOVs of its primary hit.
@@ -76,6 +78,8 @@ pub struct Tracer<'s> {
     /// The eye rays' differentials (one pixel's step in x and y), where some texture is
     /// mipmapped; `None` skips the footprint work.
     eye_differential: Option<Differential>,
+    /// Where the rays cast are recorded ([`Tracer::record_into`]); `None` when rendering.
+    log: Option<Arc<RayLog>>,
 }
 
 /// Shadow rays cross at most this many transparent surfaces before the light counts as
@@ -201,6 +205,7 @@ impl<'s> Tracer<'s> {
                 .any(texturing::needs_differentials)
                 .then(|| eye_differential(scene)),
             large_meshes: mesh_bytes(scene) > LARGE_MESH_BYTES,
+            log: None,
         };
         tracer.local_only = !scene.lighting.shadows
             && !tracer.any_pass_through
@@ -266,7 +271,7 @@ impl<'s> Tracer<'s> {
     #[inline(always)]
     fn primary_hit(&self, ray: &Ray, stats: &mut RayStats) -> Option<Hit> {
         stats.eye += 1;
-        self.closest_visible(ray)
+        self.closest_visible(ray, RayKind::Eye)
     }
 
     /// The second half of [`Tracer::trace_primary`]: the sample of the eye ray `ray` whose

@@ -1,6 +1,6 @@
 //! The Whitted recursion above the local model: reflected and refracted rays.
 
-use super::{SurfacePoint, Tracer};
+use super::{RayKind, SurfacePoint, Tracer};
 use crate::offset::offset_origin;
 use crate::optics::{fresnel, reflect, refract};
 use crate::stats::RayStats;
@@ -14,13 +14,14 @@ impl<'s> Tracer<'s> {
     pub(super) fn trace(
         &self,
         ray: &Ray,
+        kind: RayKind,
         diff: Option<&Differential>,
         depth: u32,
         weight: Vec3,
         budget: &mut u32,
         stats: &mut RayStats,
     ) -> Vec3 {
-        match self.closest_visible(ray) {
+        match self.closest_visible(ray, kind) {
             None => self.scene.image.background,
             Some(hit) => {
                 let surface = self.surface(ray, &hit);
@@ -99,6 +100,7 @@ impl<'s> Tracer<'s> {
             let child_diff = change.map(|(d, (dp, dn))| d.reflected(dp, ray.dir, n, dn));
             let seen = self.trace(
                 &child,
+                RayKind::Reflection,
                 child_diff.as_ref(),
                 depth + 1,
                 weight * kr,
@@ -124,6 +126,7 @@ impl<'s> Tracer<'s> {
                     change.map(|(d, (dp, dn))| d.refracted(dp, ray.dir, n, dn, eta, t));
                 let seen = self.trace(
                     &child,
+                    RayKind::Refraction,
                     child_diff.as_ref(),
                     depth + 1,
                     weight * kt,

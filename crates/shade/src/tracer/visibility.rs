@@ -1,7 +1,7 @@
 //! What a ray can see: inside-only shapes and cut-out texels passed through, and shadow rays
 //! filtered by transparent occluders.
 
-use super::{Tracer, MAX_SHADOW_CROSSINGS};
+use super::{RayKind, Tracer, MAX_SHADOW_CROSSINGS};
 use crate::light::LightSample;
 use crate::offset::{offset_origin, SHADOW_TMAX_FRACTION};
 use glam::Vec3;
@@ -14,17 +14,19 @@ impl<'s> Tracer<'s> {
     /// `map_d` cuts out (at most [`MAX_SHADOW_CROSSINGS`] such surfaces per ray, so no ray can
     /// loop).
     #[inline(always)]
-    pub(super) fn closest_visible(&self, ray: &Ray) -> Option<Hit> {
+    pub(super) fn closest_visible(&self, ray: &Ray, kind: RayKind) -> Option<Hit> {
+        self.record(kind, ray);
         let hit = self.accel.closest_hit(ray)?;
         if !self.any_pass_through || !self.passes(ray, &hit) {
             return Some(hit);
         }
-        self.beyond_passed(ray, hit)
+        self.beyond_passed(ray, hit, kind)
     }
 
     /// [`Tracer::closest_visible`], written into `out` (see [`Accel::closest_hit_into`]).
     #[inline(always)]
     pub(super) fn closest_visible_into(&self, ray: &Ray, out: &mut Option<Hit>) {
+        self.record(RayKind::Eye, ray);
         self.accel.closest_hit_into(ray, out);
         if self.any_pass_through {
             self.visible_into(ray, out);
@@ -38,7 +40,7 @@ impl<'s> Tracer<'s> {
     pub(super) fn visible_into(&self, ray: &Ray, out: &mut Option<Hit>) {
         if let Some(hit) = *out {
             if self.passes(ray, &hit) {
-                *out = self.beyond_passed(ray, hit);
+                *out = self.beyond_passed(ray, hit, RayKind::Eye);
             }
         }
     }
@@ -47,7 +49,7 @@ impl<'s> Tracer<'s> {
     /// inside-only shape, a cut-out texel), kept out of line: most scenes have none.
     #[cold]
     #[inline(never)]
-    pub(super) fn beyond_passed(&self, ray: &Ray, hit: Hit) -> Option<Hit> {
+    pub(super) fn beyond_passed(&self, ray: &Ray, hit: Hit, kind: RayKind) -> Option<Hit> {
         let mut ray = *ray;
         let mut hit = hit;
         for _ in 0..MAX_SHADOW_CROSSINGS {
@@ -61,6 +63,7 @@ impl<'s> Tracer<'s> {
                 f32::INFINITY
             };
             ray = Ray::spawned(from, ray.dir, 0.0, tmax);
+            self.record(kind, &ray);
             hit = self.accel.closest_hit(&ray)?;
             if !self.passes(&ray, &hit) {
                 return Some(hit);
@@ -97,6 +100,7 @@ impl<'s> Tracer<'s> {
         let ray = Ray::spawned(origin, sample.to_light, 0.0, tmax(origin));
         let filtered = self.any_transparent && self.scene.lighting.transparent_shadows;
         if !filtered && !self.any_pass_through {
+            self.record(RayKind::Shadow, &ray);
             return if self.accel.occluded(&ray) {
                 Vec3::ZERO
             } else {
@@ -106,7 +110,7 @@ impl<'s> Tracer<'s> {
         let mut filter = Vec3::ONE;
         let mut ray = ray;
         for _ in 0..MAX_SHADOW_CROSSINGS {
-            let Some(hit) = self.closest_visible(&ray) else {
+            let Some(hit) = self.closest_visible(&ray, RayKind::ShadowFiltered) else {
                 return filter;
             };
             let kt = if filtered {

@@ -1,0 +1,138 @@
+//! Recording the rays a render casts, by kind, so a benchmark can replay them through the
+//! bare BVH queries and weigh the whole render against its traversal alone.
+
+use super::Tracer;
+use std::sync::{Arc, Mutex};
+use whitted_accel::Ray;
+
+/// What a BVH query was cast for. Every query the tracer makes is one of these; a ray that
+/// passes through a surface (an inside-only shape, a cut-out texel, glass on a filtered
+/// shadow ray) and goes on is a new query of the same kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum RayKind {
+    /// Closest hit of an eye ray.
+    Eye,
+    /// Occlusion query of a shadow ray toward a light (opaque scenes).
+    Shadow,
+    /// Closest hit of a shadow ray that filters through transparent surfaces or passes
+    /// cut-outs, one query per surface crossed.
+    ShadowFiltered,
+    /// Closest hit of a mirror-reflection ray.
+    Reflection,
+    /// Closest hit of a refraction ray.
+    Refraction,
+}
+
+impl RayKind {
+    /// Every kind, in the order [`RayLog::rays`] reports them.
+    pub const ALL: [RayKind; 5] = [
+        RayKind::Eye,
+        RayKind::Shadow,
+        RayKind::ShadowFiltered,
+        RayKind::Reflection,
+        RayKind::Refraction,
+    ];
+
+    /// The kind's name in reports: `eye`, `shadow`, `shadow_filtered`, `reflection`,
+    /// `refraction`.
+    pub fn name(self) -> &'static str {
+        match self {
+            RayKind::Eye => "eye",
+            RayKind::Shadow => "shadow",
+            RayKind::ShadowFiltered => "shadow_filtered",
+            RayKind::Reflection => "reflection",
+            RayKind::Refraction => "refraction",
+        }
+    }
+
+    /// Whether the kind is replayed as an occlusion query (else as a closest-hit query).
+    pub fn is_occlusion(self) -> bool {
+        self == RayKind::Shadow
+    }
+}
+
+/// The rays queried through a tracer that records ([`Tracer::record_into`]), in the order
+/// they were cast, one list per [`RayKind`]. Appending takes a lock, so record on one
+/// thread to keep a render's order (and for speed); the render itself is unchanged.
+#[derive(Debug)]
+pub struct RayLog {
+    limit: usize,
+    state: Mutex<LogState>,
+}
+
+#[derive(Debug, Default)]
+struct LogState {
+    rays: [Vec<Ray>; RayKind::ALL.len()],
+    len: usize,
+    overflowed: bool,
+}
+
+impl RayLog {
+    /// A log that keeps at most `limit` rays in all (32 bytes each); past it, rays are
+    /// dropped and [`RayLog::overflowed`] says so.
+    pub fn new(limit: usize) -> RayLog {
+        RayLog {
+            limit,
+            state: Mutex::new(LogState::default()),
+        }
+    }
+
+    /// Whether a ray was dropped because the log was full.
+    pub fn overflowed(&self) -> bool {
+        self.lock().overflowed
+    }
+
+    /// The rays of `kind` recorded so far, in the order they were cast.
+    pub fn rays(&self, kind: RayKind) -> Vec<Ray> {
+        self.lock().rays[kind as usize].clone()
+    }
+
+    /// Rays recorded so far, of every kind.
+    pub fn len(&self) -> usize {
+        self.lock().len
+    }
+
+    /// Whether no ray has been recorded.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, LogState> {
+        // A poisoned log only means a recording thread panicked; its rays are still whole.
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn push(&self, kind: RayKind, ray: &Ray) {
+        let mut state = self.lock();
+        if state.len >= self.limit {
+            state.overflowed = true;
+            return;
+        }
+        state.len += 1;
+        state.rays[kind as usize].push(*ray);
+    }
+}
+
+impl<'s> Tracer<'s> {
+    /// Records every BVH query this tracer makes from now on into `log` (`None` stops).
+    /// The samples are unchanged; a tracer that does not record pays one predicted branch
+    /// per query.
+    pub fn record_into(&mut self, log: Option<Arc<RayLog>>) {
+        self.log = log;
+    }
+
+    /// Appends `ray` to the log, where the tracer records.
+    #[inline(always)]
+    pub(super) fn record(&self, kind: RayKind, ray: &Ray) {
+        if let Some(log) = &self.log {
+            push_cold(log, kind, ray);
+        }
+    }
+}
+
+/// Out of line: the tracers that render never take this path.
+#[cold]
+#[inline(never)]
+fn push_cold(log: &RayLog, kind: RayKind, ray: &Ray) {
+    log.push(kind, ray);
+}
