@@ -31,6 +31,7 @@ use whitted_shade::accel_builder;
 
 #[cfg(feature = "embree")]
 mod embree;
+pub mod replay;
 
 /// `whitted bench ...`.
 #[derive(Debug, Args)]
@@ -45,6 +46,9 @@ pub struct BenchArgs {
 pub enum Benchmark {
     /// BVH build and traversal throughput: primary, shadow and (optionally) incoherent rays.
     Traversal(TraversalArgs),
+    /// A whole render of a scene against the bare traversal of the rays it casts, recorded
+    /// by kind and replayed through the BVH queries alone.
+    Replay(replay::ReplayArgs),
     /// Run time against error: anti-aliasing and ray-tree settings against a converged
     /// reference (CSV, JSON and an SVG/PNG plot).
     Error(crate::bench_error::ErrorArgs),
@@ -102,6 +106,7 @@ pub struct TraversalArgs {
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     match &args.which {
         Benchmark::Traversal(t) => traversal(t),
+        Benchmark::Replay(r) => replay::run(r),
         Benchmark::Error(e) => crate::bench_error::run(e),
     }
 }
@@ -506,7 +511,7 @@ pub(crate) fn timed_cpu(repeat: usize, mut pass: impl FnMut()) -> (f64, f64) {
 }
 
 /// Nanoseconds on CPU of every thread of this process so far (Linux schedstat).
-fn process_cpu_ns() -> Option<u64> {
+pub(crate) fn process_cpu_ns() -> Option<u64> {
     let mut total = 0u64;
     for task in std::fs::read_dir("/proc/self/task").ok()? {
         let text = std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok()?;
