@@ -269,6 +269,34 @@ impl Vector<f32> for Vec3A {
     }
 }
 
+/// A vector's lanes stored to memory, read back one lane at a time with plain loads. For
+/// per-lane work in a closure (a shadow ray per lane and light): a closure does not inherit
+/// its caller's target features, so a vector intrinsic inside it is an out-of-line call
+/// through memory. Store the lanes in the caller, where the intrinsics inline.
+#[derive(Clone, Copy)]
+pub(crate) struct Stored<S: Simd>([S::Array; 3]);
+
+impl<S: Simd> Stored<S> {
+    /// The lanes of `v`.
+    #[inline(always)]
+    pub(crate) fn new(v: S::V3) -> Self {
+        // Not `axes().map(..)`: `array::map` is not always inlined, and outside the caller
+        // its stores would be out-of-line calls again.
+        let [x, y, z] = v.axes();
+        Stored([x.store(), y.store(), z.store()])
+    }
+
+    /// Lane `lane`, as [`Vector::lane`].
+    #[inline(always)]
+    pub(crate) fn lane(&self, lane: usize) -> Vec3 {
+        Vec3::new(
+            self.0[0].as_ref()[lane],
+            self.0[1].as_ref()[lane],
+            self.0[2].as_ref()[lane],
+        )
+    }
+}
+
 /// Lane `lane` of `x`.
 #[inline(always)]
 pub(crate) fn lane_of<S: Simd>(x: S, lane: usize) -> f32 {

@@ -16,7 +16,7 @@ use super::batch::BATCH;
 use super::local::Shadowed;
 use super::surface::{blend, mesh_surface, Corners};
 use super::{ColorCache, Sample, Tracer};
-use crate::lanes::{self, Simd, Vector};
+use crate::lanes::{self, Simd, Stored, Vector};
 use crate::reflection::{clamp_in, Reflectances};
 use crate::stats::RayStats;
 use glam::{Vec3, Vec4};
@@ -464,7 +464,7 @@ impl Tracer<'_> {
             shadow_point: surface.shadow_point,
             error: surface.error,
         };
-        let geometric = surface.geometric;
+        let geometric = Stored::<S>::new(surface.geometric);
         let [color, _] = self.local_in::<S, false>(
             &at,
             surface.shading,

@@ -2,7 +2,7 @@
 
 use super::surface::blend;
 use super::{ColorCache, SurfacePoint, Tracer};
-use crate::lanes::{Simd, Vector};
+use crate::lanes::{Simd, Stored};
 use crate::light::LightSample;
 use crate::offset::offset_origin;
 use crate::reflection::{clamp_color, evaluate_in, Reflectances};
@@ -167,10 +167,14 @@ impl<'s> Tracer<'s> {
         stats: &mut RayStats,
         leave_side: impl Fn(usize, &LightSample) -> Vec3,
     ) -> [S::V3; 2] {
+        let (shadow_point, error) = (
+            Stored::<S>::new(at.shadow_point),
+            Stored::<S>::new(at.error),
+        );
         let visible = |_: usize, lane: usize, sample: &LightSample| {
             stats.shadow += 1;
-            let from = at.shadow_point.lane(lane);
-            let error = at.error.lane(lane);
+            let from = shadow_point.lane(lane);
+            let error = error.lane(lane);
             let origin = offset_origin(from, error, leave_side(lane, sample));
             self.transmittance(origin, sample)
         };
