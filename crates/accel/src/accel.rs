@@ -273,6 +273,118 @@ impl Accel {
         hit
     }
 
+    /// Every surface the segment `[ray.tmin, ray.tmax]` meets, each passed to `visit` once,
+    /// in traversal order (not by distance), until `visit` returns `true`; whether it did.
+    /// A sphere or cone met twice is two hits. For rays that look through what they meet
+    /// (a shadow ray filtered by glass): one walk of the tree where restarting a closest-hit
+    /// query beyond each surface walks it once per surface.
+    ///
+    /// One surface point may be reported more than once: by both triangles of an edge the
+    /// ray passes through, and by each leaf that holds a reference to a triangle the build
+    /// split (`crate::presplit`), with the same `t`. The caller, who knows what a surface
+    /// is, decides what counts as one crossing.
+    #[inline]
+    pub fn each_hit(&self, ray: &Ray, mut visit: impl FnMut(&Hit) -> bool) -> bool {
+        let Some(r) = PreparedRay::new(ray) else {
+            return false;
+        };
+        let mut stopped = false;
+        self.bvh.traverse::<false, _>(&r, |node, tmax| {
+            let first = node.index as usize;
+            let range = first..first + node.prim_count();
+            let kind = node.kind();
+            let o = r.origin;
+            let d = r.dir;
+            stopped = if kind == SPHERE {
+                self.spheres[range.clone()]
+                    .iter()
+                    .zip(&self.sphere_geom[range])
+                    .any(|(s, &geom)| {
+                        s.hits(&r, *tmax).into_iter().flatten().any(|t| {
+                            visit(&Hit {
+                                t,
+                                geom,
+                                prim: 0,
+                                u: 0.0,
+                                v: 0.0,
+                                ng: s.normal_at(o, d, t),
+                            })
+                        })
+                    })
+            } else if kind == CONE {
+                self.cones[range.clone()]
+                    .iter()
+                    .zip(&self.cone_geom[range])
+                    .any(|(c, &geom)| {
+                        c.hits(&r, *tmax).into_iter().flatten().any(|t| {
+                            let (u, v, ng) = c.surface_at(o, d, t);
+                            visit(&Hit {
+                                t,
+                                geom,
+                                prim: 0,
+                                u,
+                                v,
+                                ng,
+                            })
+                        })
+                    })
+            } else if kind == INSTANCE {
+                self.instances[range]
+                    .iter()
+                    .any(|i| i.each_hit(&r, *tmax, &mut visit))
+            } else {
+                let count = node.prim_count();
+                let packets = first..first + count.div_ceil(4);
+                self.triangles[packets]
+                    .iter()
+                    .enumerate()
+                    .any(|(k, packet)| {
+                        let lanes = packet.intersect(&r, *tmax);
+                        // A leaf's last packet repeats its first triangle in the unused lanes.
+                        let valid = (1u32 << (count - 4 * k).min(4)) - 1;
+                        let mut m = (lanes.hit | lanes.edge) & valid;
+                        while m != 0 {
+                            let i = m.trailing_zeros() as usize;
+                            m &= m - 1;
+                            let h = if lanes.edge & (1 << i) != 0 {
+                                match packet.lane(i).intersect(&r, *tmax) {
+                                    Some(h) => h,
+                                    None => continue,
+                                }
+                            } else {
+                                TriangleHit {
+                                    t: lanes.t[i],
+                                    u: lanes.u[i],
+                                    v: lanes.v[i],
+                                }
+                            };
+                            let hit = Hit {
+                                t: h.t,
+                                geom: GeomId(packet.geom[i]),
+                                prim: packet.prim[i],
+                                u: h.u,
+                                v: h.v,
+                                ng: packet.lane(i).hit_normal().unwrap_or(Vec3::Z),
+                            };
+                            if visit(&hit) {
+                                return true;
+                            }
+                        }
+                        false
+                    })
+            };
+            stopped
+        });
+        stopped
+    }
+
+    /// [`Accel::each_hit`] through a trait object: an instance's bottom level is walked
+    /// with its caller's visitor wrapped, and a generic walk would instantiate itself
+    /// without end.
+    pub(crate) fn each_hit_dyn(&self, ray: &Ray, visit: &mut dyn FnMut(&Hit) -> bool) -> bool {
+        self.each_hit(ray, visit)
+    }
+
     /// Node count, primitive count, SAH cost and memory of the structure.
     pub fn stats(&self) -> BvhStats {
         use std::mem::size_of;
@@ -411,6 +523,71 @@ mod tests {
             let got = a.closest_hit(&ray).map(|h| h.t);
             assert_eq!(got, linear_closest(a, &ray), "ray {ray:?}");
             assert_eq!(a.occluded(&ray), got.is_some());
+        }
+    }
+
+    /// Every hit of every primitive in range, without the BVH: `(geom, prim, t bits)`.
+    fn linear_all(a: &Accel, ray: &Ray) -> std::collections::BTreeSet<(u32, u32, u32)> {
+        let mut all = std::collections::BTreeSet::new();
+        let Some(r) = PreparedRay::new(ray) else {
+            return all;
+        };
+        for p in &a.triangles {
+            for i in 0..4 {
+                if let Some(h) = p.lane(i).intersect(&r, r.tmax) {
+                    all.insert((p.geom[i], p.prim[i], h.t.to_bits()));
+                }
+            }
+        }
+        for (s, g) in a.spheres.iter().zip(&a.sphere_geom) {
+            for t in s.hits(&r, r.tmax).into_iter().flatten() {
+                all.insert((g.0, 0, t.to_bits()));
+            }
+        }
+        for (c, g) in a.cones.iter().zip(&a.cone_geom) {
+            for t in c.hits(&r, r.tmax).into_iter().flatten() {
+                all.insert((g.0, 0, t.to_bits()));
+            }
+        }
+        all
+    }
+
+    #[test]
+    fn each_hit_visits_every_primitive_the_segment_meets_and_stops_when_told() {
+        for layout in [Layout::Wide4, Layout::Wide8] {
+            let a = soup_builder(11, 2000).build(&BuildOptions {
+                preset: BuildPreset::MediumBuild,
+                layout,
+            });
+            let mut rng = Rng::new(5);
+            let mut multi = 0;
+            for k in 0..2000 {
+                let o = rng.vec3(-1.0, 1.0) * 15.0;
+                let d = rng.vec3(-1.0, 1.0);
+                // Half the rays end inside the soup, so tmax clips some hits.
+                let tmax = if k % 2 == 0 { f32::INFINITY } else { 1.0 };
+                let ray = Ray::new(o, d, 0.0, tmax);
+                let mut got = std::collections::BTreeSet::new();
+                let mut count = 0;
+                assert!(!a.each_hit(&ray, |h| {
+                    assert!(h.t >= 0.0 && h.t <= tmax);
+                    got.insert((h.geom.0, h.prim, h.t.to_bits()));
+                    count += 1;
+                    false
+                }));
+                assert_eq!(got, linear_all(&a, &ray), "ray {ray:?}");
+                multi += usize::from(count >= 2);
+                // Stopping at the first hit is an occlusion query.
+                assert_eq!(a.each_hit(&ray, |_| true), a.occluded(&ray));
+                // The nearest reported hit is the closest hit.
+                let nearest = got
+                    .iter()
+                    .map(|&(_, _, t)| f32::from_bits(t))
+                    .reduce(f32::min);
+                assert_eq!(nearest, a.closest_hit(&ray).map(|h| h.t));
+            }
+            // The check means something only where rays cross several surfaces.
+            assert!(multi > 100, "{multi} rays met two surfaces or more");
         }
     }
 

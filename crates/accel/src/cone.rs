@@ -130,6 +130,14 @@ impl Cone {
     /// one (a ray entering through an open end hits the inside).
     #[inline(always)]
     pub fn intersect(&self, ray: &PreparedRay, tmax: f32) -> Option<f32> {
+        let [near, far] = self.hits(ray, tmax);
+        near.or(far)
+    }
+
+    /// Both roots with `0 <= z <= h` and `t` in `[ray.tmin, tmax]`, nearer first; a double
+    /// root once.
+    #[inline(always)]
+    pub fn hits(&self, ray: &PreparedRay, tmax: f32) -> [Option<f32>; 2] {
         let o = self.local(ray.origin.as_dvec3() - self.base.as_dvec3());
         let d = self.local(ray.dir.as_dvec3());
         let k = self.slope as f64;
@@ -139,7 +147,7 @@ impl Cone {
         let b = o.x * d.x + o.y * d.y - s1 * s2;
         if a == 0.0 && (b == 0.0 || k == 0.0) {
             // Cylinder with the ray parallel to the axis, or a degenerate linear equation.
-            return None;
+            return [None, None];
         }
         let c = o.x * o.x + o.y * o.y - s1 * s1;
         let da = s1 * d.x - s2 * o.x;
@@ -147,7 +155,7 @@ impl Cone {
         let dc = o.x * d.y - o.y * d.x;
         let disc = da * da + db * db - dc * dc;
         if disc < 0.0 {
-            return None;
+            return [None, None];
         }
         let q = -(b + disc.sqrt().copysign(b));
         let (mut t0, mut t1) = (q / a, c / q);
@@ -159,15 +167,11 @@ impl Cone {
         let accept = |t: f64| {
             let z = o.z + t * d.z;
             let tf = t as f32;
-            (0.0..=h).contains(&z) && tf >= ray.tmin && tf <= tmax
+            ((0.0..=h).contains(&z) && tf >= ray.tmin && tf <= tmax).then_some(tf)
         };
-        if accept(t0) {
-            Some(t0 as f32)
-        } else if accept(t1) {
-            Some(t1 as f32)
-        } else {
-            None
-        }
+        let near = accept(t0);
+        let far = accept(t1).filter(|&t| near != Some(t));
+        [near, far]
     }
 
     /// `(u, v, ng)` at the hit distance `t`: axial fraction, angle / 2 pi from `e1` towards

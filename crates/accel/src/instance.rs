@@ -109,6 +109,20 @@ impl Instance {
         out
     }
 
+    /// Every bottom-level hit within `tmax`, reported in world space, to `visit` (see
+    /// [`Accel::each_hit`]); whether `visit` stopped the walk.
+    pub fn each_hit(
+        &self,
+        r: &PreparedRay,
+        tmax: f32,
+        visit: &mut dyn FnMut(&Hit) -> bool,
+    ) -> bool {
+        self.bottom
+            .each_hit_dyn(&self.object_ray(r, tmax), &mut |hit| {
+                visit(&self.to_world(*hit))
+            })
+    }
+
     /// Whether the bottom level has a hit within `tmax`.
     #[inline(always)]
     pub fn occluded(&self, r: &PreparedRay, tmax: f32) -> bool {

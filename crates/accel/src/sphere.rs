@@ -32,6 +32,13 @@ impl Sphere {
     /// e.g. when the origin is inside).
     #[inline(always)]
     pub fn intersect(&self, ray: &PreparedRay, tmax: f32) -> Option<f32> {
+        let [near, far] = self.hits(ray, tmax);
+        near.or(far)
+    }
+
+    /// Both roots in `[ray.tmin, tmax]`, nearer first; a tangent ray's double root once.
+    #[inline(always)]
+    pub fn hits(&self, ray: &PreparedRay, tmax: f32) -> [Option<f32>; 2] {
         let d = ray.dir;
         let f = ray.origin - self.center;
         let a = d.dot(d);
@@ -41,7 +48,7 @@ impl Sphere {
         let l = closest.length();
         let disc = a * (self.radius + l) * (self.radius - l);
         if disc < 0.0 {
-            return None;
+            return [None, None];
         }
         let root = disc.sqrt();
         let q = -(b + root.copysign(b));
@@ -49,13 +56,11 @@ impl Sphere {
         if t0 > t1 {
             std::mem::swap(&mut t0, &mut t1);
         }
-        if t0 >= ray.tmin && t0 <= tmax {
-            Some(t0)
-        } else if t1 >= ray.tmin && t1 <= tmax {
-            Some(t1)
-        } else {
-            None
-        }
+        let within = |t: f32| t >= ray.tmin && t <= tmax;
+        [
+            within(t0).then_some(t0),
+            (within(t1) && t1 != t0).then_some(t1),
+        ]
     }
 
     /// Outward unit normal at the hit distance `t`.
@@ -83,5 +88,23 @@ mod tests {
         assert_eq!(s.intersect(&r, r.tmax), Some(1.0));
         let r = PreparedRay::new(&Ray::new(Vec3::ZERO, Vec3::Z, 0.0, f32::INFINITY)).unwrap();
         assert_eq!(s.intersect(&r, r.tmax), None);
+    }
+
+    #[test]
+    fn hits_are_both_roots_in_range_and_a_tangent_once() {
+        let s = Sphere {
+            center: Vec3::new(0.0, 0.0, -5.0),
+            radius: 1.0,
+        };
+        let through = |o: Vec3, tmax: f32| {
+            let r = PreparedRay::new(&Ray::new(o, -Vec3::Z, 0.0, tmax)).unwrap();
+            s.hits(&r, r.tmax)
+        };
+        // Closed forms: the line x = y = 0 meets the sphere at z = -4 and z = -6.
+        assert_eq!(through(Vec3::ZERO, f32::INFINITY), [Some(4.0), Some(6.0)]);
+        assert_eq!(through(Vec3::ZERO, 5.0), [Some(4.0), None]);
+        assert_eq!(through(s.center, f32::INFINITY), [None, Some(1.0)]);
+        // x = 1 touches it at z = -5 only.
+        assert_eq!(through(Vec3::X, f32::INFINITY), [Some(5.0), None]);
     }
 }

@@ -86,6 +86,7 @@ fn instances_hit_what_the_flattened_copies_hit() {
         assert_eq!(top.instance_count(), copies.len());
         assert_eq!(top.bottom_levels().len(), 1);
         let (mut hits, mut edge_cases, mut worst) = (0, 0, 0f32);
+        let (mut crossings, mut crossing_cases) = (0, 0);
         for _ in 0..20_000 {
             let origin = rng.vec3(-45.0, 45.0);
             let target = rng.vec3(-30.0, 30.0);
@@ -93,6 +94,23 @@ fn instances_hit_what_the_flattened_copies_hit() {
             let (a, b) = (top.closest_hit(&ray), flat.closest_hit(&ray));
             assert_eq!(top.occluded(&ray), a.is_some(), "{ray:?}");
             assert_eq!(flat.occluded(&ray), b.is_some());
+            // Every surface along the ray: the same triangles through the instances as
+            // through the copies, but where the ray grazes an edge.
+            let crossed = |accel: &whitted_accel::Accel| {
+                let mut ids = Vec::new();
+                accel.each_hit(&ray, |h| {
+                    ids.push((h.geom, h.prim));
+                    false
+                });
+                ids.sort_by_key(|&(g, p)| (g.0, p));
+                ids.dedup();
+                ids
+            };
+            let (through_top, through_flat) = (crossed(&top), crossed(&flat));
+            crossings += through_top.len();
+            if through_top != through_flat {
+                crossing_cases += 1;
+            }
             match (a, b) {
                 (None, None) => {}
                 (Some(a), Some(b)) if a.geom == b.geom && a.prim == b.prim => {
@@ -126,6 +144,12 @@ fn instances_hit_what_the_flattened_copies_hit() {
         assert!(
             edge_cases * 1000 < hits,
             "{edge_cases} edge cases in {hits}"
+        );
+        // Each sphere a ray enters it also leaves: twice the closest hits, and more.
+        assert!(crossings > 2 * hits, "{crossings} crossings, {hits} hits");
+        assert!(
+            crossing_cases * 500 < crossings,
+            "{crossing_cases} rays crossed other triangles through the instances"
         );
     }
 }
