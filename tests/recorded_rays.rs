@@ -88,13 +88,10 @@ fn a_recording_logs_each_eye_shadow_and_mirror_ray_the_render_casts() {
             .find(|&(x, y)| glu_ray(&glu, x as f64 + 0.5, y as f64 + 0.5).dot(dir) > 1.0 - 1e-10)
             .expect("an eye ray through a pixel centre");
         assert!(pixels.insert(pixel), "pixel {pixel:?} traced twice");
-        match ray_sphere(glu.eye, dir, DVec3::ZERO, 1.0) {
-            Some((_, disc)) => {
-                // Far enough from the silhouette that f32 and f64 agree on the hit.
-                assert!(disc > 1e-3, "eye ray grazes the sphere: {disc}");
-                hits += 1;
-            }
-            None => {}
+        if let Some((_, disc)) = ray_sphere(glu.eye, dir, DVec3::ZERO, 1.0) {
+            // Far enough from the silhouette that f32 and f64 agree on the hit.
+            assert!(disc > 1e-3, "eye ray grazes the sphere: {disc}");
+            hits += 1;
         }
     }
     assert!(hits > 200, "the sphere fills part of the view: {hits} hits");

@@ -424,6 +424,83 @@ fn shadows_through_glass_are_filtered_and_through_opaque_objects_blocked() {
 }
 
 #[test]
+fn a_shadow_ray_along_the_seam_of_a_glass_mesh_crosses_each_face_once() {
+    // Two glass sheets, each two quads meeting along x = 0, above a floor (the top of a
+    // large sphere, whose points keep x = 0 exactly). The eye and the light lie in the
+    // plane x = 0, so the middle column's shadow rays run exactly along both seams, where
+    // the triangles on either side both report the point: each sheet must still filter
+    // once, kt^2 in all, as everywhere else.
+    const W: u32 = 33;
+    let mut scene = empty_scene(Vec3::new(0.0, 6.0, -6.0), Vec3::ZERO, 30.0, W, W);
+    scene.lights.push(Light {
+        position: Vec4::new(0.0, 1.0, 1.0, 0.0),
+        ..Light::default()
+    });
+    add(
+        &mut scene,
+        Shape::Sphere(Sphere {
+            center: Vec3::new(0.0, -1000.0, 0.0),
+            radius: 1000.0,
+            inside: false,
+        }),
+        Material {
+            diffuse: Vec3::ONE,
+            ..dark()
+        },
+    );
+    let kt = Vec3::new(0.5, 0.8, 0.9);
+    for y in [1.9f32, 2.1] {
+        for x0 in [-3.0f32, 0.0] {
+            // Facing down, where the shadow rays come from (one-sided or not, they filter).
+            let sheet = quad(
+                Vec3::new(x0, y, 0.5),
+                Vec3::new(0.0, 0.0, 6.0),
+                Vec3::new(3.0, 0.0, 0.0),
+            );
+            add(
+                &mut scene,
+                Shape::Mesh(sheet),
+                Material {
+                    transparency: kt,
+                    ior: 1.0,
+                    ..dark()
+                },
+            );
+        }
+    }
+    let fb = render(&scene);
+    let cam = glu(&scene);
+    // N.L with L = (0, 1, 1) / sqrt 2; the floor's normal is y within 1e-6 here.
+    let want = kt * kt * std::f32::consts::FRAC_1_SQRT_2;
+    let (mut seam, mut beside) = (0, 0);
+    for j in 0..W {
+        for i in 0..W {
+            // The floor point, in f64. From z = -1 to 3 its shadow ray crosses both sheets
+            // (at z + 1.9 and z + 2.1) and its eye ray passes below them (z < 0.5 there).
+            let dir = glu_ray(&cam, i as f64 + 0.5, j as f64 + 0.5);
+            let p = cam.eye + (-cam.eye.y / dir.y) * dir;
+            if p.x.abs() > 2.5 || !(-1.0..3.0).contains(&p.z) {
+                continue;
+            }
+            let c = fb.color[(j * W + i) as usize];
+            assert!(
+                (c - want).abs().max_element() < 2e-3,
+                "pixel ({i}, {j}), floor {p}: {c} vs {want}"
+            );
+            if i == W / 2 {
+                seam += 1;
+            } else {
+                beside += 1;
+            }
+        }
+    }
+    assert!(
+        seam >= 5 && beside >= 50,
+        "{seam} seam pixels, {beside} beside"
+    );
+}
+
+#[test]
 fn a_negative_radius_sphere_shows_only_its_inside() {
     // NFF's convention: only the inward-facing side shows, so from outside the near wall is
     // passed and a ball inside the shell is seen through it, framed by the far inner wall.

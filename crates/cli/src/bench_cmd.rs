@@ -462,7 +462,7 @@ fn incoherent_rays(primary: &[Ray], hits: &[f32]) -> Vec<Ray> {
 }
 
 /// Rays per rayon task: small enough to balance, large enough to amortise the scheduling.
-const CHUNK: usize = 1024;
+pub(crate) const CHUNK: usize = 1024;
 
 /// Closest hit of every ray; `out[i]` is the hit distance or NaN.
 pub(crate) fn closest_pass(accel: &Accel, rays: &[Ray], out: &mut [f32]) {

@@ -37,7 +37,7 @@ pub use stats::RayStats;
 /// [`RayStats::budget_cut`].
 pub const MAX_TREE_RAYS: u32 = 1024;
 pub use tracer::{
-    accel_builder, AccelCache, RayKind, RayLog, Sample, Tracer, INSTANCE_MIN_TRIANGLES,
+    accel_builder, AccelCache, Query, RayKind, RayLog, Sample, Tracer, INSTANCE_MIN_TRIANGLES,
 };
 
 /// Why a scene cannot be traced.

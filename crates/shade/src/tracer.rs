@@ -26,7 +26,7 @@ use batch::LARGE_MESH_BYTES;
 use caches::ColorCache;
 use surface::SurfacePoint;
 
-pub use record::{RayKind, RayLog};
+pub use record::{Query, RayKind, RayLog};
 pub use reuse::{accel_builder, AccelCache};
 
 /// What one eye ray yields: the colour and the AOVs of its primary hit.
@@ -84,7 +84,7 @@ pub struct Tracer<'s> {
 
 /// Shadow rays cross at most this many transparent surfaces before the light counts as
 /// blocked, so a pathological stack of glass cannot stall a pixel.
-const MAX_SHADOW_CROSSINGS: u32 = 64;
+const MAX_SHADOW_CROSSINGS: usize = 64;
 
 /// Instances of a mesh with fewer triangles than this are not entered through a bottom-level
 /// BVH: each copy's triangles go into the top level, placed corner by corner. Entering an

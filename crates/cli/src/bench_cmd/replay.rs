@@ -5,14 +5,16 @@
 //! kind ([`RayLog`]), in the order the render cast them. Then each round renders the scene
 //! again (not recording, into one framebuffer allocated before the rounds, as `whitted render`
 //! keeps it without AOVs) and replays the recorded rays through the bare queries (closest hit
-//! for eye, reflection, refraction and filtered shadow rays; occlusion for shadow rays), in
-//! their recorded order, in chunks over the same threads. The figure is render time over
+//! for eye, reflection and refraction rays; occlusion for shadow rays; for shadow rays that
+//! look through glass or cut-outs, the walk over every surface on the segment, stopped where
+//! the render stopped it), in their recorded order, in chunks over the same threads. The figure is render time over
 //! replay time: what shading, ray generation and the pixel loop cost on top of the traversal.
 
-use super::{closest_pass, median, mrays, occluded_pass, process_cpu_ns};
+use super::{closest_pass, median, mrays, occluded_pass, process_cpu_ns, CHUNK};
 use crate::args::{parse_size, CameraArgs};
 use crate::failure::{bad_input, Classify, Failure};
 use clap::Args;
+use rayon::prelude::*;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::str::FromStr;
@@ -22,7 +24,7 @@ use std::time::Instant;
 use whitted_accel::{Accel, BuildOptions, BuildPreset, Layout, Ray};
 use whitted_render::{open, render_into, Framebuffer};
 use whitted_scene::{Overrides, Spd};
-use whitted_shade::{RayKind, RayLog, RayStats};
+use whitted_shade::{Query, RayKind, RayLog, RayStats};
 
 /// Most rays a recording keeps (32 bytes each, 1 GiB in all): past it the bench stops and
 /// asks for a smaller image.
@@ -159,12 +161,13 @@ pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
         .map(|&k| (k, log.rays(k)))
         .filter(|(_, rays)| !rays.is_empty())
         .collect();
+    let stops = log.stops();
     drop(log);
 
     let accel = tracer.accel();
     let mut outputs: Vec<ReplayOut> = recorded
         .iter()
-        .map(|(kind, rays)| ReplayOut::new(*kind, rays.len()))
+        .map(|(kind, rays)| ReplayOut::new(*kind, rays.len(), &stops))
         .collect();
     let render = |fb: &mut Framebuffer| -> Result<RayStats, Failure> {
         pool.install(|| render_into(&tracer, &camera, fb, &options, &cancel, |_, _| {}))
@@ -240,27 +243,45 @@ pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Where one kind's replay writes its answers: hit distances, or blocked flags.
+/// Where one kind's replay writes its answers: hit distances, or blocked flags (with, for
+/// the walks, where each stops).
 enum ReplayOut {
     Closest(Vec<f32>),
     Occluded(Vec<bool>),
+    Walked(Vec<Option<u32>>, Vec<bool>),
 }
 
 impl ReplayOut {
-    fn new(kind: RayKind, n: usize) -> ReplayOut {
-        if kind.is_occlusion() {
-            ReplayOut::Occluded(vec![false; n])
-        } else {
-            ReplayOut::Closest(vec![f32::NAN; n])
+    fn new(kind: RayKind, n: usize, stops: &[Option<u32>]) -> ReplayOut {
+        match kind.query() {
+            Query::Closest => ReplayOut::Closest(vec![f32::NAN; n]),
+            Query::Occluded => ReplayOut::Occluded(vec![false; n]),
+            Query::EachHit => ReplayOut::Walked(stops.to_vec(), vec![false; n]),
         }
     }
 
     fn hits(&self) -> usize {
         match self {
             ReplayOut::Closest(t) => t.iter().filter(|t| !t.is_nan()).count(),
-            ReplayOut::Occluded(b) => b.iter().filter(|&&b| b).count(),
+            ReplayOut::Occluded(b) | ReplayOut::Walked(_, b) => b.iter().filter(|&&b| b).count(),
         }
     }
+}
+
+/// Each ray's walk over the surfaces on its segment, stopped at the visit its stop names.
+fn walk_pass(accel: &Accel, rays: &[Ray], stops: &[Option<u32>], out: &mut [bool]) {
+    rays.par_chunks(CHUNK)
+        .zip(stops.par_chunks(CHUNK))
+        .zip(out.par_chunks_mut(CHUNK))
+        .for_each(|((rays, stops), out)| {
+            for ((ray, &stop), o) in rays.iter().zip(stops).zip(out) {
+                let mut visits = 0;
+                *o = accel.each_hit(ray, |_| {
+                    visits += 1;
+                    Some(visits) == stop
+                });
+            }
+        });
 }
 
 /// Replays every recorded kind in turn; the wall seconds of each.
@@ -278,6 +299,7 @@ fn replay(
             match out {
                 ReplayOut::Closest(t) => pool.install(|| closest_pass(accel, rays, t)),
                 ReplayOut::Occluded(b) => pool.install(|| occluded_pass(accel, rays, b)),
+                ReplayOut::Walked(stops, b) => pool.install(|| walk_pass(accel, rays, stops, b)),
             }
             start.elapsed().as_secs_f64()
         })

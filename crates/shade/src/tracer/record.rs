@@ -14,8 +14,9 @@ pub enum RayKind {
     Eye,
     /// Occlusion query of a shadow ray toward a light (opaque scenes).
     Shadow,
-    /// Closest hit of a shadow ray that filters through transparent surfaces or passes
-    /// cut-outs, one query per surface crossed.
+    /// A shadow ray that looks through transparent surfaces or cut-outs: one walk over
+    /// every surface on its segment ([`whitted_accel::Accel::each_hit`]), stopped at the
+    /// first that blocks the light.
     ShadowFiltered,
     /// Closest hit of a mirror-reflection ray.
     Reflection,
@@ -45,10 +46,25 @@ impl RayKind {
         }
     }
 
-    /// Whether the kind is replayed as an occlusion query (else as a closest-hit query).
-    pub fn is_occlusion(self) -> bool {
-        self == RayKind::Shadow
+    /// The BVH query the kind is cast (and replayed) as.
+    pub fn query(self) -> Query {
+        match self {
+            RayKind::Shadow => Query::Occluded,
+            RayKind::ShadowFiltered => Query::EachHit,
+            RayKind::Eye | RayKind::Reflection | RayKind::Refraction => Query::Closest,
+        }
     }
+}
+
+/// The three BVH queries a tracer makes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Query {
+    /// [`whitted_accel::Accel::closest_hit`].
+    Closest,
+    /// [`whitted_accel::Accel::occluded`].
+    Occluded,
+    /// [`whitted_accel::Accel::each_hit`].
+    EachHit,
 }
 
 /// The rays queried through a tracer that records ([`Tracer::record_into`]), in the order
@@ -63,6 +79,8 @@ pub struct RayLog {
 #[derive(Debug, Default)]
 struct LogState {
     rays: [Vec<Ray>; RayKind::ALL.len()],
+    /// Per [`RayKind::ShadowFiltered`] ray: the visit at which the render stopped its walk.
+    stops: Vec<Option<u32>>,
     len: usize,
     overflowed: bool,
 }
@@ -87,6 +105,13 @@ impl RayLog {
         self.lock().rays[kind as usize].clone()
     }
 
+    /// Per ray of [`RayLog::rays`]`(RayKind::ShadowFiltered)`: after how many surfaces the
+    /// render's walk stopped (the light blocked), or `None` where it walked the whole
+    /// segment. A replay that stops at the same visit walks the tree as the render did.
+    pub fn stops(&self) -> Vec<Option<u32>> {
+        self.lock().stops.clone()
+    }
+
     /// Rays recorded so far, of every kind.
     pub fn len(&self) -> usize {
         self.lock().len
@@ -102,7 +127,7 @@ impl RayLog {
         self.state.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    fn push(&self, kind: RayKind, ray: &Ray) {
+    fn push(&self, kind: RayKind, ray: &Ray, stop: Option<u32>) {
         let mut state = self.lock();
         if state.len >= self.limit {
             state.overflowed = true;
@@ -110,6 +135,9 @@ impl RayLog {
         }
         state.len += 1;
         state.rays[kind as usize].push(*ray);
+        if kind == RayKind::ShadowFiltered {
+            state.stops.push(stop);
+        }
     }
 }
 
@@ -125,7 +153,16 @@ impl<'s> Tracer<'s> {
     #[inline(always)]
     pub(super) fn record(&self, kind: RayKind, ray: &Ray) {
         if let Some(log) = &self.log {
-            push_cold(log, kind, ray);
+            push_cold(log, kind, ray, None);
+        }
+    }
+
+    /// Appends a [`RayKind::ShadowFiltered`] walk and where it stopped, where the tracer
+    /// records.
+    #[inline(always)]
+    pub(super) fn record_walk(&self, ray: &Ray, stop: Option<u32>) {
+        if let Some(log) = &self.log {
+            push_cold(log, RayKind::ShadowFiltered, ray, stop);
         }
     }
 }
@@ -133,6 +170,6 @@ impl<'s> Tracer<'s> {
 /// Out of line: the tracers that render never take this path.
 #[cold]
 #[inline(never)]
-fn push_cold(log: &RayLog, kind: RayKind, ray: &Ray) {
-    log.push(kind, ray);
+fn push_cold(log: &RayLog, kind: RayKind, ray: &Ray, stop: Option<u32>) {
+    log.push(kind, ray, stop);
 }

@@ -88,16 +88,13 @@ impl<'s> Tracer<'s> {
     /// the product of the `transparency` of every transparent surface crossed otherwise (with
     /// `transparent_shadows`; without it any occluder blocks).
     pub(super) fn transmittance(&self, origin: Vec3, sample: &LightSample) -> Vec3 {
-        let finite = sample.distance.is_finite();
-        let tmax = |from: Vec3| {
-            if finite {
-                let target = origin + sample.to_light * sample.distance;
-                ((target - from).length() * SHADOW_TMAX_FRACTION).max(0.0)
-            } else {
-                f32::INFINITY
-            }
+        let tmax = if sample.distance.is_finite() {
+            let target = origin + sample.to_light * sample.distance;
+            ((target - origin).length() * SHADOW_TMAX_FRACTION).max(0.0)
+        } else {
+            f32::INFINITY
         };
-        let ray = Ray::spawned(origin, sample.to_light, 0.0, tmax(origin));
+        let ray = Ray::spawned(origin, sample.to_light, 0.0, tmax);
         let filtered = self.any_transparent && self.scene.lighting.transparent_shadows;
         if !filtered && !self.any_pass_through {
             self.record(RayKind::Shadow, &ray);
@@ -107,26 +104,46 @@ impl<'s> Tracer<'s> {
                 Vec3::ONE
             };
         }
+        // One walk over every surface on the segment, in no order: the product of the
+        // transparencies does not depend on it. A point reported twice (both triangles of
+        // an edge, of one mesh or of two that meet there; a triangle the build split) is
+        // one crossing.
         let mut filter = Vec3::ONE;
-        let mut ray = ray;
-        for _ in 0..MAX_SHADOW_CROSSINGS {
-            let Some(hit) = self.closest_visible(&ray, RayKind::ShadowFiltered) else {
-                return filter;
-            };
-            let kt = if filtered {
-                self.material(self.object(&hit)).transparency
-            } else {
-                Vec3::ZERO
-            };
-            filter *= kt;
-            if filter.max_element() <= 0.0 {
-                return Vec3::ZERO;
+        let mut crossed = [0.0f32; MAX_SHADOW_CROSSINGS];
+        let mut crossings = 0;
+        let mut visits = 0;
+        let blocked = self.accel.each_hit(&ray, |hit| {
+            visits += 1;
+            if self.passes(&ray, hit) {
+                return false;
             }
-            let surface = self.surface(&ray, &hit);
-            // Continue from just beyond the surface.
-            let from = offset_origin(surface.point, surface.error, -surface.geometric);
-            ray = Ray::spawned(from, sample.to_light, 0.0, tmax(from));
+            if !filtered {
+                return true;
+            }
+            let seen = crossed[..crossings].iter().any(|&t| same_point(t, hit.t));
+            if seen {
+                return false;
+            }
+            if crossings == crossed.len() {
+                return true;
+            }
+            crossed[crossings] = hit.t;
+            crossings += 1;
+            filter *= self.material(self.object(hit)).transparency;
+            filter.max_element() <= 0.0
+        });
+        self.record_walk(&ray, blocked.then_some(visits));
+        if blocked {
+            Vec3::ZERO
+        } else {
+            filter
         }
-        Vec3::ZERO
     }
+}
+
+/// Whether two distances along one ray are the same point within the rounding of the
+/// triangle test: a few ulps of the larger, whatever the scene's scale.
+#[inline]
+fn same_point(a: f32, b: f32) -> bool {
+    (a - b).abs() <= 16.0 * f32::EPSILON * a.max(b)
 }
