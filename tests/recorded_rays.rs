@@ -214,10 +214,12 @@ fn bench_replay_replays_as_many_queries_as_the_render_counts() {
     assert_eq!(hits("eye"), rays["eye_hits"].as_u64().unwrap());
     assert_eq!(queries("reflection"), rays["reflection"].as_u64().unwrap());
     assert_eq!(queries("refraction"), rays["refraction"].as_u64().unwrap());
-    // Through glass a shadow ray is one query per surface crossed, and at least one.
+    // With glass in the scene every shadow ray is one walk through what it meets.
     let shadow = rays["shadow"].as_u64().unwrap();
     assert!(shadow > 0);
     assert_eq!(queries("shadow"), 0);
-    assert!(queries("shadow_filtered") >= shadow);
+    assert_eq!(queries("shadow_filtered"), shadow);
+    // Blocked walks: those that met an opaque surface, or glass past the crossing limit.
+    assert!(hits("shadow_filtered") < shadow);
     assert!(report["render_over_replay"].as_f64().unwrap() > 0.0);
 }
