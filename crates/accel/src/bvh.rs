@@ -265,6 +265,16 @@ fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1]) -> Binary {
         let n: &Bvh2Node = &bvh2.nodes[src];
         if n.is_leaf() {
             let range = n.first_index as usize..(n.first_index + n.prim_count) as usize;
+            let prims = &bvh2.primitive_indices[range.clone()];
+            // Most leaves (every one of a mesh-only scene) hold one kind: no grouping, which
+            // allocated per leaf.
+            if let Some(&p) = prims.first() {
+                let k = kind_of(p);
+                if prims.iter().all(|&q| kind_of(q) == k) {
+                    nodes[dst] = leaf(prims, k, &mut order);
+                    continue;
+                }
+            }
             let mut groups: [Vec<u32>; KINDS] = Default::default();
             for &p in &bvh2.primitive_indices[range] {
                 groups[kind_of(p) as usize].push(p);
