@@ -71,15 +71,9 @@ pub struct TraversalArgs {
     /// How many times each build and each pass runs (the median is reported).
     #[arg(long, value_name = "N", default_value_t = 5)]
     pub repeat: usize,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_name = "N", value_parser = crate::args::parse_threads)]
-    pub threads: Option<usize>,
-    /// BVH build preset: fastest, very_fast, fast, medium, slow or very_slow.
-    #[arg(long, value_name = "PRESET", default_value = "medium")]
-    pub build: String,
-    /// BVH node layout: auto (8-wide with AVX2, else 4-wide), 4 or 8.
-    #[arg(long, value_name = "LAYOUT", default_value = "auto")]
-    pub layout: String,
+    /// Threads, build preset and node layout.
+    #[command(flatten)]
+    pub tree: TreeArgs,
     /// Also time a diffuse-only, shadowless render of the same view (every material's
     /// specular, reflection, transmission, emission and ambient set to zero, shadows off)
     /// through the full renderer, against the bare primary-ray pass.
@@ -227,15 +221,46 @@ struct EmbreeReport {
     counts_agree: bool,
 }
 
+/// The flags every benchmark that builds a tree and traces it shares.
+#[derive(Debug, Args)]
+pub struct TreeArgs {
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "N", value_parser = crate::args::parse_threads)]
+    pub threads: Option<usize>,
+    /// BVH build preset: fastest, very_fast, fast, medium, slow or very_slow.
+    #[arg(long, value_name = "PRESET", default_value = "medium")]
+    pub build: String,
+    /// BVH node layout: auto (8-wide with AVX2, else 4-wide), 4 or 8.
+    #[arg(long, value_name = "LAYOUT", default_value = "auto")]
+    pub layout: String,
+}
+
+impl TreeArgs {
+    /// The build options named by `--build` and `--layout`.
+    pub fn options(&self) -> Result<BuildOptions, Failure> {
+        let preset = BuildPreset::from_str(&self.build).map_err(|_| {
+            bad_input(format!(
+                "--build {:?}: expected one of fastest, very_fast, fast, medium, slow, very_slow",
+                self.build
+            ))
+        })?;
+        let layout = Layout::from_str(&self.layout)
+            .map_err(|_| bad_input(format!("--layout {:?}: expected auto, 4 or 8", self.layout)))?;
+        Ok(BuildOptions { preset, layout })
+    }
+
+    /// The worker pool of `--threads`.
+    pub fn pool(&self) -> Result<rayon::ThreadPool, Failure> {
+        let mut pool = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = self.threads {
+            pool = pool.num_threads(n);
+        }
+        pool.build().failed()
+    }
+}
+
 fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
-    let preset = BuildPreset::from_str(&args.build).map_err(|_| {
-        bad_input(format!(
-            "--build {:?}: expected one of fastest, very_fast, fast, medium, slow, very_slow",
-            args.build
-        ))
-    })?;
-    let layout = Layout::from_str(&args.layout)
-        .map_err(|_| bad_input(format!("--layout {:?}: expected auto, 4 or 8", args.layout)))?;
+    let BuildOptions { preset, layout } = args.tree.options()?;
     check_repeat(args.repeat)?;
     let load_start = Instant::now();
     let overrides = Overrides {
@@ -248,11 +273,7 @@ fn traversal(args: &TraversalArgs) -> Result<(), Failure> {
     let scene = prepared.scene();
     // The light is given in the file's coordinates; the prepared scene is centred on the eye.
     let light = prepared.from_world(glam::DVec3::from(args.light));
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = args.threads {
-        pool = pool.num_threads(n);
-    }
-    let pool = pool.build().failed()?;
+    let pool = args.tree.pool()?;
     let threads = pool.current_num_threads();
 
     // Build (median of the repeats; the last one is kept).

@@ -17,11 +17,10 @@ use clap::Args;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::PathBuf;
-use std::str::FromStr;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
-use whitted_accel::{Accel, BuildOptions, BuildPreset, Layout, Ray};
+use whitted_accel::{Accel, Ray};
 use whitted_render::{open, render_into, Framebuffer};
 use whitted_scene::{Overrides, Spd};
 use whitted_shade::{Query, RayKind, RayLog, RayStats};
@@ -50,15 +49,9 @@ pub struct ReplayArgs {
     /// Side-by-side rounds of render and replay (the median is reported).
     #[arg(long, value_name = "N", default_value_t = 5)]
     pub repeat: usize,
-    /// Worker threads (default: all cores).
-    #[arg(long, value_name = "N", value_parser = crate::args::parse_threads)]
-    pub threads: Option<usize>,
-    /// BVH build preset: fastest, very_fast, fast, medium, slow or very_slow.
-    #[arg(long, value_name = "PRESET", default_value = "medium")]
-    pub build: String,
-    /// BVH node layout: auto (8-wide with AVX2, else 4-wide), 4 or 8.
-    #[arg(long, value_name = "LAYOUT", default_value = "auto")]
-    pub layout: String,
+    /// Threads, build preset and node layout.
+    #[command(flatten)]
+    pub tree: super::TreeArgs,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -103,14 +96,7 @@ struct KindReport {
 
 /// Runs `whitted bench replay`.
 pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
-    let preset = BuildPreset::from_str(&args.build).map_err(|_| {
-        bad_input(format!(
-            "--build {:?}: expected one of fastest, very_fast, fast, medium, slow, very_slow",
-            args.build
-        ))
-    })?;
-    let layout = Layout::from_str(&args.layout)
-        .map_err(|_| bad_input(format!("--layout {:?}: expected auto, 4 or 8", args.layout)))?;
+    let build = args.tree.options()?;
     super::check_repeat(args.repeat)?;
     let from_nff = args
         .scene
@@ -124,19 +110,13 @@ pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
     };
     let prepared = open(&args.scene, &overrides).bad_input()?;
     crate::console::show_warnings(&prepared.scene().warnings)?;
-    let mut tracer = prepared
-        .tracer(&BuildOptions { preset, layout })
-        .bad_input()?;
+    let mut tracer = prepared.tracer(&build).bad_input()?;
     let camera = prepared.camera();
     let (width, height) = (prepared.scene().image.width, prepared.scene().image.height);
     let options = prepared.render_options(None, None);
     let mut fb = Framebuffer::color_only(width, height).failed()?;
     let cancel = AtomicBool::new(false);
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = args.threads {
-        pool = pool.num_threads(n);
-    }
-    let pool = pool.build().failed()?;
+    let pool = args.tree.pool()?;
     let threads = pool.current_num_threads();
 
     // The recording render, on one thread: the rays in the order one worker casts them.
