@@ -206,11 +206,6 @@ impl CameraArgs {
 impl RenderArgs {
     /// Every scene flag of `whitted render` as overrides for the front door.
     pub fn overrides(&self) -> Overrides {
-        let from_nff = self
-            .scene
-            .as_ref()
-            .and_then(|p| p.extension())
-            .is_some_and(|e| e.eq_ignore_ascii_case("nff"));
         Overrides {
             size: self.size,
             shading: self.shading,
@@ -219,7 +214,11 @@ impl RenderArgs {
             shadows: self.no_shadows.then_some(false),
             two_sided: self.two_sided.then_some(true),
             encoding: self.encoding,
-            spd: self.spd.then_some(Spd { from_nff }),
+            spd: self.spd.then(|| {
+                self.scene
+                    .as_deref()
+                    .map_or(Spd { from_nff: false }, Spd::for_file)
+            }),
             turntable: self.turntable,
             ..self.camera.overrides()
         }

@@ -1,6 +1,7 @@
 //! What the command line may change in a loaded scene, applied in one place.
 //!
-//! Every subcommand that renders (`render`, `compare`, `bench traversal`, `bench error`) hands
+//! Every subcommand that renders (`render`, `compare`, `bench traversal`, `bench replay`,
+//! `bench error`) hands
 //! its flags to [`Scene::apply_overrides`] through the front door (`whitted_render::setup`), so
 //! an override means the same thing everywhere and the rules that follow from it (the
 //! headlight follows the final camera, the camera is checked after the change) hold for all.
@@ -65,6 +66,17 @@ pub struct Spd {
     /// between the centres of the edge pixels) to an edge-to-edge field of view for
     /// pixel-centre rays; corner rays lie on the image edges, so that widening is undone.
     pub from_nff: bool,
+}
+
+impl Spd {
+    /// The procedure for a scene read from `path` (an NFF file by its extension, any case).
+    pub fn for_file(path: &std::path::Path) -> Spd {
+        Spd {
+            from_nff: path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("nff")),
+        }
+    }
 }
 
 /// An override that cannot be applied: one line naming the flag.

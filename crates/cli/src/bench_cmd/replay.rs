@@ -7,8 +7,9 @@
 //! keeps it without AOVs) and replays the recorded rays through the bare queries (closest hit
 //! for eye, reflection and refraction rays; occlusion for shadow rays; for shadow rays that
 //! look through glass or cut-outs, the walk over every surface on the segment, stopped where
-//! the render stopped it), in their recorded order, in chunks over the same threads. The figure is render time over
-//! replay time: what shading, ray generation and the pixel loop cost on top of the traversal.
+//! the render stopped it), in their recorded order, in chunks over the same threads. The
+//! figure is render time over replay time: what shading, ray generation and the pixel loop
+//! cost on top of the traversal.
 
 use super::{closest_pass, median, mrays, occluded_pass, process_cpu_ns, CHUNK};
 use crate::args::{parse_size, CameraArgs};
@@ -98,13 +99,9 @@ struct KindReport {
 pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
     let build = args.tree.options()?;
     super::check_repeat(args.repeat)?;
-    let from_nff = args
-        .scene
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("nff"));
     let overrides = Overrides {
         size: args.size,
-        spd: args.spd.then_some(Spd { from_nff }),
+        spd: args.spd.then(|| Spd::for_file(&args.scene)),
         two_sided: args.two_sided.then_some(true),
         ..args.camera.overrides()
     };
