@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use glam::{Affine3A, Vec3};
 use obvhs::{aabb::Aabb, BvhBuildParams};
+use rayon::prelude::*;
 
 use crate::{
     accel::{Accel, Primitives, TriangleInfo},
@@ -440,7 +441,7 @@ impl AccelBuilder {
         let [tri, sph, cone, inst] = &built.order;
         let source = |lane: &Option<u32>| lane.map(|k| owner[tri[k as usize] as usize] as usize);
         let triangles =
-            crate::huge::collect(lanes.chunks_exact(4).map(|packet| {
+            crate::huge::par_collect(lanes.par_chunks_exact(4).map(|packet| {
                 Triangle4::new([0, 1, 2, 3].map(|i| {
                     source(&packet[i]).map(|k| (self.triangles[k], self.triangle_info[k]))
                 }))

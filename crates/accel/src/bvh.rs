@@ -11,14 +11,14 @@
 //! Children always come after their parent in the array, which makes the depth and the
 //! bounds refit simple forward/backward passes.
 
-use std::time::Duration;
-
 use glam::{Vec3A, Vec4};
 use obvhs::{
     aabb::Aabb,
-    bvh2::{builder::build_bvh2, node::Bvh2Node, Bvh2},
+    bvh2::{node::Bvh2Node, Bvh2},
     BvhBuildParams,
 };
+
+use rayon::prelude::*;
 
 use crate::bvh8::{self, Node8};
 use crate::collapse::WideNode;
@@ -159,17 +159,16 @@ pub(crate) fn build(
         };
     }
     if !force_fallback && !has_coincident_cluster(&aabbs) {
-        let bvh2 = build_bvh2(&aabbs, params, &mut Duration::default());
-        let binary = convert(&bvh2, &aabbs, counts);
-        drop(bvh2);
+        let bvh2 = crate::reinsert::build_bvh2(&aabbs, params);
+        let binary = convert(bvh2, &aabbs, counts);
         if binary.depth <= MAX_DEPTH {
             drop(aabbs);
             return finish(binary, stack8, false);
         }
     }
     let bvh2 = median_split_bvh2(&aabbs);
-    let binary = convert(&bvh2, &aabbs, counts);
-    drop((bvh2, aabbs));
+    let binary = convert(bvh2, &aabbs, counts);
+    drop(aabbs);
     assert!(binary.depth <= MAX_DEPTH, "median split BVH too deep");
     finish(binary, stack8, true)
 }
@@ -179,6 +178,7 @@ struct Binary {
     nodes: Vec<Node>,
     order: [Vec<u32>; KINDS],
     depth: usize,
+    parts: Parts,
 }
 
 /// Measures the binary tree and collapses it into the chosen wide layout (`stack8` as in
@@ -188,10 +188,11 @@ fn finish(binary: Binary, stack8: Option<usize>, used_fallback: bool) -> Built {
         nodes,
         order,
         depth,
+        parts,
     } = binary;
     let sah_cost = sah_cost(&nodes);
     let wide8 = stack8.and_then(|capacity| {
-        let wide8 = bvh8::collapse(&nodes);
+        let wide8 = bvh8::collapse(&nodes, &parts);
         let need = bvh8::stack_need(&wide8);
         (need <= capacity).then_some((wide8, need))
     });
@@ -200,7 +201,7 @@ fn finish(binary: Binary, stack8: Option<usize>, used_fallback: bool) -> Built {
     let (wide, wide8, stack_need8) = match wide8 {
         Some((wide8, need)) => (Vec::new(), crate::huge::collect(wide8.into_iter()), need),
         None => (
-            crate::huge::collect(collapse_wide(&nodes).into_iter()),
+            crate::huge::collect(collapse_wide(&nodes, &parts).into_iter()),
             Vec::new(),
             0,
         ),
@@ -237,13 +238,146 @@ fn union_of(aabbs: &[Aabb], prims: impl Iterator<Item = u32>) -> Aabb {
     b
 }
 
+/// Depth at which [`convert`] cuts the tree into subtrees converted apart: up to 64 of them,
+/// enough to keep every worker busy however unequal they are. Fixed, so the array does not
+/// depend on the number of threads.
+const CUT_DEPTH: usize = 6;
+
+/// Where the subtrees of [`convert`]'s cut lie in the node array: the inner nodes above the cut
+/// (and the subtrees' roots) are `nodes[..top]`, and each subtree's other nodes one range after
+/// it, which holds their children too. Lets the collapse's programme run on the subtrees
+/// in parallel.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Parts {
+    pub top: usize,
+    pub ranges: Vec<std::ops::Range<usize>>,
+}
+
+impl Parts {
+    /// The whole array as one sequential part.
+    #[cfg(test)]
+    pub(crate) fn whole(len: usize) -> Parts {
+        Parts {
+            top: len,
+            ranges: Vec::new(),
+        }
+    }
+}
+
 /// Converts an obvhs `Bvh2` into our node array, splitting mixed leaves and refitting every
 /// box from the primitive bounds (so containment never depends on the builder).
-fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1]) -> Binary {
+///
+/// The inner nodes above [`CUT_DEPTH`] come first; each subtree below it is converted on its
+/// own (in parallel) and placed after them, its root in the slot its parent points to. The
+/// primitives keep the order of a depth-first walk, left child first.
+fn convert(bvh2: Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1]) -> Binary {
+    convert_cut(bvh2, aabbs, counts, CUT_DEPTH)
+}
+
+/// [`convert`] with the cut at `cut_depth` (1: the whole tree as one subtree).
+fn convert_cut(bvh2: Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1], cut_depth: usize) -> Binary {
     let mut starts = [0u32; KINDS];
     for k in 1..KINDS {
         starts[k] = starts[k - 1] + counts[k - 1] as u32;
     }
+    // The cut: inner nodes above it, and the subtrees' roots (left to right) with their slots.
+    let mut nodes = vec![Node::default()];
+    let mut roots = Vec::new();
+    let mut work = vec![(0usize, 0usize, 1usize)];
+    while let Some((src, dst, depth)) = work.pop() {
+        let n: &Bvh2Node = &bvh2.nodes[src];
+        if n.is_leaf() || depth >= cut_depth {
+            roots.push((src, dst));
+            continue;
+        }
+        let c = nodes.len();
+        nodes.extend([Node::default(); 2]);
+        nodes[dst] = bounds_node(&Aabb::empty(), 0, c as u32);
+        work.push((n.first_index as usize + 1, c + 1, depth + 1));
+        work.push((n.first_index as usize, c, depth + 1));
+    }
+    let subtrees: Vec<Subtree> = roots
+        .par_iter()
+        .map(|&(src, _)| convert_subtree(&bvh2, aabbs, &starts, src))
+        .collect();
+    // Dropped before the array is made: the subtrees hold as much again.
+    drop(bvh2);
+
+    // Each subtree's nodes but its root go after the top, in order; its indices move with them.
+    let top = nodes.len();
+    let mut ranges = Vec::with_capacity(subtrees.len());
+    let mut order_at = [0u32; KINDS];
+    let mut offsets = Vec::with_capacity(subtrees.len());
+    let mut end = top;
+    for sub in &subtrees {
+        offsets.push((end, order_at));
+        ranges.push(end..end + sub.nodes.len() - 1);
+        end += sub.nodes.len() - 1;
+        for (at, o) in order_at.iter_mut().zip(&sub.order) {
+            *at += o.len() as u32;
+        }
+    }
+    let moved = |node: Node, (base, order_at): (usize, [u32; KINDS])| {
+        let mut node = node;
+        node.index = if node.is_leaf() {
+            node.index + order_at[(node.meta >> KIND_SHIFT) as usize]
+        } else {
+            // Local child `i >= 1` lands at `base + i - 1`.
+            (base + node.index as usize - 1) as u32
+        };
+        node
+    };
+    nodes.resize(end, Node::default());
+    let (head, mut rest) = nodes.split_at_mut(top);
+    let mut slices = Vec::with_capacity(subtrees.len());
+    for range in &ranges {
+        let (part, tail) = rest.split_at_mut(range.len());
+        slices.push(part);
+        rest = tail;
+    }
+    slices
+        .into_par_iter()
+        .zip(&subtrees)
+        .zip(&offsets)
+        .for_each(|((part, sub), &offset)| {
+            for (out, &node) in part.iter_mut().zip(&sub.nodes[1..]) {
+                *out = moved(node, offset);
+            }
+        });
+    for ((sub, &(_, dst)), &offset) in subtrees.iter().zip(&roots).zip(&offsets) {
+        head[dst] = moved(sub.nodes[0], offset);
+    }
+    let mut order: [Vec<u32>; KINDS] = std::array::from_fn(|k| {
+        let mut o = Vec::with_capacity(order_at[k] as usize);
+        for sub in &subtrees {
+            o.extend_from_slice(&sub.order[k]);
+        }
+        o
+    });
+    drop(subtrees);
+    for o in &mut order {
+        o.shrink_to_fit();
+    }
+    // Refit the inner nodes above the cut; the subtrees refitted their own.
+    refit(&mut nodes, 0..top);
+    let depth = tree_depth(&nodes);
+    Binary {
+        nodes,
+        order,
+        depth,
+        parts: Parts { top, ranges },
+    }
+}
+
+/// One subtree of [`convert`]: its nodes with the root at 0 and children at local indices,
+/// leaves indexing its own primitive order per kind.
+struct Subtree {
+    nodes: Vec<Node>,
+    order: [Vec<u32>; KINDS],
+}
+
+/// Converts the subtree of `bvh2` at node `src` (see [`convert`]).
+fn convert_subtree(bvh2: &Bvh2, aabbs: &[Aabb], starts: &[u32; KINDS], src: usize) -> Subtree {
     let kind_of = |p: u32| {
         (1..KINDS as u32)
             .rev()
@@ -252,7 +386,7 @@ fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1]) -> Binary {
     };
     let mut nodes = vec![Node::default()];
     let mut order: [Vec<u32>; KINDS] = Default::default();
-    let mut work = vec![(0usize, 0usize)];
+    let mut work = vec![(src, 0usize)];
     // A leaf of `prims`, all of kind `kind`.
     let leaf = |prims: &[u32], kind: u32, order: &mut [Vec<u32>; KINDS]| {
         let o = &mut order[kind as usize];
@@ -298,16 +432,21 @@ fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1]) -> Binary {
             }
         } else {
             let c = nodes.len();
-            nodes.push(Node::default());
-            nodes.push(Node::default());
+            nodes.extend([Node::default(); 2]);
             nodes[dst] = bounds_node(&Aabb::empty(), 0, c as u32);
             // Pop the left child first, so siblings' subtrees stay roughly contiguous.
             work.push((n.first_index as usize + 1, c + 1));
             work.push((n.first_index as usize, c));
         }
     }
-    // Refit inner boxes bottom-up (children come after parents).
-    for i in (0..nodes.len()).rev() {
+    let len = nodes.len();
+    refit(&mut nodes, 0..len);
+    Subtree { nodes, order }
+}
+
+/// Refits the inner nodes of `range` bottom-up from their children (which come after them).
+fn refit(nodes: &mut [Node], range: std::ops::Range<usize>) {
+    for i in range.rev() {
         if !nodes[i].is_leaf() {
             let (l, r) = (nodes[i].index as usize, nodes[i].index as usize + 1);
             for k in 0..3 {
@@ -315,12 +454,6 @@ fn convert(bvh2: &Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1]) -> Binary {
                 nodes[i].max[k] = nodes[l].max[k].max(nodes[r].max[k]);
             }
         }
-    }
-    let depth = tree_depth(&nodes);
-    Binary {
-        nodes,
-        order,
-        depth,
     }
 }
 
@@ -440,8 +573,8 @@ pub(crate) type Node4 = WideNode<4>;
 
 /// Collapses the binary tree into 4-wide nodes chosen by the SAH programme of
 /// [`crate::collapse`].
-fn collapse_wide(nodes: &[Node]) -> Vec<Node4> {
-    crate::collapse::collapse::<4>(nodes, |_, _| [0, 1, 2, 3])
+fn collapse_wide(nodes: &[Node], parts: &Parts) -> Vec<Node4> {
+    crate::collapse::collapse::<4>(nodes, parts, |_, _| [0, 1, 2, 3])
 }
 
 impl Bvh {
@@ -533,6 +666,64 @@ mod tests {
         // The median split's bound, ceil(log2(n / leaf)) + 1.
         assert!(built.bvh.depth <= 15, "depth {}", built.bvh.depth);
         assert_eq!(built.order[TRIANGLE as usize].len(), 50_000);
+    }
+
+    /// Triangles' boxes then spheres' scattered through them, so some leaves mix kinds.
+    fn mixed_boxes(n: usize) -> (Vec<Aabb>, [usize; KINDS - 1]) {
+        let mut rng = crate::test_rng::Rng::new(11);
+        let aabbs = (0..n)
+            .map(|_| boxed(Vec3A::from(rng.vec3(-10.0, 10.0)), rng.range(0.05, 1.0)))
+            .collect();
+        (aabbs, [n * 3 / 4, n - n * 3 / 4, 0])
+    }
+
+    fn wide_and_order(built: &Built) -> (Vec<Node8>, Vec<Node4>, [Vec<u32>; KINDS]) {
+        (
+            built.bvh.wide8.clone(),
+            built.bvh.wide.clone(),
+            built.order.clone(),
+        )
+    }
+
+    #[test]
+    fn the_tree_is_the_same_on_any_number_of_threads() {
+        let (aabbs, counts) = mixed_boxes(30_000);
+        let params = crate::BuildPreset::default().params();
+        for stack8 in [Some(crate::bvh8::STACK8_SIZE), None] {
+            let on = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let built = pool.install(|| build(aabbs.clone(), counts, params, false, stack8));
+                (wide_and_order(&built), built.bvh.sah_cost.to_bits())
+            };
+            let one = on(1);
+            assert!(!one.0 .0.is_empty() || !one.0 .1.is_empty());
+            assert!(one == on(2) && one == on(3));
+        }
+    }
+
+    #[test]
+    fn the_cut_conversion_makes_the_whole_trees_collapse() {
+        let (aabbs, counts) = mixed_boxes(20_000);
+        let params = crate::BuildPreset::default().params();
+        let bvh2 = crate::reinsert::build_bvh2(&aabbs, params);
+        let whole = finish(
+            convert_cut(bvh2.clone(), &aabbs, counts, 1),
+            Some(64),
+            false,
+        );
+        for cut in [2, 4, CUT_DEPTH, 40] {
+            let binary = convert_cut(bvh2.clone(), &aabbs, counts, cut);
+            assert!(cut == 1 || binary.parts.ranges.len() > 1);
+            let cut_built = finish(binary, Some(64), false);
+            assert!(
+                wide_and_order(&cut_built) == wide_and_order(&whole),
+                "cut at {cut}"
+            );
+            assert_eq!(cut_built.bvh.depth, whole.bvh.depth);
+        }
     }
 
     #[test]

@@ -47,8 +47,8 @@ unsafe fn visit_lanes(octant: usize) -> std::arch::x86_64::__m256i {
 
 /// Collapses the binary tree into 8-wide nodes chosen by the SAH programme of
 /// [`crate::collapse`], each node's children in octant order.
-pub(crate) fn collapse(nodes: &[Node]) -> Vec<Node8> {
-    crate::collapse::collapse::<8>(nodes, |nodes, kids| {
+pub(crate) fn collapse(nodes: &[Node], parts: &crate::bvh::Parts) -> Vec<Node8> {
+    crate::collapse::collapse::<8>(nodes, parts, |nodes, kids| {
         let ids: Vec<usize> = kids.iter().map(|c| c.node).collect();
         octant_slots(nodes, &ids)
     })

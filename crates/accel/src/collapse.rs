@@ -14,7 +14,9 @@
 //! conversion emits leaves depth first, left before right, so each subtree's primitives of
 //! one kind are consecutive.
 
-use crate::bvh::{Node, INSTANCE, KIND_SHIFT, TRIANGLE};
+use rayon::prelude::*;
+
+use crate::bvh::{Node, Parts, INSTANCE, KIND_SHIFT, TRIANGLE};
 
 /// Cost of one wide-node test, the unit of the costs below.
 const COST_NODE: f32 = 1.0;
@@ -71,12 +73,13 @@ impl<const N: usize> WideNode<N> {
 /// the binary one. Empty when the binary root is a leaf.
 pub(crate) fn collapse<const N: usize>(
     nodes: &[Node],
+    parts: &Parts,
     slots: impl Fn(&[Node], &[Child]) -> [usize; N],
 ) -> Vec<WideNode<N>> {
     if nodes.first().is_none_or(|n| n.is_leaf()) {
         return Vec::new();
     }
-    let plan = Plan::<N>::new(nodes);
+    let plan = Plan::<N>::new(nodes, parts);
     let mut wide = vec![WideNode::EMPTY];
     let mut work = vec![(0usize, 0usize)];
     while let Some((b, w)) = work.pop() {
@@ -125,8 +128,9 @@ pub(crate) struct Plan<const N: usize> {
 }
 
 impl<const N: usize> Plan<N> {
-    /// Runs the programme bottom-up (children come after their parents in `nodes`).
-    pub fn new(nodes: &[Node]) -> Plan<N> {
+    /// Runs the programme bottom-up (children come after their parents in `nodes`): the
+    /// subtrees of `parts` in parallel, then the nodes above them.
+    pub fn new(nodes: &[Node], parts: &Parts) -> Plan<N> {
         let len = nodes.len();
         let mut plan = Plan {
             cost: vec![[f32::INFINITY; N]; len],
@@ -134,64 +138,35 @@ impl<const N: usize> Plan<N> {
             inner_split: vec![1; len],
             leaf: vec![None; len],
         };
-        // Per node: the kind, first position and count of its primitives if they are all of
-        // one kind (`None` for a mixed subtree).
         let mut single: Vec<Option<(u32, u32, u32)>> = vec![None; len];
-        for n in (0..len).rev() {
-            let node = &nodes[n];
-            let area = node.half_area().max(0.0);
-            if node.is_leaf() {
-                let (kind, count) = (node.meta >> KIND_SHIFT, node.prim_count() as u32);
-                single[n] = Some((kind, node.index, count));
-                let c = area * leaf_cost(kind, count);
-                plan.cost[n] = [c; N];
-                plan.leaf[n] = Some((node.index, node.meta));
-                continue;
+        let (_, mut rest) = plan.rows(&mut single).split_at(parts.top);
+        let mut pieces = Vec::with_capacity(parts.ranges.len());
+        for range in &parts.ranges {
+            let (piece, tail) = rest.split_at(range.len());
+            pieces.push((piece, range.clone()));
+            rest = tail;
+        }
+        pieces.into_par_iter().for_each(|(mut rows, range)| {
+            for n in range.rev() {
+                rows.plan(nodes, n);
             }
-            let (l, r) = (node.index as usize, node.index as usize + 1);
-            single[n] = match (single[l], single[r]) {
-                (Some((kl, fl, cl)), Some((kr, _, cr))) if kl == kr => Some((kl, fl, cl + cr)),
-                _ => None,
-            };
-            // Best split of `j` slots between the two children, for j = 2..=N.
-            let mut best_split = [(f32::INFINITY, 1u8); N];
-            for (j, best) in best_split.iter_mut().enumerate().skip(1) {
-                for k in 1..=j {
-                    let c = plan.cost[l][k - 1] + plan.cost[r][j - k];
-                    if c < best.0 {
-                        *best = (c, k as u8);
-                    }
-                }
-            }
-            let (split_cost, k_inner) = best_split[N - 1];
-            let inner = area * COST_NODE + split_cost;
-            let as_leaf = match single[n] {
-                Some((kind, first, count)) if count <= MAX_LEAF => Some((
-                    area * leaf_cost(kind, count),
-                    first,
-                    count | (kind << KIND_SHIFT),
-                )),
-                _ => None,
-            };
-            plan.inner_split[n] = k_inner;
-            let one = match as_leaf {
-                Some((c, first, meta)) if c <= inner => {
-                    plan.leaf[n] = Some((first, meta));
-                    c
-                }
-                _ => inner,
-            };
-            plan.cost[n][0] = one;
-            for (j, &(c, k)) in best_split.iter().enumerate().skip(1) {
-                if c < one {
-                    plan.cost[n][j] = c;
-                    plan.split[n][j] = k;
-                } else {
-                    plan.cost[n][j] = one;
-                }
-            }
+        });
+        let mut rows = plan.rows(&mut single);
+        for n in (0..parts.top.min(len)).rev() {
+            rows.plan(nodes, n);
         }
         plan
+    }
+
+    fn rows<'a>(&'a mut self, single: &'a mut [Option<(u32, u32, u32)>]) -> Rows<'a, N> {
+        Rows {
+            base: 0,
+            cost: &mut self.cost,
+            split: &mut self.split,
+            inner_split: &mut self.inner_split,
+            leaf: &mut self.leaf,
+            single,
+        }
     }
 
     /// The children of the wide node made from inner binary node `b`, at most `N`.
@@ -220,6 +195,106 @@ impl<const N: usize> Plan<N> {
             let l = nodes[n].index as usize;
             self.gather(nodes, l, split, out, k);
             self.gather(nodes, l + 1, slots - split, out, k);
+        }
+    }
+}
+
+/// The programme's rows for the nodes `base..base + len`, to fill one part of the tree while
+/// another worker fills the next. `single`: per node, the kind, first position and count of
+/// its primitives if they are all of one kind (`None` for a mixed subtree).
+struct Rows<'a, const N: usize> {
+    base: usize,
+    cost: &'a mut [[f32; N]],
+    split: &'a mut [[u8; N]],
+    inner_split: &'a mut [u8],
+    leaf: &'a mut [Option<(u32, u32)>],
+    single: &'a mut [Option<(u32, u32, u32)>],
+}
+
+impl<'a, const N: usize> Rows<'a, N> {
+    /// The first `mid` rows and the rest.
+    fn split_at(self, mid: usize) -> (Rows<'a, N>, Rows<'a, N>) {
+        let (c0, c1) = self.cost.split_at_mut(mid);
+        let (s0, s1) = self.split.split_at_mut(mid);
+        let (i0, i1) = self.inner_split.split_at_mut(mid);
+        let (l0, l1) = self.leaf.split_at_mut(mid);
+        let (g0, g1) = self.single.split_at_mut(mid);
+        let head = Rows {
+            base: self.base,
+            cost: c0,
+            split: s0,
+            inner_split: i0,
+            leaf: l0,
+            single: g0,
+        };
+        let tail = Rows {
+            base: self.base + mid,
+            cost: c1,
+            split: s1,
+            inner_split: i1,
+            leaf: l1,
+            single: g1,
+        };
+        (head, tail)
+    }
+
+    /// Fills node `n`'s row from its children's (which these rows hold too).
+    fn plan(&mut self, nodes: &[Node], n: usize) {
+        let node = &nodes[n];
+        let i = n - self.base;
+        let area = node.half_area().max(0.0);
+        if node.is_leaf() {
+            let (kind, count) = (node.meta >> KIND_SHIFT, node.prim_count() as u32);
+            self.single[i] = Some((kind, node.index, count));
+            let c = area * leaf_cost(kind, count);
+            self.cost[i] = [c; N];
+            self.leaf[i] = Some((node.index, node.meta));
+            return;
+        }
+        let (l, r) = (
+            node.index as usize - self.base,
+            node.index as usize + 1 - self.base,
+        );
+        self.single[i] = match (self.single[l], self.single[r]) {
+            (Some((kl, fl, cl)), Some((kr, _, cr))) if kl == kr => Some((kl, fl, cl + cr)),
+            _ => None,
+        };
+        // Best split of `j` slots between the two children, for j = 2..=N.
+        let mut best_split = [(f32::INFINITY, 1u8); N];
+        for (j, best) in best_split.iter_mut().enumerate().skip(1) {
+            for k in 1..=j {
+                let c = self.cost[l][k - 1] + self.cost[r][j - k];
+                if c < best.0 {
+                    *best = (c, k as u8);
+                }
+            }
+        }
+        let (split_cost, k_inner) = best_split[N - 1];
+        let inner = area * COST_NODE + split_cost;
+        let as_leaf = match self.single[i] {
+            Some((kind, first, count)) if count <= MAX_LEAF => Some((
+                area * leaf_cost(kind, count),
+                first,
+                count | (kind << KIND_SHIFT),
+            )),
+            _ => None,
+        };
+        self.inner_split[i] = k_inner;
+        let one = match as_leaf {
+            Some((c, first, meta)) if c <= inner => {
+                self.leaf[i] = Some((first, meta));
+                c
+            }
+            _ => inner,
+        };
+        self.cost[i][0] = one;
+        for (j, &(c, k)) in best_split.iter().enumerate().skip(1) {
+            if c < one {
+                self.cost[i][j] = c;
+                self.split[i][j] = k;
+            } else {
+                self.cost[i][j] = one;
+            }
         }
     }
 }
@@ -270,7 +345,7 @@ mod tests {
             leaf([0.0; 3], [0.5, 1.0, 1.0], 0, 2),
             leaf([0.5, 0.0, 0.0], [1.0; 3], 2, 2),
         ];
-        let plan = Plan::<4>::new(&nodes);
+        let plan = Plan::<4>::new(&nodes, &Parts::whole(nodes.len()));
         let (kids, k) = plan.children(&nodes, 0);
         assert_eq!(k, 2);
         assert_eq!(kids[0].node, 1);
@@ -299,7 +374,7 @@ mod tests {
             big(0),
             big(1),
         ];
-        let plan = Plan::<4>::new(&nodes);
+        let plan = Plan::<4>::new(&nodes, &Parts::whole(nodes.len()));
         let (kids, k) = plan.children(&nodes, 0);
         assert_eq!(k, 4);
         let mut leaves: Vec<u32> = kids[..k].iter().map(|c| c.leaf.unwrap().0).collect();

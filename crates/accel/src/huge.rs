@@ -32,6 +32,21 @@ pub(crate) fn collect<T>(items: impl ExactSizeIterator<Item = T>) -> Vec<T> {
     v
 }
 
+/// [`collect`] for a parallel iterator: the items are made on the current rayon pool's
+/// workers, each written straight into its place.
+pub(crate) fn par_collect<T: Send>(
+    items: impl rayon::iter::IndexedParallelIterator<Item = T>,
+) -> Vec<T> {
+    let mut v = Vec::with_capacity(items.len());
+    #[cfg(target_os = "linux")]
+    advise(
+        v.as_mut_ptr() as usize,
+        v.capacity() * std::mem::size_of::<T>(),
+    );
+    rayon::iter::ParallelExtend::par_extend(&mut v, items);
+    v
+}
+
 /// Advises the 2 MiB pages wholly inside `[start, start + bytes)`.
 #[cfg(target_os = "linux")]
 fn advise(start: usize, bytes: usize) {

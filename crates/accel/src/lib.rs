@@ -115,6 +115,7 @@ mod huge;
 mod instance;
 mod presplit;
 mod ray;
+mod reinsert;
 mod sphere;
 mod triangle;
 
