@@ -55,6 +55,7 @@ pub mod model;
 pub mod nff;
 mod normals;
 mod obj;
+mod obj_check;
 mod overrides;
 pub mod ply;
 pub mod polygon;

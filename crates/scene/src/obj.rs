@@ -63,15 +63,17 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use glam::{Affine3A, DMat4, DVec2, DVec3, Vec2, Vec3};
+use rayon::prelude::*;
 
 use crate::anchor::{local, Anchor};
 use crate::camera::{frame_box, headlight};
-use crate::error::{quote, show_number, SceneError};
+use crate::error::{quote, SceneError};
 use crate::loading::Loading;
 use crate::model::{Instance, Lighting, Material, MaterialId, Mesh, Object, Scene, Shape};
 use crate::normals::compute_vertex_normals;
-use crate::polygon::{newell_normal, triangulate_polygon};
-use crate::smoothing::{group_normals, with_normal, GroupNormals, GroupedFace};
+use crate::obj_check::check_obj;
+use crate::polygon::newell_normal;
+use crate::smoothing::{with_normal, GroupNormals};
 use crate::texture::{Maps, TextureId, TextureMap, Wrap};
 use crate::transform::Transform;
 
@@ -529,220 +531,9 @@ fn load_options() -> tobj::LoadOptions {
     options
 }
 
-/// What [`check_obj`] noted on the way for the warnings: each `usemtl` name and line, and the
-/// `l` and `p` elements tobj skips (the first line and the count).
-#[derive(Debug, Default)]
-struct Scanned {
-    usemtl: Vec<(String, usize)>,
-    skipped: Option<(usize, usize)>,
-    /// Concave faces: their 0-based line and the ear-clipped triangles of their corners.
-    concave: Vec<(usize, Vec<[u32; 3]>)>,
-    /// With smoothing groups and no `vn`: the normals each face corner takes.
-    smoothing: Option<GroupNormals>,
-}
-
 /// The most corners a concave face may have: ear clipping is quadratic in them, and this
 /// many take well under a second (NFF's polygon bound). Convex faces of any size are fanned.
 pub const MAX_CONCAVE_CORNERS: usize = 10_000;
-
-/// Checks `v` and `f` statements before tobj sees them.
-fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> {
-    let mut scanned = Scanned::default();
-    let mut positions: Vec<Vec3> = Vec::new();
-    let mut total = [0usize; 3];
-    let mut has_groups = false;
-    for line in text.lines() {
-        match line.split_whitespace().next() {
-            Some("v") => total[0] += 1,
-            Some("vt") => total[1] += 1,
-            Some("vn") => total[2] += 1,
-            Some("s") => has_groups = true,
-            _ => {}
-        }
-    }
-    // The file's own normals win over its smoothing groups.
-    let grouping = has_groups && total[2] == 0;
-    let mut group = 0u32;
-    let mut grouped: Vec<GroupedFace> = Vec::new();
-    let mut seen = [0usize; 3];
-    // Whether the first `v` line carried a colour: tobj lines colours up with vertices by
-    // count, so a file where only some do would colour the wrong vertices.
-    let mut colored: Option<bool> = None;
-    for (i, line) in text.lines().enumerate() {
-        let err = |msg: String| SceneError::new(path, msg).at_line(i + 1);
-        let mut words = line.split_whitespace();
-        match words.next() {
-            Some("s") => {
-                let value = words.next().unwrap_or("");
-                group = match value {
-                    "off" => 0,
-                    _ => value.parse().map_err(|_| {
-                        err(format!(
-                            "expected off or a group number, got '{}'",
-                            quote(value)
-                        ))
-                        .with_key("s")
-                    })?,
-                };
-            }
-            Some("usemtl") => {
-                // As tobj reads the name: the rest of the line after the first space.
-                let name = line.split_once(' ').unwrap_or_default().1.trim();
-                scanned.usemtl.push((name.to_string(), i + 1));
-            }
-            Some("l" | "p") => {
-                let (first, count) = scanned.skipped.get_or_insert((i + 1, 0));
-                let _ = first;
-                *count += 1;
-            }
-            Some("v") => {
-                seen[0] += 1;
-                let nums: Vec<&str> = words.collect();
-                if !matches!(nums.len(), 3 | 4 | 6) {
-                    return Err(err(format!(
-                        "expected x y z [w] or x y z r g b, got {} numbers",
-                        nums.len()
-                    ))
-                    .with_key("v"));
-                }
-                let mut values = [0.0f32; 6];
-                for (n, value) in nums.iter().zip(&mut values) {
-                    match n.parse::<f32>() {
-                        Ok(x) if x.is_finite() => *value = x,
-                        _ => {
-                            return Err(
-                                err(format!("not a finite number: {}", quote(n))).with_key("v")
-                            )
-                        }
-                    }
-                }
-                positions.push(Vec3::new(values[0], values[1], values[2]));
-                let has_color = nums.len() == 6;
-                if *colored.get_or_insert(has_color) != has_color {
-                    let (this, first) = if has_color {
-                        ("has a colour", "none")
-                    } else {
-                        ("has no colour", "one")
-                    };
-                    return Err(err(format!(
-                        "vertex {} {this} and the first has {first}: give every vertex one or none",
-                        seen[0]
-                    ))
-                    .with_key("v"));
-                }
-                if let Some(c) = values[3..].iter().find(|c| !(0.0..=1.0).contains(*c)) {
-                    if has_color {
-                        return Err(err(format!(
-                            "vertex colour {} outside [0, 1] (0-255 colours need dividing by 255)",
-                            show_number(f64::from(*c))
-                        ))
-                        .with_key("v"));
-                    }
-                }
-            }
-            Some(k @ ("vt" | "vn")) => {
-                seen[if k == "vt" { 1 } else { 2 }] += 1;
-                let nums: Vec<&str> = words.collect();
-                // tobj reads `vt u v`; a lone `u` would fail inside it with no line.
-                let need = if k == "vt" { 2 } else { 3 };
-                if nums.len() < need {
-                    return Err(
-                        err(format!("expected {need} numbers, got {}", nums.len())).with_key(k)
-                    );
-                }
-                for n in &nums {
-                    if !n.parse::<f32>().is_ok_and(f32::is_finite) {
-                        return Err(err(format!("not a finite number: {}", quote(n))).with_key(k));
-                    }
-                }
-            }
-            Some("f") => {
-                let corners: Vec<&str> = words.collect();
-                if corners.len() < 3 {
-                    return Err(err(format!(
-                        "a face needs at least 3 vertices, got {}",
-                        corners.len()
-                    ))
-                    .with_key("f"));
-                }
-                let mut at = Vec::with_capacity(corners.len());
-                let mut vertices = Vec::with_capacity(corners.len());
-                for &corner in &corners {
-                    let parts: Vec<&str> = corner.split('/').collect();
-                    if parts.len() > 3 || parts[0].is_empty() {
-                        return Err(
-                            err(format!("malformed vertex '{}'", quote(corner))).with_key("f")
-                        );
-                    }
-                    for (k, part) in parts.iter().enumerate() {
-                        if part.is_empty() {
-                            continue;
-                        }
-                        let what = ["v", "vt", "vn"][k];
-                        let idx: i64 = part.parse().map_err(|_| {
-                            err(format!(
-                                "malformed index '{}' in '{}'",
-                                quote(part),
-                                quote(corner)
-                            ))
-                            .with_key("f")
-                        })?;
-                        let ok = if idx > 0 {
-                            idx as usize <= total[k]
-                        } else {
-                            idx != 0 && idx.unsigned_abs() as usize <= seen[k]
-                        };
-                        if !ok {
-                            return Err(err(format!(
-                                "{what} index {idx} out of range ({} {what} defined)",
-                                if idx > 0 { total[k] } else { seen[k] }
-                            ))
-                            .with_key("f"));
-                        }
-                        if k == 0 {
-                            let i = if idx > 0 {
-                                idx as usize - 1
-                            } else {
-                                seen[0] - idx.unsigned_abs() as usize
-                            };
-                            // A vertex defined after the face (legal, rare): the face is
-                            // fanned as tobj does.
-                            at.push(positions.get(i).copied());
-                            vertices.push(i);
-                        }
-                    }
-                }
-                let known = at.iter().all(Option::is_some);
-                if grouping && known {
-                    grouped.push(GroupedFace {
-                        line: i,
-                        group,
-                        vertices,
-                    });
-                }
-                if corners.len() > 3 {
-                    if let Some(points) = at.into_iter().collect::<Option<Vec<Vec3>>>() {
-                        if !is_convex(&points) {
-                            if points.len() > MAX_CONCAVE_CORNERS {
-                                return Err(err(format!(
-                                    "a concave face of {} corners: at most {MAX_CONCAVE_CORNERS}",
-                                    points.len()
-                                ))
-                                .with_key("f"));
-                            }
-                            scanned.concave.push((i, triangulate_polygon(&points)));
-                        }
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    if grouping && !grouped.is_empty() {
-        scanned.smoothing = Some(group_normals(&positions, &grouped));
-    }
-    Ok(scanned)
-}
 
 /// The OBJ text with what tobj does not read made plain, keeping every line where it was (so
 /// errors still name the file's lines): `\` continuations joined (the continued lines left
@@ -757,7 +548,8 @@ fn tidy_lines(text: String) -> String {
                 .find('#')
                 .is_some_and(|at| !line[..at].trim().is_empty())
     };
-    if !text.lines().any(untidy) {
+    let chunks = crate::obj_check::line_chunks(&text, crate::obj_check::CHUNK_BYTES);
+    if !chunks.par_iter().any(|c| c.lines().any(untidy)) {
         return text;
     }
     let mut out = String::with_capacity(text.len());
