@@ -31,6 +31,23 @@ pub enum Command {
     Merge(crate::merge_cmd::MergeArgs),
 }
 
+impl Command {
+    /// The command's `--threads`, if it has one and it was given.
+    pub fn threads(&self) -> Option<usize> {
+        use crate::bench_cmd::Benchmark;
+        match self {
+            Command::Render(a) => a.threads,
+            Command::Compare(a) => a.threads,
+            Command::Bench(a) => match &a.which {
+                Benchmark::Traversal(t) => t.tree.threads,
+                Benchmark::Replay(r) => r.tree.threads,
+                Benchmark::Error(e) => e.threads,
+            },
+            Command::Merge(_) => None,
+        }
+    }
+}
+
 /// `whitted render`.
 #[derive(Debug, Args)]
 pub struct RenderArgs {
@@ -74,7 +91,7 @@ pub struct RenderArgs {
     /// srgb (the sRGB transfer curve first); overrides the scene's own.
     #[arg(long, value_name = "ENC", value_parser = parse_encoding)]
     pub encoding: Option<Encoding>,
-    /// Worker threads (default: all cores).
+    /// Worker threads for loading, the BVH build and the render (default: all cores).
     #[arg(long, value_name = "N", value_parser = crate::args::parse_threads)]
     pub threads: Option<usize>,
     /// Extra output: depth=FILE or normal=FILE (.pfm or .exr). Repeatable.

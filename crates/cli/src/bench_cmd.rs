@@ -224,7 +224,7 @@ struct EmbreeReport {
 /// The flags every benchmark that builds a tree and traces it shares.
 #[derive(Debug, Args)]
 pub struct TreeArgs {
-    /// Worker threads (default: all cores).
+    /// Worker threads for loading, the BVH build and the passes (default: all cores).
     #[arg(long, value_name = "N", value_parser = crate::args::parse_threads)]
     pub threads: Option<usize>,
     /// BVH build preset: fastest, very_fast, fast, medium, slow or very_slow.

@@ -46,6 +46,13 @@ fn main() {
         },
     };
     console::deny_warnings(cli.deny_warnings);
+    // The BVH build and the loaders work on rayon's global pool, outside the render's own:
+    // `--threads` bounds them too. Only fails if the pool already exists, which it cannot here.
+    if let Some(n) = cli.command.threads() {
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global();
+    }
     let result = match cli.command {
         args::Command::Render(args) => render_cmd::run(&args),
         args::Command::Compare(args) => compare_cmd::run(&args),
