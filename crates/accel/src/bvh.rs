@@ -271,7 +271,14 @@ impl Parts {
 /// own (in parallel) and placed after them, its root in the slot its parent points to. The
 /// primitives keep the order of a depth-first walk, left child first.
 fn convert(bvh2: Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1]) -> Binary {
-    convert_cut(bvh2, aabbs, counts, CUT_DEPTH)
+    // One worker converts the whole tree in place of stitching subtrees; the wide tree is the
+    // same either way.
+    let cut = if rayon::current_num_threads() > 1 {
+        CUT_DEPTH
+    } else {
+        1
+    };
+    convert_cut(bvh2, aabbs, counts, cut)
 }
 
 /// [`convert`] with the cut at `cut_depth` (1: the whole tree as one subtree).
@@ -280,8 +287,12 @@ fn convert_cut(bvh2: Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1], cut_depth
     for k in 1..KINDS {
         starts[k] = starts[k - 1] + counts[k - 1] as u32;
     }
+    let kinds = Kinds {
+        starts,
+        triangles_only: counts[1..].iter().all(|&c| c == 0),
+    };
     // The cut: inner nodes above it, and the subtrees' roots (left to right) with their slots.
-    let mut nodes = vec![Node::default()];
+    let mut top_nodes = vec![Node::default()];
     let mut roots = Vec::new();
     let mut work = vec![(0usize, 0usize, 1usize)];
     while let Some((src, dst, depth)) = work.pop() {
@@ -290,76 +301,80 @@ fn convert_cut(bvh2: Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1], cut_depth
             roots.push((src, dst));
             continue;
         }
-        let c = nodes.len();
-        nodes.extend([Node::default(); 2]);
-        nodes[dst] = bounds_node(&Aabb::empty(), 0, c as u32);
+        let c = top_nodes.len();
+        top_nodes.extend([Node::default(); 2]);
+        top_nodes[dst] = bounds_node(&Aabb::empty(), 0, c as u32);
         work.push((n.first_index as usize + 1, c + 1, depth + 1));
         work.push((n.first_index as usize, c, depth + 1));
     }
-    let subtrees: Vec<Subtree> = roots
+    // Each subtree's size, so that every one is written straight into its place.
+    let sizes: Vec<(usize, [usize; KINDS])> = roots
         .par_iter()
-        .map(|&(src, _)| convert_subtree(&bvh2, aabbs, &starts, src))
+        .map(|&(src, _)| kinds.count(&bvh2, src))
         .collect();
-    // Dropped before the array is made: the subtrees hold as much again.
+    let top = top_nodes.len();
+    let (mut end, mut order_at) = (top, [0usize; KINDS]);
+    let mut ranges = Vec::with_capacity(roots.len());
+    let mut order_starts = Vec::with_capacity(roots.len());
+    for (nodes, prims) in &sizes {
+        // Its nodes but the root, which goes in the slot above the cut.
+        ranges.push(end..end + nodes - 1);
+        end += nodes - 1;
+        order_starts.push(order_at);
+        for (at, p) in order_at.iter_mut().zip(prims) {
+            *at += p;
+        }
+    }
+    let mut nodes = vec![Node::default(); end];
+    let mut order: [Vec<u32>; KINDS] = std::array::from_fn(|k| vec![0u32; order_at[k]]);
+    {
+        let (head, mut rest) = nodes.split_at_mut(top);
+        head.copy_from_slice(&top_nodes);
+        let mut order_rest: [&mut [u32]; KINDS] = order.each_mut().map(|o| o.as_mut_slice());
+        let mut jobs = Vec::with_capacity(roots.len());
+        for ((range, (_, prims)), (&(src, _), &order_base)) in ranges
+            .iter()
+            .zip(&sizes)
+            .zip(roots.iter().zip(&order_starts))
+        {
+            let (out, tail) = std::mem::take(&mut rest).split_at_mut(range.len());
+            rest = tail;
+            let slices: [&mut [u32]; KINDS] = std::array::from_fn(|k| {
+                let (mine, tail) = std::mem::take(&mut order_rest[k]).split_at_mut(prims[k]);
+                order_rest[k] = tail;
+                mine
+            });
+            jobs.push((src, range.start, out, slices, order_base));
+        }
+        let subtree_roots: Vec<Node> = jobs
+            .into_par_iter()
+            .map(|(src, base, out, slices, order_base)| {
+                let mut sink = Sink {
+                    base,
+                    root: Node::default(),
+                    out,
+                    next: 1,
+                    order: slices,
+                    filled: [0; KINDS],
+                    order_base,
+                };
+                kinds.convert_into(&bvh2, aabbs, src, &mut sink);
+                sink.refit();
+                sink.root
+            })
+            .collect();
+        for (root, &(_, dst)) in subtree_roots.into_iter().zip(&roots) {
+            head[dst] = root;
+        }
+    }
     drop(bvh2);
-
-    // Each subtree's nodes but its root go after the top, in order; its indices move with them.
-    let top = nodes.len();
-    let mut ranges = Vec::with_capacity(subtrees.len());
-    let mut order_at = [0u32; KINDS];
-    let mut offsets = Vec::with_capacity(subtrees.len());
-    let mut end = top;
-    for sub in &subtrees {
-        offsets.push((end, order_at));
-        ranges.push(end..end + sub.nodes.len() - 1);
-        end += sub.nodes.len() - 1;
-        for (at, o) in order_at.iter_mut().zip(&sub.order) {
-            *at += o.len() as u32;
-        }
-    }
-    let moved = |node: Node, (base, order_at): (usize, [u32; KINDS])| {
-        let mut node = node;
-        node.index = if node.is_leaf() {
-            node.index + order_at[(node.meta >> KIND_SHIFT) as usize]
-        } else {
-            // Local child `i >= 1` lands at `base + i - 1`.
-            (base + node.index as usize - 1) as u32
-        };
-        node
-    };
-    nodes.resize(end, Node::default());
-    let (head, mut rest) = nodes.split_at_mut(top);
-    let mut slices = Vec::with_capacity(subtrees.len());
-    for range in &ranges {
-        let (part, tail) = rest.split_at_mut(range.len());
-        slices.push(part);
-        rest = tail;
-    }
-    slices
-        .into_par_iter()
-        .zip(&subtrees)
-        .zip(&offsets)
-        .for_each(|((part, sub), &offset)| {
-            for (out, &node) in part.iter_mut().zip(&sub.nodes[1..]) {
-                *out = moved(node, offset);
-            }
-        });
-    for ((sub, &(_, dst)), &offset) in subtrees.iter().zip(&roots).zip(&offsets) {
-        head[dst] = moved(sub.nodes[0], offset);
-    }
-    let mut order: [Vec<u32>; KINDS] = std::array::from_fn(|k| {
-        let mut o = Vec::with_capacity(order_at[k] as usize);
-        for sub in &subtrees {
-            o.extend_from_slice(&sub.order[k]);
-        }
-        o
-    });
-    drop(subtrees);
-    for o in &mut order {
-        o.shrink_to_fit();
-    }
     // Refit the inner nodes above the cut; the subtrees refitted their own.
-    refit(&mut nodes, 0..top);
+    for i in (0..top).rev() {
+        if !nodes[i].is_leaf() {
+            let c = nodes[i].index as usize;
+            nodes[i] = union_node(&nodes[c], &nodes[c + 1], c as u32);
+        }
+    }
     let depth = tree_depth(&nodes);
     Binary {
         nodes,
@@ -369,90 +384,177 @@ fn convert_cut(bvh2: Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1], cut_depth
     }
 }
 
-/// One subtree of [`convert`]: its nodes with the root at 0 and children at local indices,
-/// leaves indexing its own primitive order per kind.
-struct Subtree {
-    nodes: Vec<Node>,
-    order: [Vec<u32>; KINDS],
+/// The inner node over `l` and `r`, whose children are at `index` and `index + 1`.
+fn union_node(l: &Node, r: &Node, index: u32) -> Node {
+    Node {
+        min: [0, 1, 2].map(|k| l.min[k].min(r.min[k])),
+        meta: 0,
+        max: [0, 1, 2].map(|k| l.max[k].max(r.max[k])),
+        index,
+    }
 }
 
-/// Converts the subtree of `bvh2` at node `src` (see [`convert`]).
-fn convert_subtree(bvh2: &Bvh2, aabbs: &[Aabb], starts: &[u32; KINDS], src: usize) -> Subtree {
-    let kind_of = |p: u32| {
+/// Which kind each primitive index of the builder's boxes is (they come kind after kind).
+struct Kinds {
+    starts: [u32; KINDS],
+    /// Every primitive is a triangle: no leaf needs looking into.
+    triangles_only: bool,
+}
+
+impl Kinds {
+    fn of(&self, p: u32) -> u32 {
         (1..KINDS as u32)
             .rev()
-            .find(|&k| p >= starts[k as usize])
+            .find(|&k| p >= self.starts[k as usize])
             .unwrap_or(TRIANGLE)
-    };
-    let mut nodes = vec![Node::default()];
-    let mut order: [Vec<u32>; KINDS] = Default::default();
-    let mut work = vec![(src, 0usize)];
-    // A leaf of `prims`, all of kind `kind`.
-    let leaf = |prims: &[u32], kind: u32, order: &mut [Vec<u32>; KINDS]| {
-        let o = &mut order[kind as usize];
-        let first = o.len() as u32;
-        o.extend(prims.iter().map(|&p| p - starts[kind as usize]));
-        let meta = prims.len() as u32 | (kind << KIND_SHIFT);
-        bounds_node(&union_of(aabbs, prims.iter().copied()), meta, first)
-    };
-    while let Some((src, dst)) = work.pop() {
-        let n: &Bvh2Node = &bvh2.nodes[src];
-        if n.is_leaf() {
-            let range = n.first_index as usize..(n.first_index + n.prim_count) as usize;
-            let prims = &bvh2.primitive_indices[range.clone()];
-            // Most leaves (every one of a mesh-only scene) hold one kind: no grouping, which
-            // allocated per leaf.
-            if let Some(&p) = prims.first() {
-                let k = kind_of(p);
-                if prims.iter().all(|&q| kind_of(q) == k) {
-                    nodes[dst] = leaf(prims, k, &mut order);
+    }
+
+    /// The kinds present in an obvhs leaf's primitives, as a bit set.
+    fn present(&self, prims: &[u32]) -> u32 {
+        if self.triangles_only {
+            return u32::from(!prims.is_empty()) << TRIANGLE;
+        }
+        prims.iter().fold(0, |set, &p| set | 1 << self.of(p))
+    }
+
+    /// The nodes [`Kinds::convert_into`] makes for the subtree at `src`, and its primitives
+    /// of each kind.
+    fn count(&self, bvh2: &Bvh2, src: usize) -> (usize, [usize; KINDS]) {
+        let (mut nodes, mut prims) = (1usize, [0usize; KINDS]);
+        let mut work = vec![src];
+        while let Some(src) = work.pop() {
+            let n = &bvh2.nodes[src];
+            if n.is_leaf() {
+                if self.triangles_only {
+                    prims[TRIANGLE as usize] += n.prim_count as usize;
                     continue;
                 }
-            }
-            let mut groups: [Vec<u32>; KINDS] = Default::default();
-            for &p in &bvh2.primitive_indices[range] {
-                groups[kind_of(p) as usize].push(p);
-            }
-            let kinds: Vec<u32> = (0..KINDS as u32)
-                .filter(|&k| !groups[k as usize].is_empty())
-                .collect();
-            // Single-kind leaves for each kind present, joined by inner nodes.
-            let mut slot = dst;
-            for (i, &k) in kinds.iter().enumerate() {
-                let g = &groups[k as usize];
-                if i + 1 == kinds.len() {
-                    nodes[slot] = leaf(g, k, &mut order);
-                } else {
-                    let c = nodes.len();
-                    nodes.push(leaf(g, k, &mut order));
-                    nodes.push(Node::default());
-                    nodes[slot] = bounds_node(&Aabb::empty(), 0, c as u32);
-                    slot = c + 1;
+                let range = n.first_index as usize..(n.first_index + n.prim_count) as usize;
+                let leaf = &bvh2.primitive_indices[range];
+                for &p in leaf {
+                    prims[self.of(p) as usize] += 1;
                 }
+                // A leaf of k kinds is a chain of k - 1 inner nodes over k leaves.
+                nodes += 2 * (self.present(leaf).count_ones().max(1) as usize - 1);
+            } else {
+                nodes += 2;
+                work.push(n.first_index as usize + 1);
+                work.push(n.first_index as usize);
             }
-        } else {
-            let c = nodes.len();
-            nodes.extend([Node::default(); 2]);
-            nodes[dst] = bounds_node(&Aabb::empty(), 0, c as u32);
-            // Pop the left child first, so siblings' subtrees stay roughly contiguous.
-            work.push((n.first_index as usize + 1, c + 1));
-            work.push((n.first_index as usize, c));
+        }
+        (nodes, prims)
+    }
+
+    /// Converts the subtree of `bvh2` at node `src` into `sink` (see [`convert`]).
+    fn convert_into(&self, bvh2: &Bvh2, aabbs: &[Aabb], src: usize, sink: &mut Sink<'_>) {
+        let mut work = vec![(src, 0usize)];
+        while let Some((src, dst)) = work.pop() {
+            let n: &Bvh2Node = &bvh2.nodes[src];
+            if n.is_leaf() {
+                let range = n.first_index as usize..(n.first_index + n.prim_count) as usize;
+                let prims = &bvh2.primitive_indices[range];
+                let present = self.present(prims);
+                // Most leaves (every one of a mesh-only scene) hold one kind: no grouping.
+                if present.count_ones() <= 1 {
+                    let k = present.trailing_zeros().min(KINDS as u32 - 1);
+                    let node = sink.leaf(aabbs, prims.iter().copied(), k, &self.starts);
+                    *sink.node(dst) = node;
+                    continue;
+                }
+                // Single-kind leaves for each kind present, joined by inner nodes.
+                let mut slot = dst;
+                let mut left = present;
+                while left != 0 {
+                    let k = left.trailing_zeros();
+                    left &= left - 1;
+                    let of_kind = prims.iter().copied().filter(|&p| self.of(p) == k);
+                    let node = sink.leaf(aabbs, of_kind, k, &self.starts);
+                    if left == 0 {
+                        *sink.node(slot) = node;
+                    } else {
+                        let c = sink.pair();
+                        *sink.node(c) = node;
+                        *sink.node(slot) = bounds_node(&Aabb::empty(), 0, sink.global(c));
+                        slot = c + 1;
+                    }
+                }
+            } else {
+                let c = sink.pair();
+                *sink.node(dst) = bounds_node(&Aabb::empty(), 0, sink.global(c));
+                // Pop the left child first, so siblings' subtrees stay roughly contiguous.
+                work.push((n.first_index as usize + 1, c + 1));
+                work.push((n.first_index as usize, c));
+            }
         }
     }
-    let len = nodes.len();
-    refit(&mut nodes, 0..len);
-    Subtree { nodes, order }
 }
 
-/// Refits the inner nodes of `range` bottom-up from their children (which come after them).
-fn refit(nodes: &mut [Node], range: std::ops::Range<usize>) {
-    for i in range.rev() {
-        if !nodes[i].is_leaf() {
-            let (l, r) = (nodes[i].index as usize, nodes[i].index as usize + 1);
-            for k in 0..3 {
-                nodes[i].min[k] = nodes[l].min[k].min(nodes[r].min[k]);
-                nodes[i].max[k] = nodes[l].max[k].max(nodes[r].max[k]);
+/// Where one subtree of [`convert`] is written: its root apart (it goes in the slot above the
+/// cut), its other nodes in `out` (local node `j >= 1` is `out[j - 1]`, global `base + j - 1`),
+/// its primitives in its own slice of each kind's order (global position `order_base + i`).
+struct Sink<'a> {
+    base: usize,
+    root: Node,
+    out: &'a mut [Node],
+    /// The next free local node.
+    next: usize,
+    order: [&'a mut [u32]; KINDS],
+    filled: [usize; KINDS],
+    order_base: [usize; KINDS],
+}
+
+impl Sink<'_> {
+    fn node(&mut self, local: usize) -> &mut Node {
+        match local {
+            0 => &mut self.root,
+            j => &mut self.out[j - 1],
+        }
+    }
+
+    fn global(&self, local: usize) -> u32 {
+        (self.base + local - 1) as u32
+    }
+
+    /// Two new sibling nodes; the first's local index.
+    fn pair(&mut self) -> usize {
+        let c = self.next;
+        self.next += 2;
+        c
+    }
+
+    /// A leaf of `prims`, all of kind `kind`.
+    fn leaf(
+        &mut self,
+        aabbs: &[Aabb],
+        prims: impl Iterator<Item = u32> + Clone,
+        kind: u32,
+        starts: &[u32; KINDS],
+    ) -> Node {
+        let k = kind as usize;
+        let first = self.order_base[k] + self.filled[k];
+        let mut count = 0u32;
+        for p in prims.clone() {
+            self.order[k][self.filled[k]] = p - starts[k];
+            self.filled[k] += 1;
+            count += 1;
+        }
+        let meta = count | (kind << KIND_SHIFT);
+        bounds_node(&union_of(aabbs, prims), meta, first as u32)
+    }
+
+    /// Refits the subtree's inner nodes bottom-up (children come after their parents).
+    fn refit(&mut self) {
+        let base = self.base;
+        for j in (0..self.out.len()).rev() {
+            let n = self.out[j];
+            if !n.is_leaf() {
+                let c = n.index as usize - base;
+                self.out[j] = union_node(&self.out[c], &self.out[c + 1], n.index);
             }
+        }
+        if !self.root.is_leaf() {
+            let c = self.root.index as usize - base;
+            self.root = union_node(&self.out[c], &self.out[c + 1], self.root.index);
         }
     }
 }
@@ -687,9 +789,13 @@ mod tests {
 
     #[test]
     fn the_tree_is_the_same_on_any_number_of_threads() {
-        let (aabbs, counts) = mixed_boxes(30_000);
+        let (aabbs, mixed) = mixed_boxes(30_000);
         let params = crate::BuildPreset::default().params();
-        for stack8 in [Some(crate::bvh8::STACK8_SIZE), None] {
+        for (counts, stack8) in [
+            (mixed, Some(crate::bvh8::STACK8_SIZE)),
+            (mixed, None),
+            ([aabbs.len(), 0, 0], Some(crate::bvh8::STACK8_SIZE)),
+        ] {
             let on = |threads: usize| {
                 let pool = rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
@@ -706,23 +812,23 @@ mod tests {
 
     #[test]
     fn the_cut_conversion_makes_the_whole_trees_collapse() {
-        let (aabbs, counts) = mixed_boxes(20_000);
+        let (aabbs, mixed) = mixed_boxes(20_000);
         let params = crate::BuildPreset::default().params();
         let bvh2 = crate::reinsert::build_bvh2(&aabbs, params);
-        let whole = finish(
-            convert_cut(bvh2.clone(), &aabbs, counts, 1),
-            Some(64),
-            false,
-        );
-        for cut in [2, 4, CUT_DEPTH, 40] {
-            let binary = convert_cut(bvh2.clone(), &aabbs, counts, cut);
-            assert!(cut == 1 || binary.parts.ranges.len() > 1);
-            let cut_built = finish(binary, Some(64), false);
-            assert!(
-                wide_and_order(&cut_built) == wide_and_order(&whole),
-                "cut at {cut}"
+        for counts in [mixed, [aabbs.len(), 0, 0]] {
+            let whole = finish(
+                convert_cut(bvh2.clone(), &aabbs, counts, 1),
+                Some(64),
+                false,
             );
-            assert_eq!(cut_built.bvh.depth, whole.bvh.depth);
+            for cut in [2, 4, CUT_DEPTH, 40] {
+                let binary = convert_cut(bvh2.clone(), &aabbs, counts, cut);
+                assert!(binary.parts.ranges.len() > 1);
+                let cut_built = finish(binary, Some(64), false);
+                let same = wide_and_order(&cut_built) == wide_and_order(&whole);
+                assert!(same, "cut at {cut}");
+                assert_eq!(cut_built.bvh.depth, whole.bvh.depth);
+            }
         }
     }
 

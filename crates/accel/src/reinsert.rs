@@ -49,7 +49,7 @@ pub(crate) fn build_bvh2(aabbs: &[Aabb], params: BvhBuildParams) -> Bvh2 {
 /// The working arrays of the reinsertion passes, kept across them.
 #[derive(Default)]
 struct Reinserter {
-    /// Candidate nodes, largest first.
+    /// Candidate nodes: the largest first, as a set.
     candidates: Vec<(f32, u32)>,
     /// Each node's flag: moved or a neighbour of a move in this batch.
     touched: Vec<bool>,
@@ -69,25 +69,29 @@ impl Reinserter {
         for n in (1..32).step_by(2) {
             let batch = ((bvh.nodes.len() as f32 * ratio.min(1.0) / n as f32) as usize).max(1);
             let count = bvh.nodes.len().min(batch + 1);
-            self.pick_candidates(bvh, count);
+            // obvhs's counts: the first `2 * count` nodes looked at, `count - 1` moved.
+            self.pick_candidates(bvh, count * 2, count - 1);
             self.apply(bvh, count - 1);
         }
     }
 
-    /// As obvhs does: the first `2 * count` nodes of the array (near the top of a PLOC tree),
-    /// largest surface area first.
-    fn pick_candidates(&mut self, bvh: &Bvh2, count: usize) {
+    /// As obvhs does: of the first `scan` nodes of the array (near the top of a PLOC tree),
+    /// the `keep` of largest surface area, in no particular order (the moves are ordered by
+    /// their gain), so a linear selection rather than a sort.
+    fn pick_candidates(&mut self, bvh: &Bvh2, scan: usize, keep: usize) {
         self.candidates.clear();
         self.candidates.extend(
             bvh.nodes
                 .iter()
-                .take(count * 2)
+                .take(scan)
                 .enumerate()
                 .skip(1)
                 .map(|(i, node)| (node.aabb().half_area(), i as u32)),
         );
-        self.candidates
-            .par_sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let larger = |a: &(f32, u32), b: &(f32, u32)| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1));
+        if keep < self.candidates.len() {
+            self.candidates.select_nth_unstable_by(keep, larger);
+        }
     }
 
     /// Finds the best move of the first `count` candidates in parallel, then makes the
