@@ -289,7 +289,8 @@ fn convert_cut(bvh2: Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1], cut_depth
     }
     let kinds = Kinds {
         starts,
-        triangles_only: counts[1..].iter().all(|&c| c == 0),
+        // Instances are the boxes after the counted kinds.
+        triangles_only: counts[0] == aabbs.len(),
     };
     // The cut: inner nodes above it, and the subtrees' roots (left to right) with their slots.
     let mut top_nodes = vec![Node::default()];
@@ -795,6 +796,8 @@ mod tests {
             (mixed, Some(crate::bvh8::STACK8_SIZE)),
             (mixed, None),
             ([aabbs.len(), 0, 0], Some(crate::bvh8::STACK8_SIZE)),
+            // The boxes after the counted kinds are instances.
+            ([aabbs.len() / 2, 0, 0], Some(crate::bvh8::STACK8_SIZE)),
         ] {
             let on = |threads: usize| {
                 let pool = rayon::ThreadPoolBuilder::new()
@@ -815,7 +818,8 @@ mod tests {
         let (aabbs, mixed) = mixed_boxes(20_000);
         let params = crate::BuildPreset::default().params();
         let bvh2 = crate::reinsert::build_bvh2(&aabbs, params);
-        for counts in [mixed, [aabbs.len(), 0, 0]] {
+        let with_instances = [aabbs.len() / 2, 0, 0];
+        for counts in [mixed, with_instances, [aabbs.len(), 0, 0]] {
             let whole = finish(
                 convert_cut(bvh2.clone(), &aabbs, counts, 1),
                 Some(64),
@@ -827,6 +831,14 @@ mod tests {
                 let cut_built = finish(binary, Some(64), false);
                 let same = wide_and_order(&cut_built) == wide_and_order(&whole);
                 assert!(same, "cut at {cut}");
+                // Every primitive once, in its own kind's order (instances: the rest).
+                let rest = aabbs.len() - counts.iter().sum::<usize>();
+                let kinds = [counts[0], counts[1], counts[2], rest];
+                for (k, order) in cut_built.order.iter().enumerate() {
+                    let mut seen = order.clone();
+                    seen.sort_unstable();
+                    assert!(seen.iter().copied().eq(0..kinds[k] as u32), "kind {k}");
+                }
                 assert_eq!(cut_built.bvh.depth, whole.bvh.depth);
             }
         }
