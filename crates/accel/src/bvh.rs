@@ -271,14 +271,7 @@ impl Parts {
 /// own (in parallel) and placed after them, its root in the slot its parent points to. The
 /// primitives keep the order of a depth-first walk, left child first.
 fn convert(bvh2: Bvh2, aabbs: &[Aabb], counts: [usize; KINDS - 1]) -> Binary {
-    // One worker converts the whole tree in place of stitching subtrees; the wide tree is the
-    // same either way.
-    let cut = if rayon::current_num_threads() > 1 {
-        CUT_DEPTH
-    } else {
-        1
-    };
-    convert_cut(bvh2, aabbs, counts, cut)
+    convert_cut(bvh2, aabbs, counts, CUT_DEPTH)
 }
 
 /// [`convert`] with the cut at `cut_depth` (1: the whole tree as one subtree).
