@@ -22,12 +22,7 @@ const MIN_BYTES: usize = 4 * HUGE_PAGE;
 /// before they are first written (the kernel then backs them with huge pages when it faults
 /// them in, instead of collapsing 4 KiB pages later, if ever).
 pub(crate) fn collect<T>(items: impl ExactSizeIterator<Item = T>) -> Vec<T> {
-    let mut v = Vec::with_capacity(items.len());
-    #[cfg(target_os = "linux")]
-    advise(
-        v.as_mut_ptr() as usize,
-        v.capacity() * std::mem::size_of::<T>(),
-    );
+    let mut v = advised(items.len());
     v.extend(items);
     v
 }
@@ -37,13 +32,19 @@ pub(crate) fn collect<T>(items: impl ExactSizeIterator<Item = T>) -> Vec<T> {
 pub(crate) fn par_collect<T: Send>(
     items: impl rayon::iter::IndexedParallelIterator<Item = T>,
 ) -> Vec<T> {
-    let mut v = Vec::with_capacity(items.len());
+    let mut v = advised(items.len());
+    rayon::iter::ParallelExtend::par_extend(&mut v, items);
+    v
+}
+
+/// An empty vector with room for `len` items, its whole huge pages advised.
+fn advised<T>(len: usize) -> Vec<T> {
+    let mut v = Vec::with_capacity(len);
     #[cfg(target_os = "linux")]
     advise(
         v.as_mut_ptr() as usize,
         v.capacity() * std::mem::size_of::<T>(),
     );
-    rayon::iter::ParallelExtend::par_extend(&mut v, items);
     v
 }
 
