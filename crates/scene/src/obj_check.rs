@@ -278,11 +278,12 @@ fn check_face<'a>(
     }
     let total = start.total;
     let mut at = Vec::with_capacity(corners.len());
-    let mut vertices = Vec::with_capacity(corners.len());
+    // Only smoothing groups need the corners' vertices: no allocation per face otherwise.
+    let mut vertices = Vec::with_capacity(if start.grouping { corners.len() } else { 0 });
     for &corner in &corners {
         let mut parts = corner.split('/');
         let first = parts.next().unwrap_or("");
-        if first.is_empty() || corner.split('/').count() > 3 {
+        if first.is_empty() || parts.clone().count() > 2 {
             return Err(format!("malformed vertex '{}'", quote(corner)));
         }
         for (k, part) in std::iter::once(first).chain(parts).enumerate() {
@@ -317,7 +318,9 @@ fn check_face<'a>(
                         .then(|| start.positions.get(v).copied())
                         .flatten(),
                 );
-                vertices.push(v);
+                if start.grouping {
+                    vertices.push(v);
+                }
             }
         }
     }
