@@ -56,6 +56,7 @@ pub mod nff;
 mod normals;
 mod obj;
 mod obj_check;
+mod obj_read;
 mod overrides;
 pub mod ply;
 pub mod polygon;

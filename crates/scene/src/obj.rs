@@ -1,15 +1,16 @@
-//! Wavefront OBJ meshes and their MTL materials, through `tobj`.
+//! Wavefront OBJ meshes and their MTL materials, read as `tobj` 4.0.5 reads them.
 //!
-//! tobj 4.0.5 is driven with `single_index` and `triangulate` on. It fans every polygon from
-//! its first vertex and ignores smoothing groups, so before it reads the text whitted
-//! rewrites two kinds of face: a concave one becomes its ear-clipped triangles (in its
-//! best-fit plane, [`crate::polygon`]), and in a file with `s` statements and no `vn` every
-//! corner gets the normal of its smoothing group as a `vn` ([`crate::smoothing`]). Points and
-//! lines are skipped, with a warning.
+//! The geometry is read by [`crate::obj_read`], which returns what tobj's `load_obj_buf`
+//! returns with `single_index` and `triangulate` on, in parallel; MTL files go to tobj's
+//! `load_mtl_buf`. tobj's semantics fan every polygon from its first vertex and ignore
+//! smoothing groups, so before the text is read whitted rewrites two kinds of face: a concave
+//! one becomes its ear-clipped triangles (in its best-fit plane, [`crate::polygon`]), and in a
+//! file with `s` statements and no `vn` every corner gets the normal of its smoothing group as
+//! a `vn` ([`crate::smoothing`]). Points and lines are skipped, with a warning.
 //!
-//! Because tobj panics or indexes out of bounds on some malformed input, every file is checked
-//! here first, and the OBJ and MTL texts are handed to `tobj::load_obj_buf` / `load_mtl_buf`
-//! only after that (inside `catch_unwind` as a last resort):
+//! Because tobj panics or indexes out of bounds on some malformed input, and so that every
+//! error names its line, every file is checked here first ([`crate::obj_check`]), and the texts
+//! are read only after that (inside `catch_unwind` as a last resort):
 //!
 //! - `v` lines must have three finite numbers; `f` indices must be non-zero integers naming an
 //!   existing `v` / `vt` / `vn` (negative indices count back from the last one defined);
@@ -406,7 +407,6 @@ pub(crate) fn parse_obj(
     let mtl_error: RefCell<Option<SceneError>> = RefCell::new(None);
     let origins: RefCell<Vec<MtlOrigin>> = RefCell::new(Vec::new());
     let missing_mtl: RefCell<Vec<PathBuf>> = RefCell::new(Vec::new());
-    let options = load_options();
     let loader = |mtl: &Path| -> tobj::MTLLoadResult {
         let file = dir.join(mtl);
         if !file.exists() {
@@ -445,7 +445,7 @@ pub(crate) fn parse_obj(
         }
     };
     let loaded = catch_unwind(AssertUnwindSafe(|| {
-        tobj::load_obj_buf(&mut Cursor::new(text.as_bytes()), &options, loader)
+        crate::obj_read::read_obj(&text, loader)
     }))
     .map_err(|_| SceneError::new(path, "the OBJ reader failed on this file (malformed OBJ)"))?;
     drop(text);
@@ -519,10 +519,12 @@ pub(crate) fn parse_obj(
     Ok((parts, origin, framed))
 }
 
-/// single_index and triangulate, points and lines ignored. Set field by field: tobj's optional
+/// single_index and triangulate, points and lines ignored: what [`crate::obj_read`] reads
+/// as (its tests hand them to tobj). Set field by field: tobj's optional
 /// features (merging, reordering) add fields to `LoadOptions`.
+#[cfg(test)]
 #[allow(clippy::field_reassign_with_default)]
-fn load_options() -> tobj::LoadOptions {
+pub(crate) fn load_options() -> tobj::LoadOptions {
     let mut options = tobj::LoadOptions::default();
     options.single_index = true;
     options.triangulate = true;
@@ -549,7 +551,17 @@ fn tidy_lines(text: String) -> String {
                 .is_some_and(|at| !line[..at].trim().is_empty())
     };
     let chunks = crate::obj_check::line_chunks(&text, crate::obj_check::CHUNK_BYTES);
-    if !chunks.par_iter().any(|c| c.lines().any(untidy)) {
+    // A chunk without any of the three bytes has no such line; the byte scan vectorises.
+    let suspect = |c: &&str| {
+        c.as_bytes().chunks(64).any(|w| {
+            w.iter()
+                .fold(false, |any, &b| any | matches!(b, b'\t' | b'\\' | b'#'))
+        })
+    };
+    if !chunks
+        .par_iter()
+        .any(|c| suspect(c) && c.lines().any(untidy))
+    {
         return text;
     }
     let mut out = String::with_capacity(text.len());
@@ -1002,13 +1014,14 @@ fn convert_mesh(m: &tobj::Mesh, transform: &Transform, origin: DVec3) -> Result<
     }
     let read = |c: &[f64]| DVec3::new(c[0], c[1], c[2]);
     let n = m.positions.len() / 3;
-    let mut indices = Vec::with_capacity(m.indices.len() / 3);
-    for c in m.indices.chunks_exact(3) {
-        if c.iter().any(|&i| i as usize >= n) {
-            return Err(format!("face index out of range ({n} vertices)"));
-        }
-        indices.push([c[0], c[1], c[2]]);
+    if !m.indices.par_iter().all(|&i| (i as usize) < n) {
+        return Err(format!("face index out of range ({n} vertices)"));
     }
+    let indices: Vec<[u32; 3]> = m
+        .indices
+        .par_chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
     // The file's normals where every vertex has a usable one; else the computed ones, with
     // the file's where given.
     let given: Option<Vec<Option<Vec3>>> = (m.normals.len() == m.positions.len()).then(|| {
@@ -1029,7 +1042,7 @@ fn convert_mesh(m: &tobj::Mesh, transform: &Transform, origin: DVec3) -> Result<
             let first = m.positions.chunks_exact(3).next().map_or(DVec3::ZERO, read);
             let object: Vec<Vec3> = m
                 .positions
-                .chunks_exact(3)
+                .par_chunks_exact(3)
                 .map(|c| (read(c) - first).as_vec3())
                 .collect();
             let mut normals = compute_vertex_normals(&object, &indices);
@@ -1046,7 +1059,7 @@ fn convert_mesh(m: &tobj::Mesh, transform: &Transform, origin: DVec3) -> Result<
     let place = transform.placer(origin);
     let positions = m
         .positions
-        .chunks_exact(3)
+        .par_chunks_exact(3)
         .map(|c| place(read(c)))
         .collect();
     let colors = if m.vertex_color.len() == m.positions.len() {

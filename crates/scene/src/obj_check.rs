@@ -57,6 +57,49 @@ pub(crate) fn line_chunks(text: &str, bytes: usize) -> Vec<&str> {
     chunks
 }
 
+/// Whether `split_ascii_whitespace` splits every line of `chunk` as `split_whitespace` does:
+/// the chunk is ASCII without vertical tabs (the one ASCII space Unicode counts and
+/// `is_ascii_whitespace` does not). The ASCII split is the cheaper.
+pub(crate) fn ascii_words(chunk: &str) -> bool {
+    chunk.as_bytes().chunks(64).all(|block| {
+        block
+            .iter()
+            .fold(true, |plain, &b| plain & (b < 0x80) & (b != 0x0b))
+    })
+}
+
+/// The parts of a face corner between its slashes, as `split('/')` gives them: corners are a
+/// few bytes, where a byte loop beats the general string searcher.
+#[derive(Clone)]
+pub(crate) struct SlashParts<'a> {
+    rest: Option<&'a str>,
+}
+
+impl<'a> SlashParts<'a> {
+    /// The parts of `corner`.
+    pub(crate) fn new(corner: &'a str) -> Self {
+        Self { rest: Some(corner) }
+    }
+}
+
+impl<'a> Iterator for SlashParts<'a> {
+    type Item = &'a str;
+
+    fn next(&mut self) -> Option<&'a str> {
+        let rest = self.rest?;
+        match rest.bytes().position(|b| b == b'/') {
+            Some(at) => {
+                self.rest = Some(&rest[at + 1..]);
+                Some(&rest[..at])
+            }
+            None => {
+                self.rest = None;
+                Some(rest)
+            }
+        }
+    }
+}
+
 /// The first pass over one chunk.
 #[derive(Default)]
 struct Counted<'a> {
@@ -76,35 +119,44 @@ struct Counted<'a> {
 
 fn count_chunk(chunk: &str) -> Counted<'_> {
     let mut c = Counted::default();
+    let ascii = ascii_words(chunk);
     for (i, line) in chunk.lines().enumerate() {
-        c.lines += 1;
-        let mut words = line.split_whitespace();
-        match words.next() {
-            Some("v") => {
-                c.total[0] += 1;
-                if c.error.is_some() {
-                    continue;
-                }
-                // The vertex number only shows in a message, made again for the error found.
-                let colored = c.first_colored.map(|(_, has)| has);
-                match read_vertex(words, 0, colored) {
-                    Ok((p, has)) => {
-                        c.first_colored.get_or_insert((i, has));
-                        c.positions.push(p);
-                    }
-                    Err(_) => c.error = Some(i),
-                }
-            }
-            Some("vt") => c.total[1] += 1,
-            Some("vn") => c.total[2] += 1,
-            Some("s") => {
-                c.has_groups = true;
-                c.last_group = Some(words.next().unwrap_or(""));
-            }
-            _ => {}
+        if ascii {
+            count_line(i, line.split_ascii_whitespace(), &mut c);
+        } else {
+            count_line(i, line.split_whitespace(), &mut c);
         }
     }
     c
+}
+
+/// The first pass over the chunk's 0-based line `i`, whose words are `words`.
+fn count_line<'a>(i: usize, mut words: impl Iterator<Item = &'a str>, c: &mut Counted<'a>) {
+    c.lines += 1;
+    match words.next() {
+        Some("v") => {
+            c.total[0] += 1;
+            if c.error.is_some() {
+                return;
+            }
+            // The vertex number only shows in a message, made again for the error found.
+            let colored = c.first_colored.map(|(_, has)| has);
+            match read_vertex(words, 0, colored) {
+                Ok((p, has)) => {
+                    c.first_colored.get_or_insert((i, has));
+                    c.positions.push(p);
+                }
+                Err(_) => c.error = Some(i),
+            }
+        }
+        Some("vt") => c.total[1] += 1,
+        Some("vn") => c.total[2] += 1,
+        Some("s") => {
+            c.has_groups = true;
+            c.last_group = Some(words.next().unwrap_or(""));
+        }
+        _ => {}
+    }
 }
 
 /// Reads a `v` line's words after `v`: the position and whether it has a colour. `number` is
@@ -201,52 +253,85 @@ fn scan_lines(
     path: &Path,
     out: &mut ChunkScan,
 ) -> Result<(), SceneError> {
-    let mut seen = start.seen;
-    let mut group = start.group;
+    let mut at = Position {
+        seen: start.seen,
+        group: start.group,
+    };
+    let ascii = ascii_words(chunk);
     for (i, line) in (start.line..).zip(chunk.lines()) {
         if i >= start.stop {
             break;
         }
-        let err = |msg: String| SceneError::new(path, msg).at_line(i + 1);
-        let mut words = line.split_whitespace();
-        match words.next() {
-            Some("s") => {
-                let value = words.next().unwrap_or("");
-                group = parse_group(value).map_err(|_| {
-                    err(format!(
-                        "expected off or a group number, got '{}'",
-                        quote(value)
-                    ))
-                    .with_key("s")
-                })?;
-            }
-            Some("usemtl") => {
-                // As tobj reads the name: the rest of the line after the first space.
-                let name = line.split_once(' ').unwrap_or_default().1.trim();
-                out.usemtl.push((name.to_string(), i + 1));
-            }
-            Some("l" | "p") => out.skipped.get_or_insert((i + 1, 0)).1 += 1,
-            // Checked in the first pass.
-            Some("v") => seen[0] += 1,
-            Some(k @ ("vt" | "vn")) => {
-                seen[if k == "vt" { 1 } else { 2 }] += 1;
-                // tobj reads `vt u v`; a lone `u` would fail inside it with no line.
-                let need = if k == "vt" { 2 } else { 3 };
-                let count = words.clone().count();
-                if count < need {
-                    return Err(err(format!("expected {need} numbers, got {count}")).with_key(k));
-                }
-                for n in words {
-                    if !n.parse::<f32>().is_ok_and(f32::is_finite) {
-                        return Err(err(format!("not a finite number: {}", quote(n))).with_key(k));
-                    }
-                }
-            }
-            Some("f") => {
-                check_face(words, i, start, &seen, group, out).map_err(|m| err(m).with_key("f"))?
-            }
-            _ => {}
+        if ascii {
+            scan_line(
+                i,
+                line,
+                line.split_ascii_whitespace(),
+                start,
+                path,
+                &mut at,
+                out,
+            )?;
+        } else {
+            scan_line(i, line, line.split_whitespace(), start, path, &mut at, out)?;
         }
+    }
+    Ok(())
+}
+
+/// The counts and smoothing group where the second pass stands.
+struct Position {
+    seen: [usize; 3],
+    group: u32,
+}
+
+/// The second pass over the file's 0-based line `i`, whose words are `words`.
+fn scan_line<'a>(
+    i: usize,
+    line: &'a str,
+    mut words: impl Iterator<Item = &'a str> + Clone,
+    start: &Start<'_>,
+    path: &Path,
+    at: &mut Position,
+    out: &mut ChunkScan,
+) -> Result<(), SceneError> {
+    let err = |msg: String| SceneError::new(path, msg).at_line(i + 1);
+    match words.next() {
+        Some("s") => {
+            let value = words.next().unwrap_or("");
+            at.group = parse_group(value).map_err(|_| {
+                err(format!(
+                    "expected off or a group number, got '{}'",
+                    quote(value)
+                ))
+                .with_key("s")
+            })?;
+        }
+        Some("usemtl") => {
+            // As tobj reads the name: the rest of the line after the first space.
+            let name = line.split_once(' ').unwrap_or_default().1.trim();
+            out.usemtl.push((name.to_string(), i + 1));
+        }
+        Some("l" | "p") => out.skipped.get_or_insert((i + 1, 0)).1 += 1,
+        // Checked in the first pass.
+        Some("v") => at.seen[0] += 1,
+        Some(k @ ("vt" | "vn")) => {
+            at.seen[if k == "vt" { 1 } else { 2 }] += 1;
+            // tobj reads `vt u v`; a lone `u` would fail inside it with no line.
+            let need = if k == "vt" { 2 } else { 3 };
+            let count = words.clone().count();
+            if count < need {
+                return Err(err(format!("expected {need} numbers, got {count}")).with_key(k));
+            }
+            for n in words {
+                if !n.parse::<f32>().is_ok_and(f32::is_finite) {
+                    return Err(err(format!("not a finite number: {}", quote(n))).with_key(k));
+                }
+            }
+        }
+        Some("f") => check_face(words, i, start, &at.seen, at.group, out)
+            .map_err(|m| err(m).with_key("f"))?,
+        _ => {}
     }
     Ok(())
 }
@@ -262,26 +347,25 @@ fn parse_group(value: &str) -> Result<u32, std::num::ParseIntError> {
 /// Checks one `f` line's corners (the words after `f`) and notes it for the smoothing groups
 /// and, when concave, for ear clipping. `seen`: the statements before this line.
 fn check_face<'a>(
-    words: impl Iterator<Item = &'a str>,
+    words: impl Iterator<Item = &'a str> + Clone,
     i: usize,
     start: &Start<'_>,
     seen: &[usize; 3],
     group: u32,
     out: &mut ChunkScan,
 ) -> Result<(), String> {
-    let corners: Vec<&str> = words.collect();
-    if corners.len() < 3 {
-        return Err(format!(
-            "a face needs at least 3 vertices, got {}",
-            corners.len()
-        ));
+    let count = words.clone().count();
+    if count < 3 {
+        return Err(format!("a face needs at least 3 vertices, got {count}"));
     }
     let total = start.total;
-    let mut at = Vec::with_capacity(corners.len());
-    // Only smoothing groups need the corners' vertices: no allocation per face otherwise.
-    let mut vertices = Vec::with_capacity(if start.grouping { corners.len() } else { 0 });
-    for &corner in &corners {
-        let mut parts = corner.split('/');
+    // Only polygons (for convexity) and smoothing groups need the corners' vertices: a
+    // triangle allocates nothing.
+    let located = count > 3 || start.grouping;
+    let mut at = Vec::with_capacity(if located { count } else { 0 });
+    let mut vertices = Vec::with_capacity(if start.grouping { count } else { 0 });
+    for corner in words {
+        let mut parts = SlashParts::new(corner);
         let first = parts.next().unwrap_or("");
         if first.is_empty() || parts.clone().count() > 2 {
             return Err(format!("malformed vertex '{}'", quote(corner)));
@@ -313,26 +397,27 @@ fn check_face<'a>(
                 };
                 // A vertex defined after the face (legal, rare): the face is fanned as tobj
                 // does.
-                at.push(
-                    (v < seen[0])
-                        .then(|| start.positions.get(v).copied())
-                        .flatten(),
-                );
+                if located {
+                    at.push(
+                        (v < seen[0])
+                            .then(|| start.positions.get(v).copied())
+                            .flatten(),
+                    );
+                }
                 if start.grouping {
                     vertices.push(v);
                 }
             }
         }
     }
-    let known = at.iter().all(Option::is_some);
-    if start.grouping && known {
+    if start.grouping && at.iter().all(Option::is_some) {
         out.grouped.push(GroupedFace {
             line: i,
             group,
             vertices,
         });
     }
-    if corners.len() > 3 {
+    if count > 3 {
         if let Some(points) = at.into_iter().collect::<Option<Vec<Vec3>>>() {
             if !is_convex(&points) {
                 if points.len() > MAX_CONCAVE_CORNERS {
@@ -472,6 +557,17 @@ fn vertex_error(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn slash_parts_are_what_split_gives() {
+        for corner in [
+            "", "/", "1", "1/2", "1//3", "1/2/3", "/2/", "1/2/3/", "-1//", "é/ü//",
+        ] {
+            let ours: Vec<&str> = SlashParts::new(corner).collect();
+            let split: Vec<&str> = corner.split('/').collect();
+            assert_eq!(ours, split, "{corner:?}");
+        }
+    }
 
     const VALID: &str = "# header\nmtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.2 0\n\
         vt 0 0\nvt 1 0\nvt 1 1\ns 1\nusemtl a\nf 1/1 2/2 3/3\nf -5 -4 -3 -2\nl 1 2\n\
