@@ -385,9 +385,9 @@ struct MtlOrigin {
     maps: Vec<MapLine>,
 }
 
-/// Parses OBJ text. The text is dropped as soon as tobj has read it, and each tobj mesh as
-/// soon as it is converted, so a large file is never held as text, tobj mesh and our mesh
-/// at once.
+/// Parses OBJ text. The text is dropped as soon as it is read, and each read (tobj-shaped)
+/// mesh as soon as it is converted, so a large file is never held as text, read mesh and our
+/// mesh at once.
 pub(crate) fn parse_obj(
     text: String,
     path: &Path,
