@@ -16,6 +16,7 @@
 
 use glam::{DVec3, Vec3, Vec3A};
 use obvhs::aabb::Aabb;
+use rayon::prelude::*;
 
 use crate::triangle::Triangle;
 
@@ -36,66 +37,146 @@ const MAX_DEPTH: u32 = 3;
 /// At most this many extra references per triangle of the mesh, so memory stays bounded.
 const BUDGET: f64 = 0.5;
 
+/// Triangles per block of the parallel passes. Fixed, so the mean's sum (blocks added in
+/// order) does not depend on the number of threads.
+const BLOCK: usize = 1 << 14;
+
 /// The boxes the build sees for `triangles`, and for each the index of its triangle.
 /// Triangles that are not slivers keep their single box. The box vector has room for
 /// `extra` more (the spheres' and cones' boxes, appended by the builder without a copy):
-/// a first pass counts the parts, so the vectors are allocated once at their final size,
+/// the parts are counted first, so the vectors are allocated once at their final size,
 /// which keeps the build's peak memory that of one box per reference.
+///
+/// Each triangle's parts are found on rayon's workers as if the budget were endless; one
+/// pass in triangle order then spends the budget as a single pass from the top would, and
+/// the boxes are written block by block in parallel: the same references on any number of
+/// threads.
 pub(crate) fn references(triangles: &[Triangle], extra: usize) -> (Vec<Aabb>, Vec<u32>) {
     if triangles.is_empty() {
         return (Vec::with_capacity(extra), Vec::new());
     }
     // Only boxes above the mean are worth splitting: a small sliver is rarely visited.
-    let mean = triangles.iter().map(box_half_area).sum::<f64>() / triangles.len() as f64;
-    let mut count = 0usize;
-    each_reference(triangles, mean, &mut |_, _, _| count += 1);
-    let mut boxes = Vec::with_capacity(count + extra);
-    let mut owner = Vec::with_capacity(count);
-    each_reference(triangles, mean, &mut |i, lo, hi| {
-        boxes.push(Aabb::new(lo, hi));
-        owner.push(i);
-    });
+    let sums: Vec<f64> = triangles
+        .par_chunks(BLOCK)
+        .map(|block| block.iter().map(box_half_area).sum())
+        .collect();
+    let mean = sums.iter().sum::<f64>() / triangles.len() as f64;
+    let mut parts: Vec<u8> = triangles
+        .par_iter()
+        .map(|t| sliver_parts(t, mean))
+        .collect();
+    let mut budget = (BUDGET * triangles.len() as f64) as usize;
+    for p in &mut parts {
+        if *p > 1 {
+            if budget > 0 {
+                budget = budget.saturating_sub(usize::from(*p) - 1);
+            } else {
+                *p = 1;
+            }
+        }
+    }
+    let counts: Vec<usize> = parts
+        .par_chunks(BLOCK)
+        .map(|block| block.iter().map(|&p| usize::from(p)).sum())
+        .collect();
+    let count = counts.iter().sum();
+    let mut boxes: Vec<Aabb> = Vec::with_capacity(count + extra);
+    let mut owner: Vec<u32> = Vec::with_capacity(count);
+    // Written straight into the spare room, each block its own slice: the pages are first
+    // touched on the workers, not by a fill beforehand on one thread.
+    let mut slots = Vec::with_capacity(counts.len());
+    let (mut box_rest, mut owner_rest) = (
+        &mut boxes.spare_capacity_mut()[..count],
+        &mut owner.spare_capacity_mut()[..count],
+    );
+    for &n in &counts {
+        let (b, rest) = box_rest.split_at_mut(n);
+        let (o, orest) = owner_rest.split_at_mut(n);
+        slots.push((b, o));
+        (box_rest, owner_rest) = (rest, orest);
+    }
+    triangles
+        .par_chunks(BLOCK)
+        .zip(parts.par_chunks(BLOCK))
+        .zip(slots)
+        .enumerate()
+        .for_each(|(block, ((tris, parts), (boxes, owner)))| {
+            let mut at = 0;
+            for (k, (t, &p)) in tris.iter().zip(parts).enumerate() {
+                let i = (block * BLOCK + k) as u32;
+                each_part(t, p, mean, &mut |lo, hi| {
+                    boxes[at].write(Aabb::new(lo, hi));
+                    owner[at].write(i);
+                    at += 1;
+                });
+            }
+            // Checked, not assumed: the lengths below rest on it.
+            assert_eq!(
+                at,
+                boxes.len(),
+                "a block's parts changed between the passes"
+            );
+        });
+    // SAFETY: the slices cover the first `count` slots of each vector's spare room, and
+    // every block wrote each slot of its slice (its parts' count, checked above; a panic
+    // there unwinds before this point), so those slots are initialised.
+    unsafe {
+        boxes.set_len(count);
+        owner.set_len(count);
+    }
     (boxes, owner)
 }
 
-/// Calls `emit(triangle, lo, hi)` for every reference of [`references`], in triangle order
-/// (`mean`: the mean half area of the triangles' boxes).
-fn each_reference(triangles: &[Triangle], mean: f64, emit: &mut impl FnMut(u32, Vec3A, Vec3A)) {
-    let mut budget = (BUDGET * triangles.len() as f64) as usize;
-    for (i, t) in triangles.iter().enumerate() {
-        let (lo, hi) = t.bounds();
-        let (lo, hi) = (Vec3A::from(lo), Vec3A::from(hi));
-        let hb = box_half_area(t);
-        let [a, b, c] = t.v.map(|p| p.as_dvec3());
-        // The area only where the box could qualify: most triangles are below the mean.
-        let large = budget > 0 && hb > mean && hb.is_finite();
-        let area = if large {
-            0.5 * (b - a).cross(c - a).length()
-        } else {
-            0.0
-        };
-        if !(large && hb > SLIVER_RATIO * area) {
-            emit(i as u32, lo, hi);
-            continue;
-        }
-        let polygon = Polygon::from_triangle([a, b, c]);
-        let magnitude = a.abs().max(b.abs()).max(c.abs()).max_element();
-        let mut parts = 0usize;
-        split_part(
-            &polygon,
-            0,
-            mean,
-            area,
-            magnitude,
-            &mut |part_lo, part_hi| {
-                // The triangle's own box is exact and holds every part: clamping to it keeps the
-                // parts tight and finite (rounding outward near f32::MAX could reach inf).
-                emit(i as u32, part_lo.max(lo).min(hi), part_hi.min(hi).max(lo));
-                parts += 1;
-            },
-        );
-        budget = budget.saturating_sub(parts - 1);
+/// The number of boxes triangle `t` enters the build as, budget aside: 1 unless it is a
+/// sliver (`mean`: the mean half area of the triangles' boxes).
+fn sliver_parts(t: &Triangle, mean: f64) -> u8 {
+    let hb = box_half_area(t);
+    let large = hb > mean && hb.is_finite();
+    if !large {
+        return 1;
     }
+    let [a, b, c] = t.v.map(|p| p.as_dvec3());
+    let area = 0.5 * (b - a).cross(c - a).length();
+    let mut n = 1u8;
+    if hb > SLIVER_RATIO * area {
+        n = 0;
+        split_triangle(t, mean, area, &mut |_, _| n += 1);
+    }
+    n
+}
+
+/// Emits the boxes of triangle `t` entering the build as `parts` boxes (from
+/// [`sliver_parts`], or 1 where the budget ran out).
+fn each_part(t: &Triangle, parts: u8, mean: f64, emit: &mut impl FnMut(Vec3A, Vec3A)) {
+    let (lo, hi) = t.bounds();
+    if parts == 1 {
+        emit(Vec3A::from(lo), Vec3A::from(hi));
+        return;
+    }
+    let [a, b, c] = t.v.map(|p| p.as_dvec3());
+    let area = 0.5 * (b - a).cross(c - a).length();
+    split_triangle(t, mean, area, emit);
+}
+
+/// Emits the boxes of a sliver's parts, each clamped to the triangle's own box.
+fn split_triangle(t: &Triangle, mean: f64, area: f64, emit: &mut impl FnMut(Vec3A, Vec3A)) {
+    let (lo, hi) = t.bounds();
+    let (lo, hi) = (Vec3A::from(lo), Vec3A::from(hi));
+    let [a, b, c] = t.v.map(|p| p.as_dvec3());
+    let polygon = Polygon::from_triangle([a, b, c]);
+    let magnitude = a.abs().max(b.abs()).max(c.abs()).max_element();
+    split_part(
+        &polygon,
+        0,
+        mean,
+        area,
+        magnitude,
+        &mut |part_lo, part_hi| {
+            // The triangle's own box is exact and holds every part: clamping to it keeps the
+            // parts tight and finite (rounding outward near f32::MAX could reach inf).
+            emit(part_lo.max(lo).min(hi), part_hi.min(hi).max(lo));
+        },
+    );
 }
 
 /// Half the surface area of a triangle's box, in f64 (no overflow near f32::MAX).
@@ -255,6 +336,71 @@ fn outward(lo: DVec3, hi: DVec3, magnitude: f64) -> (Vec3A, Vec3A) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Ernst and Greiner's pre-split as one pass from the top, the budget spent as it goes:
+    /// the reference for the parallel passes of [`references`].
+    fn one_pass(triangles: &[Triangle]) -> (Vec<Aabb>, Vec<u32>) {
+        let mean = triangles
+            .chunks(BLOCK)
+            .map(|c| c.iter().map(box_half_area).sum::<f64>())
+            .sum::<f64>()
+            / triangles.len() as f64;
+        let mut budget = (BUDGET * triangles.len() as f64) as usize;
+        let (mut boxes, mut owner) = (Vec::new(), Vec::new());
+        for (i, t) in triangles.iter().enumerate() {
+            let hb = box_half_area(t);
+            let [a, b, c] = t.v.map(|p| p.as_dvec3());
+            let area = 0.5 * (b - a).cross(c - a).length();
+            let before = owner.len();
+            let mut emit = |lo, hi| {
+                boxes.push(Aabb::new(lo, hi));
+                owner.push(i as u32);
+            };
+            if budget > 0 && hb > mean && hb.is_finite() && hb > SLIVER_RATIO * area {
+                split_triangle(t, mean, area, &mut emit);
+                budget = budget.saturating_sub(owner.len() - before - 1);
+            } else {
+                let (lo, hi) = t.bounds();
+                emit(lo.into(), hi.into());
+            }
+        }
+        (boxes, owner)
+    }
+
+    #[test]
+    fn the_parallel_passes_give_the_one_pass_references_on_any_number_of_threads() {
+        // Three diagonal slivers to one small triangle over several blocks: each sliver wants
+        // at least one extra box, the budget gives half a box per triangle, so it runs out
+        // part way.
+        let tris: Vec<Triangle> = (0..4 * BLOCK)
+            .map(|k| {
+                let p = Vec3::new(20.0 * (k / 4) as f32, 0.0, 0.0);
+                let v = if k % 4 == 3 {
+                    [p, p + 0.01 * Vec3::X, p + 0.01 * Vec3::Y]
+                } else {
+                    [p, p + Vec3::splat(10.0), p + Vec3::new(10.0, 10.01, 10.0)]
+                };
+                Triangle { v }
+            })
+            .collect();
+        let (boxes, owner) = one_pass(&tris);
+        let split = |i: u32| owner.iter().filter(|&&o| o == i).count() > 1;
+        assert!(split(0), "the first sliver was not split");
+        assert!(!split(4 * BLOCK as u32 - 2), "the budget did not run out");
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (b, o) = pool.install(|| references(&tris, 0));
+            assert_eq!(o, owner, "{threads} threads");
+            let same = b
+                .iter()
+                .zip(&boxes)
+                .all(|(x, y)| x.min == y.min && x.max == y.max);
+            assert!(same && b.len() == boxes.len(), "{threads} threads");
+        }
+    }
 
     /// The boxes of triangle `i` among `references`' output.
     fn parts_of<'a>(boxes: &'a [Aabb], owner: &[u32], i: usize) -> Vec<&'a Aabb> {

@@ -234,5 +234,8 @@ fn unicode_spaces_and_vertical_tabs_split_words_as_in_tobj() {
     // tobj splits on Unicode whitespace; the ASCII split must not be taken for these chunks.
     assert_reads_as_tobj("v 0\u{a0}0 0\nv 1 0 0\nv 0\u{b}1 0\nf 1 2 3\n");
     let (models, _) = read_obj("v 0\u{a0}0 0\nv 1 0 0\nv 0\u{b}1 0\nf 1 2 3\n", mtl).unwrap();
-    assert_eq!(models[0].mesh.positions, [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+    assert_eq!(
+        models[0].mesh.positions,
+        [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+    );
 }
