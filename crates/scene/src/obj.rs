@@ -397,11 +397,13 @@ pub(crate) fn parse_obj(
 ) -> Result<Placed, SceneError> {
     let text = tidy_lines(text);
     let mut scanned = check_obj(&text, path)?;
-    let text = if scanned.concave.is_empty() && scanned.smoothing.is_none() {
-        text
+    // The check's counts hold for the text it checked, not for a rewritten one.
+    let (text, starts) = if scanned.concave.is_empty() && scanned.smoothing.is_none() {
+        (text, Some(std::mem::take(&mut scanned.element_starts)))
     } else {
         let concave = std::mem::take(&mut scanned.concave);
-        rewrite_faces(&text, &concave, scanned.smoothing.take().as_ref())
+        let rewritten = rewrite_faces(&text, &concave, scanned.smoothing.take().as_ref());
+        (rewritten, None)
     };
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mtl_error: RefCell<Option<SceneError>> = RefCell::new(None);
@@ -445,7 +447,7 @@ pub(crate) fn parse_obj(
         }
     };
     let loaded = catch_unwind(AssertUnwindSafe(|| {
-        crate::obj_read::read_obj(&text, loader)
+        crate::obj_read::read_obj(&text, starts, loader)
     }))
     .map_err(|_| SceneError::new(path, "the OBJ reader failed on this file (malformed OBJ)"))?;
     drop(text);

@@ -33,6 +33,9 @@ pub(crate) struct Scanned {
     pub concave: Vec<(usize, Vec<[u32; 3]>)>,
     /// With smoothing groups and no `vn`: the normals each face corner takes.
     pub smoothing: Option<GroupNormals>,
+    /// The `v`, `vt` and `vn` statements before each chunk of [`CHUNK_BYTES`] (what
+    /// [`crate::obj_read`] counts first), valid for the text as checked.
+    pub element_starts: Vec<[usize; 3]>,
 }
 
 /// `text` cut into pieces of about `bytes` (at least one line each), each ending just after a
@@ -440,7 +443,7 @@ pub(crate) fn check_obj(text: &str, path: &Path) -> Result<Scanned, SceneError> 
 }
 
 /// [`check_obj`] over chunks of about `bytes`.
-fn check_chunked(text: &str, path: &Path, bytes: usize) -> Result<Scanned, SceneError> {
+pub(crate) fn check_chunked(text: &str, path: &Path, bytes: usize) -> Result<Scanned, SceneError> {
     let chunks = line_chunks(text, bytes);
     let counted: Vec<Counted<'_>> = chunks.par_iter().map(|c| count_chunk(c)).collect();
 
@@ -501,7 +504,10 @@ fn check_chunked(text: &str, path: &Path, bytes: usize) -> Result<Scanned, Scene
         })
         .collect();
 
-    let mut scanned = Scanned::default();
+    let mut scanned = Scanned {
+        element_starts: starts.iter().map(|&(_, seen, _)| seen).collect(),
+        ..Scanned::default()
+    };
     let mut grouped = Vec::new();
     for s in scans {
         if let Some(e) = s.error {
@@ -589,8 +595,13 @@ mod tests {
         ("v 0 0 0\nv 1 0\nf 1 1\n", 2),
     ];
 
+    /// What the check finds, but for the per-chunk counts (which depend on the chunking).
     fn run(text: &str, bytes: usize) -> String {
-        format!("{:?}", check_chunked(text, Path::new("t.obj"), bytes))
+        let result = check_chunked(text, Path::new("t.obj"), bytes).map(|mut s| {
+            s.element_starts.clear();
+            s
+        });
+        format!("{result:?}")
     }
 
     #[test]

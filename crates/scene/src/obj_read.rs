@@ -9,7 +9,7 @@
 //! steps:
 //!
 //! 1. each chunk counts its `v`, `vt` and `vn` statements (relative indices need the counts
-//!    before a face's line);
+//!    before a face's line), unless the check has just counted them;
 //! 2. each chunk parses its numbers and faces (indices resolved, polygons fanned from their
 //!    first corner) and lists its `o`, `g`, `mtllib` and `usemtl` statements with the counts
 //!    in force there;
@@ -40,29 +40,31 @@ const OUT: u32 = u32::MAX - 1;
 type Corner = [u32; 3];
 
 /// Reads `text` as `tobj::load_obj_buf` does with [`crate::obj`]'s options, calling
-/// `load_mtl` for each `mtllib` in file order.
-pub(crate) fn read_obj<L>(text: &str, load_mtl: L) -> LoadResult
+/// `load_mtl` for each `mtllib` in file order. `starts`: the `v`, `vt` and `vn` statements
+/// before each chunk of [`CHUNK_BYTES`] where the check has counted them on this very text
+/// (step 1 is then skipped), else `None`.
+pub(crate) fn read_obj<L>(text: &str, starts: Option<Vec<[usize; 3]>>, load_mtl: L) -> LoadResult
 where
     L: FnMut(&Path) -> MTLLoadResult,
 {
-    read_obj_chunked(text, CHUNK_BYTES, load_mtl)
+    read_obj_chunked(text, CHUNK_BYTES, starts, load_mtl)
 }
 
 /// [`read_obj`] over chunks of about `bytes`.
-fn read_obj_chunked<L>(text: &str, bytes: usize, mut load_mtl: L) -> LoadResult
+fn read_obj_chunked<L>(
+    text: &str,
+    bytes: usize,
+    starts: Option<Vec<[usize; 3]>>,
+    mut load_mtl: L,
+) -> LoadResult
 where
     L: FnMut(&Path) -> MTLLoadResult,
 {
     let chunks = line_chunks(text, bytes);
-    let counts: Vec<[usize; 3]> = chunks.par_iter().map(|c| count_elements(c)).collect();
-    let mut starts = Vec::with_capacity(chunks.len());
-    let mut seen = [0usize; 3];
-    for c in &counts {
-        starts.push(seen);
-        for k in 0..3 {
-            seen[k] += c[k];
-        }
-    }
+    let starts = match starts {
+        Some(starts) if starts.len() == chunks.len() => starts,
+        _ => element_starts(&chunks),
+    };
     let read: Vec<ChunkRead> = chunks
         .par_iter()
         .zip(&starts)
@@ -133,6 +135,20 @@ where
     };
     models.push(current.pop(&read, &elements, &all, &mut numbering)?);
     Ok((models, materials.finish()))
+}
+
+/// The `v`, `vt` and `vn` statements before each chunk.
+fn element_starts(chunks: &[&str]) -> Vec<[usize; 3]> {
+    let counts: Vec<[usize; 3]> = chunks.par_iter().map(|c| count_elements(c)).collect();
+    let mut starts = Vec::with_capacity(chunks.len());
+    let mut seen = [0usize; 3];
+    for c in &counts {
+        starts.push(seen);
+        for k in 0..3 {
+            seen[k] += c[k];
+        }
+    }
+    starts
 }
 
 /// The counts of `v`, `vt` and `vn` statements in a chunk.

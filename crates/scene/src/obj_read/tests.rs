@@ -61,7 +61,7 @@ fn summary(result: &LoadResult) -> String {
 fn assert_reads_as_tobj(text: &str) {
     let expected = summary(&tobj_read(text));
     for bytes in CHUNKINGS {
-        let ours = summary(&read_obj_chunked(text, bytes, mtl));
+        let ours = summary(&read_obj_chunked(text, bytes, None, mtl));
         assert!(
             ours == expected,
             "chunks of {bytes} bytes: differs from tobj on\n{text}\nours:\n{ours}\ntobj:\n{expected}"
@@ -170,7 +170,7 @@ fn the_same_position_with_other_normals_is_a_new_vertex_as_in_tobj() {
     let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn 0 0 -1\n\
                 f 1//1 2//1 3//1\nf 1//2 3//2 2//2\nf 1//1 3//2 2//1\n";
     assert_reads_as_tobj(text);
-    let (models, _) = read_obj(text, mtl).unwrap();
+    let (models, _) = read_obj(text, None, mtl).unwrap();
     // Three positions, each with two normals.
     assert_eq!(models[0].mesh.positions.len(), 6 * 3);
 }
@@ -180,7 +180,7 @@ fn a_face_naming_a_vertex_defined_after_its_object_fails_as_in_tobj() {
     // tobj exports an object with the elements read by its end.
     let text = "o a\nf 1 2 3\no b\nv 0 0 0\nv 1 0 0\nv 0 1 0\n";
     assert_reads_as_tobj(text);
-    assert!(read_obj(text, mtl).is_err());
+    assert!(read_obj(text, None, mtl).is_err());
     // Within the object, a later definition is fine.
     assert_reads_as_tobj("o a\nf 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n");
 }
@@ -220,7 +220,7 @@ fn the_external_meshes_read_as_tobj_reads_them() {
             let text = std::fs::read_to_string(&path).unwrap();
             let expected = summary(&tobj_read(&text));
             for bytes in [4096, CHUNK_BYTES] {
-                let ours = summary(&read_obj_chunked(&text, bytes, mtl));
+                let ours = summary(&read_obj_chunked(&text, bytes, None, mtl));
                 assert!(ours == expected, "{} differs from tobj", path.display());
             }
             read += 1;
@@ -233,9 +233,30 @@ fn the_external_meshes_read_as_tobj_reads_them() {
 fn unicode_spaces_and_vertical_tabs_split_words_as_in_tobj() {
     // tobj splits on Unicode whitespace; the ASCII split must not be taken for these chunks.
     assert_reads_as_tobj("v 0\u{a0}0 0\nv 1 0 0\nv 0\u{b}1 0\nf 1 2 3\n");
-    let (models, _) = read_obj("v 0\u{a0}0 0\nv 1 0 0\nv 0\u{b}1 0\nf 1 2 3\n", mtl).unwrap();
+    let (models, _) = read_obj("v 0\u{a0}0 0\nv 1 0 0\nv 0\u{b}1 0\nf 1 2 3\n", None, mtl).unwrap();
     assert_eq!(
         models[0].mesh.positions,
         [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+    );
+}
+
+#[test]
+fn the_checks_counts_are_the_readers_own() {
+    let mut rng = fastrand::Rng::with_seed(5);
+    let mut checked = 0;
+    for _ in 0..400 {
+        let text = random_obj(&mut rng);
+        let Ok(scanned) = crate::obj_check::check_chunked(&text, Path::new("t.obj"), 64) else {
+            continue;
+        };
+        let chunks = line_chunks(&text, 64);
+        assert_eq!(scanned.element_starts, element_starts(&chunks), "{text}");
+        let given = read_obj_chunked(&text, 64, Some(scanned.element_starts), mtl);
+        assert_eq!(summary(&given), summary(&tobj_read(&text)), "{text}");
+        checked += 1;
+    }
+    assert!(
+        checked > 50,
+        "only {checked} generated files passed the check"
     );
 }
