@@ -548,25 +548,23 @@ impl Numbering {
                 let next = self.keys.len() as u32;
                 mesh.positions
                     .extend_from_slice(&elements.positions[v * 3..v * 3 + 3]);
-                if !texcoords.is_empty() && corner[1] != MISSING {
-                    let t = corner[1] as usize;
-                    let uv = texcoords
-                        .get(t * 2..t * 2 + 2)
-                        .ok_or(LoadError::FaceTexCoordOutOfBounds)?;
-                    mesh.texcoords.extend_from_slice(uv);
-                }
-                if !normals.is_empty() && corner[2] != MISSING {
-                    let n = corner[2] as usize;
-                    let normal = normals
-                        .get(n * 3..n * 3 + 3)
-                        .ok_or(LoadError::FaceNormalOutOfBounds)?;
-                    mesh.normals.extend_from_slice(normal);
-                }
-                if !colors.is_empty() {
-                    let color = colors
-                        .get(v * 3..v * 3 + 3)
-                        .ok_or(LoadError::FaceColorOutOfBounds)?;
-                    mesh.vertex_color.extend_from_slice(color);
+                // As tobj: an element is copied where the file has any of its kind and the
+                // corner names one.
+                let copies = [
+                    (texcoords, 2, corner[1], LoadError::FaceTexCoordOutOfBounds),
+                    (normals, 3, corner[2], LoadError::FaceNormalOutOfBounds),
+                    (colors, 3, corner[0], LoadError::FaceColorOutOfBounds),
+                ];
+                let outs = [
+                    &mut mesh.texcoords,
+                    &mut mesh.normals,
+                    &mut mesh.vertex_color,
+                ];
+                for ((from, width, index, error), out) in copies.into_iter().zip(outs) {
+                    if !from.is_empty() && index != MISSING {
+                        let at = index as usize * width;
+                        out.extend_from_slice(from.get(at..at + width).ok_or(error)?);
+                    }
                 }
                 if first == MISSING {
                     self.first[v] = next;
