@@ -73,8 +73,8 @@ mod tests {
     use super::*;
     use glam::DVec3;
 
-    /// A height field of `n` x `n` quads with random heights (fixed seed): more triangles than
-    /// one block, many vertices shared by six triangles.
+    /// A height field of `n` x `n` quads with random heights (fixed seed): many vertices
+    /// shared by six triangles, some of them across the workers' vertex ranges.
     fn bumpy_grid(n: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         let mut rng = fastrand::Rng::with_seed(7);
         let side = n + 1;

@@ -521,20 +521,6 @@ pub(crate) fn parse_obj(
     Ok((parts, origin, framed))
 }
 
-/// single_index and triangulate, points and lines ignored: what [`crate::obj_read`] reads
-/// as (its tests hand them to tobj). Set field by field: tobj's optional
-/// features (merging, reordering) add fields to `LoadOptions`.
-#[cfg(test)]
-#[allow(clippy::field_reassign_with_default)]
-pub(crate) fn load_options() -> tobj::LoadOptions {
-    let mut options = tobj::LoadOptions::default();
-    options.single_index = true;
-    options.triangulate = true;
-    options.ignore_points = true;
-    options.ignore_lines = true;
-    options
-}
-
 /// The most corners a concave face may have: ear clipping is quadratic in them, and this
 /// many take well under a second (NFF's polygon bound). Convex faces of any size are fanned.
 pub const MAX_CONCAVE_CORNERS: usize = 10_000;

@@ -71,6 +71,38 @@ pub(crate) fn ascii_words(chunk: &str) -> bool {
     })
 }
 
+/// A line's words as `split_whitespace` gives them, by the ASCII split where
+/// [`ascii_words`] said the line's chunk allows it.
+#[derive(Clone)]
+pub(crate) enum Words<'a> {
+    /// The chunk is ASCII without vertical tabs.
+    Ascii(std::str::SplitAsciiWhitespace<'a>),
+    /// Any other chunk.
+    Unicode(std::str::SplitWhitespace<'a>),
+}
+
+impl<'a> Words<'a> {
+    /// The words of `line`; `ascii`: [`ascii_words`] of its chunk.
+    pub(crate) fn new(line: &'a str, ascii: bool) -> Self {
+        if ascii {
+            Words::Ascii(line.split_ascii_whitespace())
+        } else {
+            Words::Unicode(line.split_whitespace())
+        }
+    }
+}
+
+impl<'a> Iterator for Words<'a> {
+    type Item = &'a str;
+
+    fn next(&mut self) -> Option<&'a str> {
+        match self {
+            Words::Ascii(w) => w.next(),
+            Words::Unicode(w) => w.next(),
+        }
+    }
+}
+
 /// The parts of a face corner between its slashes, as `split('/')` gives them: corners are a
 /// few bytes, where a byte loop beats the general string searcher.
 #[derive(Clone)]
@@ -124,17 +156,13 @@ fn count_chunk(chunk: &str) -> Counted<'_> {
     let mut c = Counted::default();
     let ascii = ascii_words(chunk);
     for (i, line) in chunk.lines().enumerate() {
-        if ascii {
-            count_line(i, line.split_ascii_whitespace(), &mut c);
-        } else {
-            count_line(i, line.split_whitespace(), &mut c);
-        }
+        count_line(i, Words::new(line, ascii), &mut c);
     }
     c
 }
 
 /// The first pass over the chunk's 0-based line `i`, whose words are `words`.
-fn count_line<'a>(i: usize, mut words: impl Iterator<Item = &'a str>, c: &mut Counted<'a>) {
+fn count_line<'a>(i: usize, mut words: Words<'a>, c: &mut Counted<'a>) {
     c.lines += 1;
     match words.next() {
         Some("v") => {
@@ -265,19 +293,7 @@ fn scan_lines(
         if i >= start.stop {
             break;
         }
-        if ascii {
-            scan_line(
-                i,
-                line,
-                line.split_ascii_whitespace(),
-                start,
-                path,
-                &mut at,
-                out,
-            )?;
-        } else {
-            scan_line(i, line, line.split_whitespace(), start, path, &mut at, out)?;
-        }
+        scan_line(i, line, Words::new(line, ascii), start, path, &mut at, out)?;
     }
     Ok(())
 }
@@ -292,7 +308,7 @@ struct Position {
 fn scan_line<'a>(
     i: usize,
     line: &'a str,
-    mut words: impl Iterator<Item = &'a str> + Clone,
+    mut words: Words<'a>,
     start: &Start<'_>,
     path: &Path,
     at: &mut Position,

@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use tobj::{LoadError, LoadResult, MTLLoadResult, Material, Mesh, Model};
 
-use crate::obj_check::{ascii_words, line_chunks, SlashParts, CHUNK_BYTES};
+use crate::obj_check::{ascii_words, line_chunks, SlashParts, Words, CHUNK_BYTES};
 
 /// tobj's marker for a corner without a texture coordinate or normal (its `usize::MAX`, which
 /// an index of 0 also becomes: `0 - 1` as unsigned).
@@ -65,33 +65,34 @@ where
         Some(starts) if starts.len() == chunks.len() => starts,
         _ => element_starts(&chunks),
     };
-    let read: Vec<ChunkRead> = chunks
+    let mut read: Vec<ChunkRead> = chunks
         .par_iter()
         .zip(&starts)
         .map(|(c, start)| read_chunk(c, *start))
         .collect();
 
-    // The chunks' elements in one array each, and each chunk's start in the colours (a
-    // vertex has a colour or not, so those are only known now).
-    let gather = |part: fn(&ChunkRead) -> &Vec<f64>| {
-        let mut all = Vec::with_capacity(read.iter().map(|r| part(r).len()).sum());
-        for r in &read {
-            all.extend_from_slice(part(r));
-        }
-        all
-    };
-    let elements = Elements {
-        positions: gather(|r| &r.positions),
-        colors: gather(|r| &r.colors),
-        texcoords: gather(|r| &r.texcoords),
-        normals: gather(|r| &r.normals),
-    };
+    // Each chunk's start in the colours (a vertex has a colour or not, so those are only
+    // known now), then the chunks' elements in one array each, each chunk's copy freed as
+    // it is moved.
     let mut color_starts = Vec::with_capacity(read.len());
     let mut colors = 0;
     for r in &read {
         color_starts.push(colors);
         colors += r.colors.len();
     }
+    let mut gather = |part: fn(&mut ChunkRead) -> &mut Vec<f64>| {
+        let mut all = Vec::with_capacity(read.iter_mut().map(|r| part(r).len()).sum());
+        for r in &mut read {
+            all.extend_from_slice(&std::mem::take(part(r)));
+        }
+        all
+    };
+    let elements = Elements {
+        positions: gather(|r| &mut r.positions),
+        colors: gather(|r| &mut r.colors),
+        texcoords: gather(|r| &mut r.texcoords),
+        normals: gather(|r| &mut r.normals),
+    };
 
     let mut models = Vec::new();
     let mut materials = Materials::default();
@@ -156,12 +157,7 @@ fn count_elements(chunk: &str) -> [usize; 3] {
     let mut n = [0; 3];
     let ascii = ascii_words(chunk);
     for line in chunk.lines() {
-        let first = if ascii {
-            line.split_ascii_whitespace().next()
-        } else {
-            line.split_whitespace().next()
-        };
-        match first {
+        match Words::new(line, ascii).next() {
             Some("v") => n[0] += 1,
             Some("vt") => n[1] += 1,
             Some("vn") => n[2] += 1,
@@ -215,12 +211,7 @@ fn read_chunk(chunk: &str, start: [usize; 3]) -> ChunkRead {
     let mut r = ChunkRead::default();
     let ascii = ascii_words(chunk);
     for line in chunk.lines() {
-        let read = if ascii {
-            read_line(line, line.split_ascii_whitespace(), &start, &mut r)
-        } else {
-            read_line(line, line.split_whitespace(), &start, &mut r)
-        };
-        if let Err(e) = read {
+        if let Err(e) = read_line(line, Words::new(line, ascii), &start, &mut r) {
             let at = r.at();
             r.events.push(Event {
                 at,
@@ -253,7 +244,7 @@ impl ChunkRead {
 /// One line, as tobj's `parse_obj_line` reads it; `words` are its words.
 fn read_line<'a>(
     line: &'a str,
-    mut words: impl Iterator<Item = &'a str>,
+    mut words: Words<'a>,
     start: &[usize; 3],
     r: &mut ChunkRead,
 ) -> Result<(), LoadError> {
@@ -355,7 +346,6 @@ fn read_face<'a>(
     sizes: [usize; 3],
     corners: &mut Vec<Corner>,
 ) -> Result<(), LoadError> {
-    let start = corners.len();
     let mut n = 0;
     let mut first = [MISSING; 3];
     let mut last = [MISSING; 3];
@@ -372,7 +362,6 @@ fn read_face<'a>(
     if n == 0 {
         // tobj fails on an empty polygon only where it exports the model; the file is
         // malformed either way.
-        corners.truncate(start);
         return Err(LoadError::InvalidPolygon);
     }
     Ok(())

@@ -12,16 +12,25 @@ const MTL: &str = "newmtl red\nKd 1 0 0\nnewmtl green\nKd 0 1 0\nnewmtl blue\nKd
 /// Chunk sizes from one line per chunk up to the whole text in one.
 const CHUNKINGS: [usize; 5] = [1, 7, 64, 1000, usize::MAX];
 
+/// The options whitted's reader stands for: single_index and triangulate, points and lines
+/// ignored. Set field by field: tobj's optional features (merging, reordering) add fields to
+/// `LoadOptions`.
+#[allow(clippy::field_reassign_with_default)]
+fn load_options() -> tobj::LoadOptions {
+    let mut options = tobj::LoadOptions::default();
+    options.single_index = true;
+    options.triangulate = true;
+    options.ignore_points = true;
+    options.ignore_lines = true;
+    options
+}
+
 fn mtl(_: &Path) -> MTLLoadResult {
     tobj::load_mtl_buf(&mut Cursor::new(MTL.as_bytes()))
 }
 
 fn tobj_read(text: &str) -> LoadResult {
-    tobj::load_obj_buf(
-        &mut Cursor::new(text.as_bytes()),
-        &crate::obj::load_options(),
-        mtl,
-    )
+    tobj::load_obj_buf(&mut Cursor::new(text.as_bytes()), &load_options(), mtl)
 }
 
 /// Everything the loader reads of a result, exactly (Debug prints floats to round trip).
