@@ -49,8 +49,11 @@ unsafe fn visit_lanes(octant: usize) -> std::arch::x86_64::__m256i {
 /// [`crate::collapse`], each node's children in octant order.
 pub(crate) fn collapse(nodes: &[Node], parts: &crate::bvh::Parts) -> Vec<Node8> {
     crate::collapse::collapse::<8>(nodes, parts, |nodes, kids| {
-        let ids: Vec<usize> = kids.iter().map(|c| c.node).collect();
-        octant_slots(nodes, &ids)
+        let mut ids = [0usize; 8];
+        for (id, kid) in ids.iter_mut().zip(kids) {
+            *id = kid.node;
+        }
+        octant_slots(nodes, &ids[..kids.len()])
     })
 }
 

@@ -1,4 +1,4 @@
-//! Node and packet arrays on transparent huge pages.
+//! Node and packet arrays, and in the binary every large block, on transparent huge pages.
 //!
 //! On a mesh larger than the caches nearly every leaf a ray reaches is a cache miss, and with
 //! 4 KiB pages it is also a TLB miss: the 1.3M-triangle mesh's packets and nodes span
@@ -73,6 +73,54 @@ fn whole_pages(start: usize, bytes: usize) -> Option<(usize, usize)> {
     (end > first).then(|| (first, end - first))
 }
 
+/// The system allocator, with the whole 2 MiB pages of every block of at least 8 MiB
+/// advised as huge pages before they are first touched: a binary's `#[global_allocator]`.
+///
+/// The build's temporaries (primitive boxes, obvhs's arrays, the binary tree, the collapse
+/// programme's tables) and the loader's arrays are read in tree or file order, not memory
+/// order, and each is first written once: huge pages cut both their TLB misses and the
+/// number of page faults that back them by 512. Blocks under 8 MiB are left alone, as
+/// [`collect`] leaves them.
+pub struct HugePageAllocator;
+
+// SAFETY: every call is forwarded to `System` with its arguments unchanged and its result
+// returned; the advice only changes how the kernel backs whole pages inside a block that
+// `System` just handed out, never their contents.
+unsafe impl std::alloc::GlobalAlloc for HugePageAllocator {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        advised_block(unsafe { std::alloc::System.alloc(layout) }, layout.size())
+    }
+
+    unsafe fn alloc_zeroed(&self, layout: std::alloc::Layout) -> *mut u8 {
+        advised_block(
+            unsafe { std::alloc::System.alloc_zeroed(layout) },
+            layout.size(),
+        )
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+        unsafe { std::alloc::System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: std::alloc::Layout, new_size: usize) -> *mut u8 {
+        advised_block(
+            unsafe { std::alloc::System.realloc(ptr, layout, new_size) },
+            new_size,
+        )
+    }
+}
+
+/// `block` (of `bytes`, or null) after advising its whole huge pages.
+fn advised_block(block: *mut u8, bytes: usize) -> *mut u8 {
+    #[cfg(target_os = "linux")]
+    if !block.is_null() {
+        advise(block as usize, bytes);
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = bytes;
+    block
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -82,6 +130,33 @@ mod tests {
         let v = collect((0..3_000_000u32).map(|i| i ^ 0x5555));
         assert_eq!(v.len(), 3_000_000);
         assert!(v.iter().enumerate().all(|(i, &x)| x == i as u32 ^ 0x5555));
+    }
+
+    /// The allocator hands out what `System` does: a large zeroed block is zero, a grown
+    /// block keeps its bytes, and a small one (never advised) works the same.
+    #[test]
+    fn the_allocator_keeps_contents_through_growth() {
+        use std::alloc::{GlobalAlloc, Layout};
+        const MB: usize = 1 << 20;
+        let a = HugePageAllocator;
+        for size in [4096, 24 * MB] {
+            let layout = Layout::from_size_align(size, 64).unwrap();
+            // SAFETY: each block is used within its size and freed once with its layout.
+            unsafe {
+                let p = a.alloc_zeroed(layout);
+                assert!(!p.is_null());
+                let block = std::slice::from_raw_parts_mut(p, size);
+                assert!(block.iter().all(|&b| b == 0));
+                for (i, b) in block.iter_mut().enumerate() {
+                    *b = (i % 251) as u8;
+                }
+                let q = a.realloc(p, layout, 2 * size);
+                assert!(!q.is_null());
+                let grown = std::slice::from_raw_parts(q, size);
+                assert!(grown.iter().enumerate().all(|(i, &b)| b == (i % 251) as u8));
+                a.dealloc(q, Layout::from_size_align(2 * size, 64).unwrap());
+            }
+        }
     }
 
     #[cfg(target_os = "linux")]

@@ -112,6 +112,7 @@ mod collapse;
 mod cone;
 mod error;
 mod huge;
+pub use huge::HugePageAllocator;
 mod instance;
 mod presplit;
 mod ray;

@@ -16,6 +16,9 @@ mod outputs;
 mod render_cmd;
 mod tile_meta;
 
+#[global_allocator]
+static ALLOCATOR: whitted_accel::HugePageAllocator = whitted_accel::HugePageAllocator;
+
 use clap::error::ErrorKind;
 use clap::Parser;
 
