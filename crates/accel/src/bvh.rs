@@ -765,6 +765,37 @@ mod tests {
     }
 
     /// Triangles' boxes then spheres' scattered through them, so some leaves mix kinds.
+    /// obvhs's parallel PLOC sorts by Morton code alone (an unstable parallel sort), runs
+    /// its searches in chunks per worker, and switches to parallel passes at fixed sizes
+    /// (up to 500,000 nodes): boxes in groups of four sharing one centre (equal codes, so
+    /// the sort's tie order decides the leaves' order), enough of them to take every
+    /// parallel branch, must still build one tree on any number of threads.
+    #[test]
+    fn morton_ties_build_the_same_tree_on_any_number_of_threads() {
+        let mut rng = crate::test_rng::Rng::new(5);
+        let aabbs: Vec<Aabb> = (0..130_000)
+            .flat_map(|_| {
+                let centre = Vec3A::from(rng.vec3(-50.0, 50.0));
+                let sizes = [0.1, 0.2, 0.3, 0.4].map(|k| k * rng.range(0.5, 1.0));
+                sizes.map(|h| Aabb::new(centre - Vec3A::splat(h), centre + Vec3A::splat(h)))
+            })
+            .collect();
+        assert!(!has_coincident_cluster(&aabbs));
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let counts = [aabbs.len(), 0, 0];
+            let params = crate::BuildPreset::default().params();
+            let stack8 = Some(crate::bvh8::STACK8_SIZE);
+            let built = pool.install(|| build(aabbs.clone(), counts, params, false, stack8));
+            (wide_and_order(&built), built.bvh.sah_cost.to_bits())
+        };
+        let one = on(1);
+        assert!(one == on(2) && one == on(3));
+    }
+
     fn mixed_boxes(n: usize) -> (Vec<Aabb>, [usize; KINDS - 1]) {
         let mut rng = crate::test_rng::Rng::new(11);
         let aabbs = (0..n)
