@@ -239,19 +239,24 @@ impl AccelBuilder {
         positions: &[Vec3],
         indices: &[[u32; 3]],
     ) -> Result<GeomId, AccelError> {
-        if let Some((vertex, &position)) =
-            positions.iter().enumerate().find(|(_, p)| !p.is_finite())
-        {
-            return Err(AccelError::NonFiniteVertex { vertex, position });
+        // The first offending vertex and triangle, whatever the thread count.
+        if let Some(vertex) = positions.par_iter().position_first(|p| !p.is_finite()) {
+            return Err(AccelError::NonFiniteVertex {
+                vertex,
+                position: positions[vertex],
+            });
         }
-        for (triangle, tri) in indices.iter().enumerate() {
-            if let Some(&index) = tri.iter().find(|&&i| i as usize >= positions.len()) {
-                return Err(AccelError::IndexOutOfRange {
-                    triangle,
-                    index,
-                    vertex_count: positions.len(),
-                });
-            }
+        let outside = |&i: &u32| i as usize >= positions.len();
+        if let Some(triangle) = indices
+            .par_iter()
+            .position_first(|tri| tri.iter().any(outside))
+        {
+            let index = *indices[triangle].iter().find(|&i| outside(i)).unwrap();
+            return Err(AccelError::IndexOutOfRange {
+                triangle,
+                index,
+                vertex_count: positions.len(),
+            });
         }
         if indices.len() > u32::MAX as usize {
             return Err(AccelError::TooManyPrimitives {
@@ -260,18 +265,29 @@ impl AccelBuilder {
         }
         self.check_room(indices.len())?;
         let geom = self.next_geom()?;
-        for (prim, tri) in indices.iter().enumerate() {
-            let t = Triangle {
-                v: tri.map(|i| positions[i as usize]),
-            };
-            // Degenerate triangles can never be hit (and have no normal): not stored.
-            if t.unit_normal().is_some() {
-                self.triangles.push(t);
-                self.triangle_info.push(TriangleInfo {
-                    geom,
-                    prim: prim as u32,
-                });
-            }
+        // Degenerate triangles can never be hit (and have no normal): not stored. The kept
+        // ones stay in index order (rayon's collect keeps it).
+        let (triangles, info): (Vec<Triangle>, Vec<TriangleInfo>) = indices
+            .par_iter()
+            .enumerate()
+            .filter_map(|(prim, tri)| {
+                let t = Triangle {
+                    v: tri.map(|i| positions[i as usize]),
+                };
+                t.unit_normal().is_some().then_some((
+                    t,
+                    TriangleInfo {
+                        geom,
+                        prim: prim as u32,
+                    },
+                ))
+            })
+            .unzip();
+        if self.triangles.is_empty() {
+            (self.triangles, self.triangle_info) = (triangles, info);
+        } else {
+            self.triangles.extend(triangles);
+            self.triangle_info.extend(info);
         }
         Ok(geom)
     }

@@ -58,6 +58,29 @@ fn invalid_input_is_rejected_and_adds_nothing() {
         e.to_string(),
         "triangle 12 has vertex index 40 but the mesh has 30 vertices"
     );
+    // The checks run on every worker and still name the first offender.
+    let mut idx = vec![[0u32, 1, 2]; 300_000];
+    idx[290_000] = [99, 1, 2];
+    idx[170_000] = [1, 2, 31];
+    let e = b.add_triangles(&p, &idx).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "triangle 170000 has vertex index 31 but the mesh has 30 vertices"
+    );
+    let mut many = vec![Vec3::ZERO; 400_000];
+    many[350_000].y = f32::INFINITY;
+    many[123_457].x = f32::NAN;
+    let e = b.add_triangles(&many, &[[0, 1, 2]]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            AccelError::NonFiniteVertex {
+                vertex: 123_457,
+                ..
+            }
+        ),
+        "{e}"
+    );
     for r in [0.0, -1.0, f32::NAN, f32::INFINITY] {
         assert!(matches!(
             b.add_sphere(Vec3::ZERO, r),
