@@ -764,7 +764,6 @@ mod tests {
         assert_eq!(built.order[TRIANGLE as usize].len(), 50_000);
     }
 
-    /// Triangles' boxes then spheres' scattered through them, so some leaves mix kinds.
     /// obvhs's parallel PLOC sorts by Morton code alone (an unstable parallel sort), runs
     /// its searches in chunks per worker, and switches to parallel passes at fixed sizes
     /// (up to 500,000 nodes): boxes in groups of four sharing one centre (equal codes, so
@@ -796,6 +795,7 @@ mod tests {
         assert!(one == on(2) && one == on(3));
     }
 
+    /// Triangles' boxes then spheres' scattered through them, so some leaves mix kinds.
     fn mixed_boxes(n: usize) -> (Vec<Aabb>, [usize; KINDS - 1]) {
         let mut rng = crate::test_rng::Rng::new(11);
         let aabbs = (0..n)

@@ -79,8 +79,8 @@ fn whole_pages(start: usize, bytes: usize) -> Option<(usize, usize)> {
 /// The build's temporaries (primitive boxes, obvhs's arrays, the binary tree, the collapse
 /// programme's tables) and the loader's arrays are read in tree or file order, not memory
 /// order, and each is first written once: huge pages cut both their TLB misses and the
-/// number of page faults that back them by 512. Blocks under 8 MiB are left alone, as
-/// [`collect`] leaves them.
+/// number of page faults that back them by 512. Blocks under 8 MiB are left alone: they
+/// cover few pages, and advising them would round their memory up to whole huge pages.
 pub struct HugePageAllocator;
 
 // SAFETY: every call is forwarded to `System` with its arguments unchanged and its result
